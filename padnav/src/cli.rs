@@ -40,6 +40,14 @@ pub enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Recordings and live CCSDS packets: decode to CSV, sequence accounting.
+    #[command(subcommand)]
+    Tlm(crate::command::tlm::TlmCommand),
+    /// A real-time run of the chain for N seconds beside a bare iceoryx2 hop: latencies and ratios.
+    Latency(crate::command::latency::LatencyArgs),
+    /// The bare iceoryx2 hop's subscriber process (started by `padnav latency`).
+    #[command(hide = true)]
+    BareHopSub(crate::command::latency::BareHopSubArgs),
     /// Pad phase only, in one process: coarse + fine alignment, printed table, JSON and CSV.
     Align {
         /// Scenario file (TOML); default: the built-in paper sway-north case.
@@ -57,6 +65,8 @@ pub enum Command {
     },
     /// Pad + flight in one process: alignment, liftoff handoff, ascent navigation, errors and orbit.
     Fly(FlyArgs),
+    /// Monte Carlo campaign of the in-process pipeline: per-run CSV, statistics, HTML histograms.
+    Montecarlo(crate::command::montecarlo::MonteCarloArgs),
     /// Navigation on a recorded IMU file from a known initial state.
     Replay {
         /// IMU increments CSV (`t_s,dtheta_x_rad,…,dv_z_mps`, IMU frame).

@@ -26,8 +26,8 @@ pub const STOP_GRACE: Duration = Duration::from_secs(10);
 
 /// The running services, however they run.
 pub trait Children {
-    /// A service that ended: `(name, how)`; `how` is None while all run.
-    fn poll_exit(&mut self) -> Option<(String, String, bool)>;
+    /// A service that ended: `(service, name, how, ended well)`; None while all run.
+    fn poll_exit(&mut self) -> Option<(ServiceId, String, String, bool)>;
     /// Wait until the named service ended, at most `timeout`; `Ok(true)` if it ended well.
     fn wait_exit(&mut self, service: ServiceId, timeout: Duration) -> Result<bool>;
     /// Stop every service hard (after a failure or a signal).
@@ -53,8 +53,10 @@ fn producers_finished(state: &[u32; 4]) -> bool {
 /// Run the sequence on `bus` with the services in `children`. Returns when every service
 /// has stopped cleanly; fails naming the service that died or hung.
 /// Wall-clock phases of a run (s).
-#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct Timings {
+    /// Optional services that ended during the run, with how (the run went on without them).
+    pub lost: Vec<String>,
     /// From the sequencer's start to every service READY.
     pub startup_s: f64,
     /// From the Start command to every producer DONE (the mission itself).
@@ -74,12 +76,10 @@ pub fn sequence<B: Bus>(
     // delivery is checked by the handshake below; after telemetry stops first, a Stop reaches one fewer
     let mut cmd = bus.publisher::<ControlCommand>(&padnav_bus::PubConfig {
         expected_subscribers: 0,
-        ..event_pub(mode, 0)
+        optional_subscribers: 0,
+        ..event_pub(mode, Topic::ControlCommand)
     })?;
-    let mut ev = bus.publisher::<SequenceEvent>(&event_pub(
-        mode,
-        topology::subscribers(Topic::SequenceEvents),
-    ))?;
+    let mut ev = bus.publisher::<SequenceEvent>(&event_pub(mode, Topic::SequenceEvents))?;
     let mut hbs = bus
         .subscriber::<Heartbeat>(&sub(topology::publishers(Topic::HealthHeartbeat)))
         .context("waiting for the services' heartbeat publishers")?;
@@ -101,6 +101,8 @@ pub fn sequence<B: Bus>(
         ServiceId::Telemetry,
     ];
     let mut state = [hb::STARTING; 4];
+    // optional services (telemetry) that ended during the run
+    let mut lost = [false; 4];
     let mut seen = [Instant::now(); 4];
     let mut last_sample = 0u64;
     let idx = |s: u32| services.iter().position(|x| *x as u32 == s);
@@ -131,8 +133,15 @@ pub fn sequence<B: Bus>(
                 "sequence event"
             );
         }
-        if let Some((name, how, ok)) = children.poll_exit() {
-            if !ok || !producers_finished(&state) {
+        if let Some((svc, name, how, ok)) = children.poll_exit() {
+            if started && topology::OPTIONAL.contains(&svc) {
+                // the recorder is not flight software: the flight goes on without it
+                tracing::warn!("service {name} {how} during the run; the others go on");
+                if let Some(i) = idx(svc as u32) {
+                    lost[i] = true;
+                }
+                timings.lost.push(format!("{name} {how}"));
+            } else if !ok || !producers_finished(&state) {
                 children.kill_all();
                 bail!("service {name} {how} during the run");
             }
@@ -176,7 +185,7 @@ pub fn sequence<B: Bus>(
             continue;
         }
         for i in 0..4 {
-            if seen[i].elapsed() > HEARTBEAT_LOSS && state[i] < hb::DONE {
+            if !lost[i] && seen[i].elapsed() > HEARTBEAT_LOSS && state[i] < hb::DONE {
                 tracing::warn!(
                     service = topology::name(services[i]),
                     "heartbeat lost for {:?}",
@@ -197,11 +206,13 @@ pub fn sequence<B: Bus>(
             timings.mission_s = t_start.elapsed().as_secs_f64();
             let t_stop = Instant::now();
             // telemetry first: it drains everything while the producers still hold their data
-            cmd.publish(&mut command(CommandKind::Stop, ServiceId::Telemetry, 0))?;
-            cmd.flush()?;
-            if !children.wait_exit(ServiceId::Telemetry, STOP_GRACE)? {
-                children.kill_all();
-                bail!("telemetry did not stop cleanly");
+            if !lost[3] {
+                cmd.publish(&mut command(CommandKind::Stop, ServiceId::Telemetry, 0))?;
+                cmd.flush()?;
+                if !children.wait_exit(ServiceId::Telemetry, STOP_GRACE)? {
+                    children.kill_all();
+                    bail!("telemetry did not stop cleanly");
+                }
             }
             cmd.publish(&mut command(CommandKind::Stop, ServiceId::All, 0))?;
             cmd.flush()?;
@@ -315,13 +326,21 @@ impl Processes {
 }
 
 impl Children for Processes {
-    fn poll_exit(&mut self) -> Option<(String, String, bool)> {
-        for (_, name, child, status) in self.children.iter_mut() {
+    fn poll_exit(&mut self) -> Option<(ServiceId, String, String, bool)> {
+        for (svc, name, child, status) in self.children.iter_mut() {
             if status.is_none() {
                 if let Ok(Some(s)) = child.try_wait() {
                     *status = Some(s);
                     let (how, ok) = describe(s);
-                    return Some((name.clone(), how, ok));
+                    if !ok {
+                        // a killed process leaves its ports behind: remove them now, so no
+                        // publisher waits on the dead node's full buffers
+                        match padnav_bus::ipc::cleanup_dead_nodes() {
+                            Ok(r) => tracing::info!(?r, "cleaned the dead node of {name}"),
+                            Err(e) => tracing::warn!("cleaning the dead node of {name}: {e}"),
+                        }
+                    }
+                    return Some((*svc, name.clone(), how, ok));
                 }
             }
         }
@@ -394,8 +413,8 @@ pub struct Threads {
 }
 
 impl Children for Threads {
-    fn poll_exit(&mut self) -> Option<(String, String, bool)> {
-        for (_, name, h, done) in self.handles.iter_mut() {
+    fn poll_exit(&mut self) -> Option<(ServiceId, String, String, bool)> {
+        for (svc, name, h, done) in self.handles.iter_mut() {
             if done.is_none() && h.as_ref().is_some_and(|h| h.is_finished()) {
                 let r = h.take().map(|h| h.join());
                 let (how, ok) = match r {
@@ -404,7 +423,7 @@ impl Children for Threads {
                     _ => ("panicked".to_string(), false),
                 };
                 *done = Some(ok);
-                return Some((name.clone(), how, ok));
+                return Some((*svc, name.clone(), how, ok));
             }
         }
         None

@@ -6,6 +6,9 @@
 pub mod cli;
 pub mod command;
 pub mod flightctl;
+pub mod montecarlo;
 pub mod output;
 pub mod pipeline;
+pub mod report;
 pub mod scenario;
+pub mod summary;

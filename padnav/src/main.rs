@@ -32,6 +32,10 @@ fn main() {
             timeseries.as_deref(),
         ),
         Command::Fly(a) => command::fly::run(a),
+        Command::Latency(a) => command::latency::run(&a),
+        Command::Tlm(c) => command::tlm::run(&c),
+        Command::BareHopSub(a) => command::latency::bare_hop_sub(&a),
+        Command::Montecarlo(a) => command::montecarlo::run(&a),
         Command::Replay {
             imu,
             initial,

@@ -91,7 +91,8 @@ pub fn euler_error_arcsec(c_est: &Matrix3<f64>, c_true: &Matrix3<f64>) -> [f64; 
     ]
 }
 
-fn pad_row(
+/// One alignment row (errors vs truth, biases in S) from an alignment state and the truth.
+pub fn pad_row(
     st: &AlignState,
     truth: &TruthState,
     site_c_n_e: &Matrix3<f64>,

@@ -25,10 +25,11 @@ fn out_root() -> std::path::PathBuf {
     d
 }
 
-/// The state of a NavState without the transport's stamps (t_pub_ns, crc).
+/// The state of a NavState without the transport's stamps (t_pub_ns, t_in_ns, crc).
 fn state_bytes(n: &NavState) -> Vec<u8> {
     let mut m = *n;
     m.header.t_pub_ns = 0;
+    m.header.t_in_ns = 0;
     m.header.crc = 0;
     bytemuck::bytes_of(&m).to_vec()
 }
@@ -73,6 +74,7 @@ fn processes_threads_and_plain_loop_are_byte_identical() {
     let strip = |h: &padnav_messages::AlignHandoff| {
         let mut h = *h;
         h.header.t_pub_ns = 0;
+        h.header.t_in_ns = 0;
         h.header.crc = 0;
         bytemuck::bytes_of(&h).to_vec()
     };
@@ -345,4 +347,176 @@ fn udp_downlink_matches_the_recording_with_continuous_counts() {
     // the XTCE definition of this build sits beside the recording
     let xtce = std::fs::read_to_string(run.dir.join(padnav_telemetry::XTCE_FILE)).unwrap();
     assert!(xtce.contains("SpaceSystem") && xtce.contains("imu_samples_gyro_counts_0"));
+}
+
+/// Write a scenario where a `padnav run` child process can read it.
+fn scenario_file(sc: &Scenario, name: &str) -> std::path::PathBuf {
+    let p = out_root().join(format!("{name}-{}.toml", std::process::id()));
+    std::fs::write(&p, toml::to_string(sc).unwrap()).unwrap();
+    p
+}
+
+/// The one run folder `padnav run --out dir` made.
+fn run_dir(dir: &std::path::Path) -> std::path::PathBuf {
+    let mut runs: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.is_dir())
+        .collect();
+    assert_eq!(runs.len(), 1, "one run folder in {}", dir.display());
+    runs.pop().unwrap()
+}
+
+/// Telemetry SIGKILLed mid-run (real time): the flight software goes on to the end with
+/// exactly the fault-free result (the navigation's own final state equals the plain loop's
+/// bit for bit), flightctl reports the loss, and the recording reads up to its last
+/// complete record — an unbroken prefix of every topic — and reports the truncation.
+#[test]
+fn killing_telemetry_mid_run_leaves_the_chain_unaffected() {
+    let mut sc = Scenario::default();
+    sc.run.coarse_duration_s = 3.0;
+    sc.run.pad_duration_s = 5.0;
+    sc.run.flight_duration_s = 5.0;
+    sc.telemetry.downlink = false;
+    let dir = out_root().join(format!("kill-telemetry-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
+        .args(["run", "--realtime", "--scenario"])
+        .arg(scenario_file(&sc, "kill-telemetry"))
+        .arg("--out")
+        .arg(&dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start padnav run");
+    let tlm = wait_for_child(run.id(), "padnav-telemetry");
+    // services start within ~1 s; the 10 s mission then runs; kill 4 s in
+    std::thread::sleep(std::time::Duration::from_millis(4000));
+    unsafe { libc::kill(tlm as i32, libc::SIGKILL) };
+    let out = run.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "the run must go on: {stderr}");
+    assert!(
+        stdout.contains("padnav-telemetry was killed by signal 9"),
+        "the loss is reported: {stdout}"
+    );
+    let d = run_dir(&dir);
+    // the flight software's own account, independent of the recorder
+    let nav: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("navigation.json")).unwrap()).unwrap();
+    let plain = run_mission(&sc, HandoffSource::Alignment, false).expect("plain loop");
+    let last = plain.nav.last().unwrap();
+    let st = &nav["last_state"];
+    assert_eq!(st["sample_seq"].as_u64(), Some(last.header.sample_seq));
+    for i in 0..3 {
+        assert_eq!(st["r_e_m"][i].as_f64(), Some(last.r_e_m[i]), "r_e_m[{i}]");
+        assert_eq!(
+            st["v_e_mps"][i].as_f64(),
+            Some(last.v_e_mps[i]),
+            "v_e_mps[{i}]"
+        );
+    }
+    // the recording: a prefix, every record sound, the truncation reported
+    let f = std::fs::File::open(d.join(padnav_telemetry::RECORDING_FILE)).unwrap();
+    let rec = padnav_telemetry::record::read_recording(std::io::BufReader::new(f)).unwrap();
+    let why = rec
+        .truncation
+        .as_deref()
+        .expect("the truncation is reported");
+    assert!(
+        why.contains("no end record") || why.contains("incomplete record"),
+        "{why}"
+    );
+    let o = decode(&rec);
+    let imu = o
+        .accounting
+        .get(Topic::ImuSamples)
+        .expect("imu recorded before the kill");
+    assert!(
+        imu.received > 100,
+        "4 s of a 10 s run recorded: {}",
+        imu.received
+    );
+    assert!(
+        imu.received < sc.pad_samples() + sc.flight_samples() + 1,
+        "killed before the end"
+    );
+    assert_eq!((imu.first, imu.missing, imu.out_of_order), (Some(0), 0, 0));
+    for r in &rec.records {
+        if let Some(s) = r.decode::<padnav_messages::ImuSample>() {
+            assert!(padnav_messages::Message::crc_ok(&s));
+        }
+    }
+}
+
+/// `padnav run` writes `summary.json` and `report.html`; the report holds every figure of
+/// the issue with data, and its summary table shows exactly the JSON's numbers.
+#[test]
+fn padnav_run_writes_a_report_that_matches_its_summary() {
+    // real time, so the latency and jitter figures hold measurements, not queueing
+    let mut sc = Scenario::default();
+    sc.run.coarse_duration_s = 3.0;
+    sc.run.pad_duration_s = 5.0;
+    sc.run.flight_duration_s = 5.0;
+    sc.telemetry.downlink = false;
+    let dir = out_root().join(format!("report-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
+        .args(["run", "--realtime", "--scenario"])
+        .arg(scenario_file(&sc, "report"))
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .expect("padnav run");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let d = run_dir(&dir);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    let html = std::fs::read_to_string(d.join("report.html")).unwrap();
+    for id in padnav::report::FIGURE_IDS {
+        let at = html
+            .find(&format!("id=\"{id}\""))
+            .unwrap_or_else(|| panic!("figure {id} missing"));
+        let tag_end = at + html[at..].find('>').unwrap();
+        let tag = &html[at..tag_end];
+        let n: usize = tag
+            .split("data-points=\"")
+            .nth(1)
+            .and_then(|r| r.split('"').next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("{id} has no data-points: {tag}"));
+        // faults: none injected in this run, so the table is empty by design
+        if *id != "tbl-faults" {
+            assert!(n > 0, "{id} has no data");
+        }
+    }
+    let leaves = padnav::report::summary_leaves(&summary);
+    assert!(leaves.len() > 30, "summary has {} numbers", leaves.len());
+    for (path, v) in leaves {
+        // numbers (strings are HTML-escaped in the page; the numbers are what must agree)
+        if !v.is_number() {
+            continue;
+        }
+        let Some(text) = padnav::report::scalar_text(v) else {
+            continue;
+        };
+        let id = padnav::report::summary_id(&path);
+        let needle = format!("id=\"{id}\">");
+        let at = html
+            .find(&needle)
+            .unwrap_or_else(|| panic!("summary value {path} missing"));
+        let cell = &html[at + needle.len()..];
+        let cell = &cell[..cell.find('<').unwrap()];
+        assert_eq!(cell, text, "{path}");
+        assert_eq!(v.as_f64(), cell.parse::<f64>().ok(), "{path} reads back");
+    }
+    assert!(
+        summary["latency"]["navigation compute"]["count"].as_u64() == Some(sc.flight_samples())
+    );
 }

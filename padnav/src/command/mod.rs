@@ -2,6 +2,9 @@
 pub mod align;
 pub mod fly;
 pub mod gains;
+pub mod latency;
+pub mod montecarlo;
 pub mod observability;
 pub mod replay;
 pub mod run;
+pub mod tlm;

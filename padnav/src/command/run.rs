@@ -2,15 +2,14 @@
 //! processes on iceoryx2 — pad alignment, liftoff, flight — and its outcome.
 
 use crate::flightctl::{sequence, Processes, Threads};
-use crate::pipeline::{euler_error_arcsec, nav_error, NavError};
 use crate::scenario;
+use crate::summary::Summary;
 use anyhow::{Context, Result};
 use nalgebra::{Matrix3, Vector3};
 use padnav_bus::{ipc::IpcBus, local::LocalBus, RunId};
 use padnav_config::Scenario;
 use padnav_messages::status::ServiceId;
 use padnav_messages::{AlignHandoff, NavState, Truth};
-use padnav_nav::orbit::elements_from_ecef;
 use padnav_runtime::Mode;
 use padnav_sensor::truth::TruthState;
 use padnav_telemetry::accounting::Accounting;
@@ -106,21 +105,33 @@ pub fn run_processes(
     let t0 = std::time::Instant::now();
     let mut children = Processes::spawn(run_id.as_str(), &scen, mode, &dir)?;
     let total = sc.pad_samples() + sc.flight_samples();
-    let mut last_print = std::time::Instant::now();
+    // fast: a bar (phase, mission time, samples/s); real time: a one-line live status
+    let bar = show_progress.then(|| {
+        let b = indicatif::ProgressBar::new(total);
+        let template = match mode {
+            Mode::Fast => "{msg:<32} [{bar:30}] {pos}/{len} samples",
+            Mode::Realtime => "{msg}",
+        };
+        b.set_style(
+            indicatif::ProgressStyle::with_template(template)
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    });
     let mut progress = |phase: &str, k: u64| {
-        if show_progress && last_print.elapsed().as_millis() >= 200 {
-            last_print = std::time::Instant::now();
-            let t = k as f64 * sc.dt_s() - sc.run.pad_duration_s;
-            let tt = if t < 0.0 {
-                format!("T−{:.0} s", -t)
-            } else {
-                format!("T+{t:.0} s")
-            };
-            eprint!(
-                "\r{phase:<6} {tt:>9}  sample {k}/{total}  {:.0} samples/s   ",
-                k as f64 / t0.elapsed().as_secs_f64()
-            );
-        }
+        let Some(b) = &bar else { return };
+        let t = k as f64 * sc.dt_s() - sc.run.pad_duration_s;
+        let tt = if t < 0.0 {
+            format!("T−{:.0} s", -t)
+        } else {
+            format!("T+{t:.0} s")
+        };
+        let rate = k as f64 / t0.elapsed().as_secs_f64().max(1e-9);
+        b.set_position(k);
+        b.set_message(match mode {
+            Mode::Fast => format!("{phase:<6} {tt:>9} {rate:>9.0} samples/s"),
+            Mode::Realtime => format!("{phase:<6} {tt:>9}  sample {k}/{total}"),
+        });
     };
     let res = sequence(
         &bus,
@@ -130,8 +141,8 @@ pub fn run_processes(
         &|| term.load(Ordering::Relaxed),
         &mut progress,
     );
-    if show_progress {
-        eprintln!();
+    if let Some(b) = &bar {
+        b.finish_and_clear();
     }
     let timings = match res {
         Ok(t) => t,
@@ -159,15 +170,21 @@ pub fn run_threads(sc: &Scenario, mode: Mode) -> Result<Recording> {
     let bus = LocalBus::new(RunId::unique("local"));
     let (tx, rx) = std::sync::mpsc::channel::<Vec<u8>>();
     let mut handles = Vec::new();
+    let period_ns = (sc.dt_s() * 1e9).round() as u64;
     {
         let b = bus.clone();
         handles.push((
             ServiceId::Telemetry,
             "telemetry".to_string(),
             Some(std::thread::spawn(move || {
-                let (_, w) =
-                    padnav_telemetry::node::run(&b, mode, Vec::with_capacity(64 << 20), None)
-                        .map_err(|e| e.to_string())?;
+                let (_, w) = padnav_telemetry::node::run(
+                    &b,
+                    mode,
+                    period_ns,
+                    Vec::with_capacity(64 << 20),
+                    None,
+                )
+                .map_err(|e| e.to_string())?;
                 tx.send(w).map_err(|e| e.to_string())
             })),
             None,
@@ -206,86 +223,82 @@ pub fn run_threads(sc: &Scenario, mode: Mode) -> Result<Recording> {
     Ok(read_recording(&bytes[..])?)
 }
 
-/// The outcome table.
-pub fn print_outcome(sc: &Scenario, o: &Outcome, run: &ChainRun, mode: Mode) -> Result<()> {
-    let mission_s = sc.run.pad_duration_s + sc.run.flight_duration_s;
-    let t = &run.timings;
+/// The outcome table, from the run's summary (the same numbers as `summary.json`).
+pub fn print_outcome(s: &Summary, o: &Outcome, run: &ChainRun) {
+    let r = &s.run;
     println!(
         "padnav run ({}) — {} samples through 5 processes: mission {:.3} s wall ({:.0}× real time); start-up {:.3} s, shutdown {:.3} s, total {:.2} s",
-        mode.name(),
-        sc.pad_samples() + sc.flight_samples() + 1,
-        t.mission_s,
-        mission_s / t.mission_s,
-        t.startup_s,
-        t.shutdown_s,
-        run.wall_s
+        r.mode, r.samples, r.mission_wall_s, r.realtime_factor, r.startup_s, r.shutdown_s, r.total_wall_s
     );
-    let dir = &run.dir;
-    if let Some(h) = &o.handoff {
-        let k = h.header.sample_seq;
-        if let Some(t) = o.truth.get(&k) {
-            let ts = truth_state(t);
-            let g = padnav_frames::earth::ecef_to_geodetic(&ts.r_e_m);
-            let c_true = padnav_frames::earth::c_n_e(g.lat_rad, g.lon_rad).transpose() * ts.c_b_e;
-            let e = euler_error_arcsec(&Matrix3::from_fn(|i, j| h.c_b_n[i][j]), &c_true);
-            println!("alignment at liftoff (sample {k}, estimated − true): roll {:.2}″  pitch {:.2}″  yaw {:.2}″", e[0], e[1], e[2]);
+    for l in &r.lost_services {
+        println!("warning: {l}; the chain went on without it");
+    }
+    if let Some(a) = &s.alignment {
+        println!(
+            "alignment at liftoff (sample {}, estimated − true): roll {:.2}″  pitch {:.2}″  yaw {:.2}″",
+            a.handoff_sample, a.roll_error_arcsec, a.pitch_error_arcsec, a.yaw_error_arcsec
+        );
+        for (who, at) in [
+            ("alignment", a.liftoff_detected_alignment_sample),
+            ("navigation", a.liftoff_detected_navigation_sample),
+        ] {
+            let Some(at) = at else { continue };
+            let order = match a.liftoff_commanded_sample {
+                Some(c) if c <= at => format!("the command (sample {c}) came first"),
+                Some(c) => format!("before the command (sample {c})"),
+                None => "no command was seen".into(),
+            };
+            println!("liftoff confirmed by the {who}'s accelerometers at sample {at}: {order}");
         }
     }
-    use padnav_messages::status::EventKind;
-    let commanded = o
-        .events
-        .iter()
-        .find(|e| e.kind == EventKind::LiftoffCommanded as u32)
-        .map(|e| e.header.sample_seq);
-    for e in o
-        .events
-        .iter()
-        .filter(|e| e.kind == EventKind::LiftoffDetected as u32)
-    {
-        let who = padnav_runtime::topology::name(match e.source {
-            2 => ServiceId::Alignment,
-            3 => ServiceId::Navigation,
-            _ => ServiceId::All,
-        });
-        let order = match commanded {
-            Some(c) if c <= e.header.sample_seq => format!("the command (sample {c}) came first"),
-            Some(c) => format!("before the command (sample {c})"),
-            None => "no command was seen".into(),
-        };
-        println!(
-            "liftoff confirmed by the {who}'s accelerometers at sample {}: {order}",
-            e.header.sample_seq
-        );
-    }
-    if let (Some(first), Some(last)) = (o.nav.first(), o.nav.last()) {
+    if let Some(n) = &s.navigation {
         println!(
             "navigation integrated samples {}..={} ({} states)",
-            first.header.sample_seq,
-            last.header.sample_seq,
-            o.nav.len()
+            n.first_sample, n.last_sample, n.states
         );
-        if let Some(t) = o.truth.get(&last.header.sample_seq) {
-            let ts = truth_state(t);
-            let e: NavError = nav_error(last, &ts, sc.run.flight_duration_s);
-            println!(
-                "navigation − truth at separation: position {:.2} m (N {:.2}, E {:.2}, D {:.2}), velocity {:.4} m/s, attitude {:.2}″",
-                e.pos_m, e.pos_ned_m[0], e.pos_ned_m[1], e.pos_ned_m[2], e.vel_mps, e.att_total_arcsec
-            );
-            let on = elements_from_ecef(
-                &Vector3::from(last.r_e_m),
-                &Vector3::from(last.v_e_mps),
-                ts.t_s,
-            );
-            let ot = elements_from_ecef(&ts.r_e_m, &ts.v_e_mps, ts.t_s);
-            println!("orbit (nav / truth): perigee {:.1} / {:.1} km, apogee {:.1} / {:.1} km, inclination {:.4} / {:.4}°", on.perigee_alt_m / 1e3, ot.perigee_alt_m / 1e3, on.apogee_alt_m / 1e3, ot.apogee_alt_m / 1e3, on.incl_rad.to_degrees(), ot.incl_rad.to_degrees());
-        }
+        println!(
+            "navigation − truth at separation: position {:.2} m (N {:.2}, E {:.2}, D {:.2}), velocity {:.4} m/s, attitude {:.2}″",
+            n.position_error_m, n.position_error_n_m, n.position_error_e_m, n.position_error_d_m, n.velocity_error_mps, n.attitude_error_arcsec
+        );
+    }
+    if let Some(ob) = &s.orbit {
+        println!(
+            "orbit (nav / truth): perigee {:.1} / {:.1} km, apogee {:.1} / {:.1} km, inclination {:.4} / {:.4}°",
+            ob.nav.perigee_km, ob.truth.perigee_km, ob.nav.apogee_km, ob.truth.apogee_km, ob.nav.inclination_deg, ob.truth.inclination_deg
+        );
+    }
+    if let Some(l) = crate::summary::read_latency(&run.dir) {
+        println!();
+        print!("{}", padnav_telemetry::latency::table(&l));
+    }
+    if let Some(c) = &s.telemetry {
+        println!(
+            "telemetry: {} records, {} packets downlinked ({} send errors), {:.2} s CPU in {:.2} s ({:.2} % of one core)",
+            c.records, c.packets_sent, c.send_errors, c.cpu_s, c.wall_s, c.cpu_percent_of_one_core
+        );
     }
     println!();
     println!(
         "sequence accounting (recording {}):",
-        dir.join(padnav_telemetry::RECORDING_FILE).display()
+        run.dir.join(padnav_telemetry::RECORDING_FILE).display()
     );
     print!("{}", o.accounting.table());
+    println!(
+        "summary: {}   report: {}",
+        run.dir.join(crate::summary::SUMMARY_FILE).display(),
+        run.dir.join(crate::summary::REPORT_FILE).display()
+    );
+}
+
+/// Write `summary.json` and `report.html` of a run into its folder.
+pub fn write_outputs(sc: &Scenario, s: &Summary, run: &ChainRun) -> Result<()> {
+    let v = serde_json::to_value(s).context("encoding the summary")?;
+    let p = run.dir.join(crate::summary::SUMMARY_FILE);
+    std::fs::write(&p, serde_json::to_string_pretty(&v)?)
+        .with_context(|| format!("writing {}", p.display()))?;
+    let html = crate::report::render(sc, &run.recording, &v).context("rendering the report")?;
+    let p = run.dir.join(crate::summary::REPORT_FILE);
+    std::fs::write(&p, html).with_context(|| format!("writing {}", p.display()))?;
     Ok(())
 }
 
@@ -303,5 +316,11 @@ pub fn run(scenario_path: Option<&Path>, realtime: bool, out: Option<&Path>) -> 
         );
     }
     let o = decode(&run.recording);
-    print_outcome(&sc, &o, &run, mode)
+    let name = scenario_path
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| "built-in naro1".into());
+    let s = crate::summary::build(&sc, &name, &o, &run, mode);
+    write_outputs(&sc, &s, &run)?;
+    print_outcome(&s, &o, &run);
+    Ok(())
 }

@@ -35,9 +35,9 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
     let n_state = topology::subscribers(Topic::AlignState);
     let n_handoff = topology::subscribers(Topic::AlignHandoff);
     let n_ev = topology::subscribers(Topic::SequenceEvents);
-    let mut state_pub = bus.publisher::<AlignState>(&data_pub(mode, n_state))?;
-    let mut handoff_pub = bus.publisher::<AlignHandoff>(&event_pub(mode, n_handoff))?;
-    let mut ev = bus.publisher::<SequenceEvent>(&event_pub(mode, n_ev))?;
+    let mut state_pub = bus.publisher::<AlignState>(&data_pub(mode, Topic::AlignState))?;
+    let mut handoff_pub = bus.publisher::<AlignHandoff>(&event_pub(mode, Topic::AlignHandoff))?;
+    let mut ev = bus.publisher::<SequenceEvent>(&event_pub(mode, Topic::SequenceEvents))?;
     let mut imu = bus.subscriber::<ImuSample>(&sub(topology::publishers(Topic::ImuSamples)))?;
     let mut opt =
         bus.subscriber::<OpticalAzimuth>(&sub(topology::publishers(Topic::OpticalAzimuth)))?;
@@ -91,10 +91,12 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
             }
             if report.handoff.is_none() {
                 if let Some(mut st) = svc.on_imu(&s) {
+                    st.header.t_in_ns = r.t_recv_ns;
                     state_pub.publish(&mut st)?;
                 }
                 if k == liftoff {
                     let mut h = svc.handoff(LIFTOFF_COMMANDED);
+                    h.header.t_in_ns = r.t_recv_ns;
                     handoff_pub.publish(&mut h)?;
                     handoff_pub.flush()?;
                     report.handoff = Some(h);

@@ -29,6 +29,9 @@ pub mod service;
 pub use mechanization::{NavSnapshot, NavSolution, Navigator};
 pub use orbit::{elements_from_ecef, OrbitalElements};
 pub use params::{NavInit, NavParams, DEFAULT_HISTORY_DEPTH};
+
+/// The navigation process's own account of its last state, beside the recording (JSON).
+pub const FINAL_STATE_FILE: &str = "navigation.json";
 pub use service::{
     HandoffReport, NavCounters, NavError, NavPhase, NavigationService, ServiceSnapshot,
 };

@@ -13,5 +13,25 @@ fn run(args: &shell::Args) -> Result<()> {
         IpcBus::new(RunId::new(&args.run_id)?, "nav").context("creating the iceoryx2 node")?;
     let r = padnav_nav::node::run(&bus, &args.scenario, args.mode)?;
     tracing::info!(first = ?r.first_integrated, last = r.last_integrated, "navigation done");
+    if let (Some(dir), Some(n)) = (&args.out, &r.last_state) {
+        // the navigation's own account of its last state: independent of the recorder
+        let v = serde_json::json!({
+            "first_integrated_sample": r.first_integrated,
+            "last_integrated_sample": r.last_integrated,
+            "liftoff_detected_sample": r.liftoff_detected_sample,
+            "last_state": {
+                "sample_seq": n.header.sample_seq,
+                "status": n.header.status,
+                "r_e_m": n.r_e_m,
+                "v_e_mps": n.v_e_mps,
+                "c_b_e": n.c_b_e,
+                "samples_integrated": n.samples_integrated,
+                "samples_missing": n.samples_missing,
+            },
+        });
+        let p = dir.join(padnav_nav::FINAL_STATE_FILE);
+        std::fs::write(&p, serde_json::to_string_pretty(&v)?)
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
     Ok(())
 }

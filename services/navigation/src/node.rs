@@ -22,6 +22,8 @@ pub struct NavReport {
     pub first_integrated: Option<u64>,
     pub last_integrated: u64,
     pub liftoff_detected_sample: Option<u64>,
+    /// The last state published (stamps included).
+    pub last_state: Option<NavState>,
 }
 
 /// Run the navigation node to the end of the scenario.
@@ -30,8 +32,8 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
     let hbp = NodeCtx::<B>::publishers(bus)?;
     let n_nav = topology::subscribers(Topic::NavState);
     let n_ev = topology::subscribers(Topic::SequenceEvents);
-    let mut nav_pub = bus.publisher::<NavState>(&data_pub(mode, n_nav))?;
-    let mut ev = bus.publisher::<SequenceEvent>(&event_pub(mode, n_ev))?;
+    let mut nav_pub = bus.publisher::<NavState>(&data_pub(mode, Topic::NavState))?;
+    let mut ev = bus.publisher::<SequenceEvent>(&event_pub(mode, Topic::SequenceEvents))?;
     let mut imu = bus.subscriber::<ImuSample>(&sub(topology::publishers(Topic::ImuSamples)))?;
     let mut handoff =
         bus.subscriber::<AlignHandoff>(&sub(topology::publishers(Topic::AlignHandoff)))?;
@@ -47,6 +49,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
     let mut detector = LiftoffDetector::new();
     let mut report = NavReport::default();
     let mut pub_err: Option<BusError> = None;
+    let mut last_state: Option<NavState> = None;
     let mut done = false;
     while !done {
         {
@@ -58,11 +61,14 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
             return Err(NodeError::Stopped);
         }
         while let Some(h) = handoff.receive()? {
+            let t_in_ns = h.t_recv_ns;
             let r = svc.on_handoff(&h.msg, &mut |s| {
                 let mut m = *s;
+                m.header.t_in_ns = t_in_ns;
                 if let Err(e) = nav_pub.publish(&mut m) {
                     pub_err.get_or_insert(e);
                 }
+                last_state = Some(m);
             });
             match r {
                 Ok(rep) => tracing::info!(?rep, "navigation initialized from the handoff"),
@@ -73,9 +79,11 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
             let s = r.msg;
             svc.on_imu(&s, &mut |n| {
                 let mut m = *n;
+                m.header.t_in_ns = r.t_recv_ns;
                 if let Err(e) = nav_pub.publish(&mut m) {
                     pub_err.get_or_insert(e);
                 }
+                last_state = Some(m);
             });
             if let Some(e) = pub_err.take() {
                 return Err(e.into());
@@ -104,6 +112,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
         ev.flush()?;
     }
     report.first_integrated = svc.first_integrated_seq();
+    report.last_state = last_state;
     report.last_integrated = ctx.last_sample_seq;
     ctx.wait_for_stop()?;
     Ok(report)

@@ -426,6 +426,7 @@ impl NavigationService {
                 sample_seq: s.header.seq,
                 t_sample_ns: s.header.t_sample_ns,
                 t_pub_ns: 0,
+                t_in_ns: 0,
                 crc: 0,
                 status: st,
             },

@@ -48,10 +48,11 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
     let n_opt = topology::subscribers(Topic::OpticalAzimuth);
     let n_truth = topology::subscribers(Topic::SimTruth);
     let n_ev = topology::subscribers(Topic::SequenceEvents);
-    let mut imu = bus.publisher::<ImuSample>(&batched(data_pub(mode, n_imu), mode))?;
-    let mut opt = bus.publisher::<OpticalAzimuth>(&batched(data_pub(mode, n_opt), mode))?;
-    let mut truth = bus.publisher::<Truth>(&batched(data_pub(mode, n_truth), mode))?;
-    let mut ev = bus.publisher::<SequenceEvent>(&event_pub(mode, n_ev))?;
+    let mut imu = bus.publisher::<ImuSample>(&batched(data_pub(mode, Topic::ImuSamples), mode))?;
+    let mut opt =
+        bus.publisher::<OpticalAzimuth>(&batched(data_pub(mode, Topic::OpticalAzimuth), mode))?;
+    let mut truth = bus.publisher::<Truth>(&batched(data_pub(mode, Topic::SimTruth), mode))?;
+    let mut ev = bus.publisher::<SequenceEvent>(&event_pub(mode, Topic::SequenceEvents))?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Sensor, mode, hbp)?;
     let t = handshake_timeout();
     imu.wait_for_subscribers(n_imu, t)?;
@@ -75,6 +76,9 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
     let mut last = 0;
     while let Some(out) = sim.next_sample() {
         let k = out.imu.header.seq;
+        let mut s = out.imu;
+        // everything computed before the deadline: after it, only publishing
+        let mut tr = truth_message(&out.truth, k, s.header.t_sample_ns);
         if mode == Mode::Realtime {
             let deadline = t0 + k * dt_ns;
             pacing::sleep_until_ns(deadline)?;
@@ -83,13 +87,12 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
                 report.deadline_misses += 1;
             }
             report.lateness_ns.push(late.min(u32::MAX as u64) as u32);
+            s.header.t_in_ns = deadline;
         }
         if let Some(mut o) = out.optical {
             opt.publish(&mut o)?;
         }
-        let mut s = out.imu;
         imu.publish(&mut s)?;
-        let mut tr = truth_message(&out.truth, k, s.header.t_sample_ns);
         truth.publish(&mut tr)?;
         last = k;
         if mode == Mode::Realtime || k % FAST_BATCH == 0 {

@@ -3,7 +3,7 @@
 use padnav_messages::Topic;
 
 /// Names of the service ids (padnav_messages::status::ServiceId) for the table.
-const SOURCE_NAMES: [&str; 6] = [
+pub const SOURCE_NAMES: [&str; 6] = [
     "all",
     "sensor",
     "alignment",

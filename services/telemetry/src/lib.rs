@@ -8,6 +8,7 @@
 pub mod accounting;
 pub mod ccsds;
 pub mod downlink;
+pub mod latency;
 pub mod node;
 pub mod record;
 pub mod xtce;
@@ -35,6 +36,35 @@ pub const XTCE_FILE: &str = "padnav.xtce.xml";
 
 /// File name of the recording in a run's output folder.
 pub const RECORDING_FILE: &str = "recording.pnr";
+/// The latency and jitter summary beside the recording (JSON, [`latency::LatencySummary`]).
+pub const LATENCY_FILE: &str = "latency.json";
+/// The telemetry service's own counters and CPU cost (JSON, [`TelemetryCost`]).
+pub const COST_FILE: &str = "telemetry.json";
+
+/// What the telemetry service cost and did, written to [`COST_FILE`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TelemetryCost {
+    pub records: u64,
+    pub packets_sent: u64,
+    pub send_errors: u64,
+    /// User + system CPU time of the process, start to end (s).
+    pub cpu_s: f64,
+    /// Wall time of the process, start to end (s).
+    pub wall_s: f64,
+    /// `cpu_s / wall_s` × 100: the share of one core.
+    pub cpu_percent_of_one_core: f64,
+}
+
+/// User + system CPU time this process has used (s), from `getrusage(RUSAGE_SELF)`.
+pub fn process_cpu_s() -> f64 {
+    // SAFETY: getrusage writes only into the zeroed struct we pass.
+    let mut u: libc::rusage = unsafe { core::mem::zeroed() };
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) } != 0 {
+        return f64::NAN;
+    }
+    let tv = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    tv(u.ru_utime) + tv(u.ru_stime)
+}
 
 #[cfg(test)]
 mod tests {
@@ -57,6 +87,20 @@ mod tests {
         };
         n.seal();
         rec.write(&n, 5).unwrap();
+        let unclosed = rec.into_inner();
+        let r = read_recording(&unclosed[..]).unwrap();
+        assert_eq!(r.records.len(), 11);
+        assert!(r
+            .truncation
+            .as_deref()
+            .unwrap_or("")
+            .contains("no end record"));
+        let mut rec = Recorder::new(Vec::new()).unwrap();
+        for x in read_recording(&unclosed[..]).unwrap().records {
+            rec.write_raw(x.topic, x.flags, x.t_recv_ns, &x.payload)
+                .unwrap();
+        }
+        rec.finish().unwrap();
         let bytes = rec.into_inner();
         let r = read_recording(&bytes[..]).unwrap();
         assert_eq!(r.records.len(), 11);
@@ -66,7 +110,7 @@ mod tests {
         assert!(s3.crc_ok());
         assert_eq!(r.records[10].decode::<NavState>().unwrap().h_m, 12.5);
         // cut inside the last record: reads the 10 complete ones and reports the tail
-        let cut = &bytes[..bytes.len() - 7];
+        let cut = &unclosed[..unclosed.len() - 7];
         let r = read_recording(cut).unwrap();
         assert_eq!(r.records.len(), 10);
         assert!(r

@@ -9,6 +9,7 @@ fn main() {
 }
 
 fn run(args: &shell::Args) -> Result<()> {
+    let t0 = std::time::Instant::now();
     let dir = args
         .out
         .clone()
@@ -33,6 +34,7 @@ fn run(args: &shell::Args) -> Result<()> {
     let (report, mut w) = padnav_telemetry::node::run(
         &bus,
         args.mode,
+        (args.scenario.dt_s() * 1e9).round() as u64,
         std::io::BufWriter::with_capacity(1 << 20, file),
         downlink,
     )?;
@@ -41,6 +43,26 @@ fn run(args: &shell::Args) -> Result<()> {
         .with_context(|| format!("writing {}", path.display()))?;
     let table = report.accounting.table();
     std::fs::write(dir.join("accounting.txt"), &table).context("writing accounting.txt")?;
+    std::fs::write(
+        dir.join(padnav_telemetry::LATENCY_FILE),
+        serde_json::to_string_pretty(&report.latency).context("encoding the latency summary")?,
+    )
+    .context("writing latency.json")?;
+    let cpu_s = padnav_telemetry::process_cpu_s();
+    let wall_s = t0.elapsed().as_secs_f64();
+    let cost = padnav_telemetry::TelemetryCost {
+        records: report.records,
+        packets_sent: report.packets_sent,
+        send_errors: report.send_errors,
+        cpu_s,
+        wall_s,
+        cpu_percent_of_one_core: 100.0 * cpu_s / wall_s,
+    };
+    std::fs::write(
+        dir.join(padnav_telemetry::COST_FILE),
+        serde_json::to_string_pretty(&cost).context("encoding the telemetry cost")?,
+    )
+    .context("writing telemetry.json")?;
     tracing::info!(
         records = report.records,
         packets = report.packets_sent,

@@ -3,6 +3,7 @@
 
 use crate::accounting::Accounting;
 use crate::downlink::Downlink;
+use crate::latency::{LatencyStats, LatencySummary};
 use crate::record::{RecordError, Recorder};
 use padnav_bus::{wait_any, Bus, Receive, WakeSource};
 use padnav_messages::status::ServiceId;
@@ -18,6 +19,8 @@ use std::io::Write;
 pub struct TelemetryReport {
     pub records: u64,
     pub accounting: Accounting,
+    /// Latency and jitter of the run (see [`crate::latency`]).
+    pub latency: LatencySummary,
     /// CCSDS packets sent and send errors of the downlink.
     pub packets_sent: u64,
     pub send_errors: u64,
@@ -27,14 +30,31 @@ fn rec_err(e: RecordError) -> NodeError {
     NodeError::Logic(format!("recording: {e}"))
 }
 
+/// Real-time drain period: 20 ms (two samples) keeps the recording and the downlink within
+/// a few samples of live while waking telemetry 50 times a second instead of ~300.
+pub const REALTIME_DRAIN_PERIOD: core::time::Duration = core::time::Duration::from_millis(20);
+
+/// Consume the pending wake-ups of subscriptions that are drained on a period.
+fn clear_wakes(srcs: &[&dyn WakeSource]) -> Result<(), NodeError> {
+    for s in srcs {
+        s.clear_wake()?;
+    }
+    Ok(())
+}
+
+/// No per-message work beyond recording.
+fn ignore<M>(_: &M, _: u64) {}
+
 fn drain<M: Message, S: Receive<M>, W: Write>(
     s: &mut S,
     rec: &mut Recorder<W>,
     acc: &mut Accounting,
     down: &mut Option<Downlink>,
+    mut on: impl FnMut(&M, u64),
 ) -> Result<usize, NodeError> {
     let mut n = 0;
     while let Some(r) = s.receive()? {
+        on(&r.msg, r.t_recv_ns);
         rec.write(&r.msg, r.t_recv_ns).map_err(rec_err)?;
         if let Some(d) = down.as_mut() {
             d.send(&r.msg);
@@ -50,6 +70,7 @@ fn drain<M: Message, S: Receive<M>, W: Write>(
 pub fn run<B: Bus, W: Write>(
     bus: &B,
     mode: Mode,
+    period_ns: u64,
     sink: W,
     mut downlink: Option<Downlink>,
 ) -> Result<(TelemetryReport, W), NodeError> {
@@ -66,10 +87,18 @@ pub fn run<B: Bus, W: Write>(
     let mut ctx = NodeCtx::attach(bus, ServiceId::Telemetry, mode, hbp)?;
     let mut rec = Recorder::new(sink).map_err(rec_err)?;
     let mut acc = Accounting::new();
+    let mut lat = LatencyStats::new(period_ns, mode == Mode::Realtime);
     ctx.set_state(hb::READY)?;
     let mut running = false;
     loop {
-        {
+        if mode == Mode::Realtime {
+            // real time: drain on a period instead of on every sample's wake-up, so the
+            // recorder never competes with alignment and navigation for a core at the
+            // sample instant (the buffers hold 5 s); commands still wake it at once
+            let srcs: [&dyn WakeSource; 1] = [ctx.commands()];
+            wait_any(&srcs, REALTIME_DRAIN_PERIOD)?;
+            clear_wakes(&[&imu, &opt, &truth, &ast, &aho, &nav, &hbs, &evs])?;
+        } else {
             let srcs: [&dyn WakeSource; 9] = [
                 &imu,
                 &opt,
@@ -99,18 +128,27 @@ pub fn run<B: Bus, W: Write>(
         // drain until every subscription is empty in one pass (the final drain on Stop)
         loop {
             let mut n = 0;
-            n += drain(&mut opt, &mut rec, &mut acc, &mut downlink)?;
-            n += drain(&mut imu, &mut rec, &mut acc, &mut downlink)?;
-            n += drain(&mut truth, &mut rec, &mut acc, &mut downlink)?;
-            n += drain(&mut ast, &mut rec, &mut acc, &mut downlink)?;
-            n += drain(&mut aho, &mut rec, &mut acc, &mut downlink)?;
-            n += drain(&mut nav, &mut rec, &mut acc, &mut downlink)?;
-            n += drain(&mut hbs, &mut rec, &mut acc, &mut downlink)?;
-            n += drain(&mut evs, &mut rec, &mut acc, &mut downlink)?;
+            n += drain(&mut opt, &mut rec, &mut acc, &mut downlink, ignore)?;
+            n += drain(&mut imu, &mut rec, &mut acc, &mut downlink, |m, t| {
+                lat.push_imu(m, t)
+            })?;
+            n += drain(&mut truth, &mut rec, &mut acc, &mut downlink, ignore)?;
+            n += drain(&mut ast, &mut rec, &mut acc, &mut downlink, |m, t| {
+                lat.push_align(m, t)
+            })?;
+            n += drain(&mut aho, &mut rec, &mut acc, &mut downlink, ignore)?;
+            n += drain(&mut nav, &mut rec, &mut acc, &mut downlink, |m, t| {
+                lat.push_nav(m, t)
+            })?;
+            n += drain(&mut hbs, &mut rec, &mut acc, &mut downlink, ignore)?;
+            n += drain(&mut evs, &mut rec, &mut acc, &mut downlink, ignore)?;
             if n == 0 || !stop {
                 break;
             }
         }
+        // hand every pass to the kernel: a killed recorder then loses at most the records
+        // of its last pass, never the file's header
+        rec.flush().map_err(rec_err)?;
         if running && ctx.state == hb::READY {
             ctx.set_state(hb::RUNNING)?;
         }
@@ -121,7 +159,7 @@ pub fn run<B: Bus, W: Write>(
             break;
         }
     }
-    rec.flush().map_err(rec_err)?;
+    rec.finish().map_err(rec_err)?;
     let _ = ctx.set_state(hb::STOPPING);
     let records = rec.records();
     let (packets_sent, send_errors) = downlink
@@ -132,6 +170,7 @@ pub fn run<B: Bus, W: Write>(
         TelemetryReport {
             records,
             accounting: acc,
+            latency: lat.summary(),
             packets_sent,
             send_errors,
         },

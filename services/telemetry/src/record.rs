@@ -1,4 +1,4 @@
-//! The recording file format (version 1), written by the telemetry service.
+//! The recording file format (version 2: the message header gained `t_in_ns`), written by the telemetry service.
 //!
 //! ```text
 //! file    := header record*
@@ -8,7 +8,11 @@
 //! record  := record_len u32 (bytes after this field, up to and including crc) |
 //!            topic_id u16 | flags u16 | t_recv_ns u64 | payload (payload_len of that topic) |
 //!            crc u32 (CRC-32 of topic_id..payload)
+//! end     := a record of topic_id 0 whose payload is the count of records before it (u64),
+//!            written when the recorder closes the file
 //! ```
+//! A file without the end record was not closed (the recorder was killed or its machine
+//! stopped): the reader reports that as a truncation after the last complete record.
 //! All integers little-endian (the host's payload layout is `#[repr(C)]` on x86-64 /
 //! aarch64, little-endian). A record whose length, topic or CRC does not check ends the
 //! readable part: a killed recorder leaves a file that reads up to its last complete record,
@@ -23,7 +27,9 @@ use std::io::{Read, Write};
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"PADNAVTL";
 /// Format version.
-pub const VERSION: u16 = 1;
+pub const VERSION: u16 = 2;
+/// Topic id of the end record (no topic has id 0).
+pub const END_TOPIC: u16 = 0;
 /// Bytes of a record around the payload: len u32 + topic u16 + flags u16 + t_recv u64 + crc u32.
 pub const RECORD_OVERHEAD: usize = 4 + 2 + 2 + 8 + 4;
 
@@ -99,6 +105,7 @@ impl<W: Write> Recorder<W> {
         let crc = crc32fast::hash(&h);
         h.extend_from_slice(&crc.to_le_bytes());
         w.write_all(&h)?;
+        w.flush()?;
         Ok(Recorder {
             w,
             buf: Vec::with_capacity(1024),
@@ -135,6 +142,14 @@ impl<W: Write> Recorder<W> {
 
     pub fn records(&self) -> u64 {
         self.records
+    }
+
+    /// Close the file: write the end record (the count of records before it) and flush.
+    pub fn finish(&mut self) -> Result<(), RecordError> {
+        let n = self.records;
+        self.write_raw(END_TOPIC, 0, 0, &n.to_le_bytes())?;
+        self.records = n;
+        self.flush()
     }
 
     pub fn flush(&mut self) -> Result<(), RecordError> {
@@ -223,6 +238,7 @@ pub fn read_recording<R: Read>(mut r: R) -> Result<Recording, RecordError> {
     }
     let mut records = Vec::new();
     let mut truncation = None;
+    let mut closed = false;
     while p < all.len() {
         let start = p;
         if all.len() - p < 4 {
@@ -244,6 +260,19 @@ pub fn read_recording<R: Read>(mut r: R) -> Result<Recording, RecordError> {
             break;
         }
         let topic = u16::from_le_bytes([body[0], body[1]]);
+        if topic == END_TOPIC && body.len() == 12 + 8 {
+            let n = u64::from_le_bytes(body[12..20].try_into().unwrap_or_default());
+            p += 4 + len;
+            if n != records.len() as u64 || p != all.len() {
+                truncation = Some(format!(
+                    "end record at byte {start} counts {n} records, {} read, {} bytes after it",
+                    records.len(),
+                    all.len() - p
+                ));
+            }
+            closed = true;
+            break;
+        }
         let expected = topics
             .iter()
             .find(|t| t.id == topic)
@@ -267,6 +296,12 @@ pub fn read_recording<R: Read>(mut r: R) -> Result<Recording, RecordError> {
     } else {
         0
     };
+    if !closed && truncation.is_none() {
+        truncation = Some(format!(
+            "no end record: the recorder stopped without closing the file, after {} complete records",
+            records.len()
+        ));
+    }
     Ok(Recording {
         topics,
         records,

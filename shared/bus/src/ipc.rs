@@ -361,6 +361,7 @@ impl Bus for IpcBus {
             cfg: *cfg,
             seq: cfg.first_seq,
             unnotified: 0,
+            short_deliveries: 0,
             ready_count: 0,
             publisher,
             notifier,
@@ -442,6 +443,8 @@ pub struct IpcPub<M: Message> {
     cfg: PubConfig,
     seq: u64,
     unnotified: usize,
+    /// Publishes that reached fewer than expected but every required subscriber.
+    short_deliveries: u64,
     ready_count: usize,
     publisher: Publisher<Svc, M, ()>,
     notifier: Notifier<Svc>,
@@ -505,7 +508,7 @@ impl<M: Message> Publish<M> for IpcPub<M> {
             }
             Err(e) => return Err(BusError::iox(&self.name, "send", e)),
         };
-        check_reached::<M>(&self.cfg, seq, reached)
+        check_reached::<M>(&self.cfg, seq, reached, &mut self.short_deliveries)
     }
 
     fn flush(&mut self) -> Result<(), BusError> {

@@ -45,7 +45,7 @@ use core::time::Duration;
 pub use error::BusError;
 pub use padnav_messages::{Message, Topic};
 pub use run::{RunId, SERVICE_ROOT};
-pub use wake::{wait_any, WakeHandle, WakeSource};
+pub use wake::{set_wait_mode, wait_any, wait_mode, WaitMode, WakeHandle, WakeSource};
 
 /// Named limits of the bus, each with its reason.
 pub mod limits {
@@ -111,6 +111,11 @@ pub struct PubConfig {
     pub delivery: Delivery,
     /// A publish reaching fewer subscribers is [`BusError::Undelivered`]; 0 disables the check.
     pub expected_subscribers: usize,
+    /// Of the expected subscribers, how many may go away without failing the publisher (a
+    /// recorder whose loss must not stop the flight software): a publish reaching at least
+    /// `expected_subscribers - optional_subscribers` succeeds, and the first short delivery
+    /// is logged as a warning naming the topic and the sample.
+    pub optional_subscribers: usize,
     /// Notify subscribers every this many samples (1 = every sample; at most
     /// [`limits::MAX_NOTIFY_EVERY`]; 0 = only on [`Publish::flush`], which the caller must
     /// then call at most every `MAX_NOTIFY_EVERY` samples).
@@ -127,6 +132,7 @@ impl PubConfig {
                 deadline: limits::FAST_BACKPRESSURE_DEADLINE,
             },
             expected_subscribers,
+            optional_subscribers: 0,
             notify_every: limits::FAST_NOTIFY_EVERY,
             first_seq: 0,
         }
@@ -139,6 +145,7 @@ impl PubConfig {
                 deadline: limits::REALTIME_BACKPRESSURE_DEADLINE,
             },
             expected_subscribers,
+            optional_subscribers: 0,
             notify_every: 1,
             first_seq: 0,
         }
@@ -156,6 +163,12 @@ impl PubConfig {
             return Err(BusError::Config(format!(
                 "expected_subscribers {} exceeds the service limit {}",
                 self.expected_subscribers, qos.max_subscribers
+            )));
+        }
+        if self.optional_subscribers > self.expected_subscribers {
+            return Err(BusError::Config(format!(
+                "optional_subscribers {} exceeds expected_subscribers {}",
+                self.optional_subscribers, self.expected_subscribers
             )));
         }
         if let Delivery::Lossless { deadline } = self.delivery {
@@ -327,13 +340,31 @@ pub(crate) fn stamp<M: Message>(msg: &mut M, seq: u64) {
     msg.seal();
 }
 
-/// The fast-mode delivery check both transports apply after a send: fewer subscribers
-/// reached than expected is [`BusError::Undelivered`], logged where it arises.
+/// The delivery check both transports apply after a send: fewer subscribers reached than
+/// the required ones is [`BusError::Undelivered`], logged where it arises; fewer than
+/// expected but at least the required ones (an optional subscriber went away) is counted in
+/// `short` and warned about once.
 pub(crate) fn check_reached<M: Message>(
     cfg: &PubConfig,
     seq: u64,
     reached: usize,
+    short: &mut u64,
 ) -> Result<usize, BusError> {
+    if reached < cfg.expected_subscribers
+        && reached >= cfg.expected_subscribers - cfg.optional_subscribers
+    {
+        if *short == 0 {
+            tracing::warn!(
+                target: "padnav_bus",
+                "{}: sample {seq} reached {reached} of {} subscribers; an optional subscriber \
+                 went away, the others are still served",
+                M::TOPIC.name(),
+                cfg.expected_subscribers
+            );
+        }
+        *short += 1;
+        return Ok(reached);
+    }
     if reached < cfg.expected_subscribers {
         let e = BusError::Undelivered {
             topic: M::TOPIC,

@@ -151,6 +151,7 @@ impl Bus for LocalBus {
             cfg: *cfg,
             seq: cfg.first_seq,
             unnotified: 0,
+            short_deliveries: 0,
             cache: Vec::new(),
             cache_generation: u64::MAX,
             hub,
@@ -223,6 +224,8 @@ pub struct LocalPub<M: Message> {
     cfg: PubConfig,
     seq: u64,
     unnotified: usize,
+    /// Publishes that reached fewer than expected but every required subscriber.
+    short_deliveries: u64,
     cache: Vec<Entry<M>>,
     cache_generation: u64,
     hub: Arc<Hub<M>>,
@@ -323,7 +326,7 @@ impl<M: Message> Publish<M> for LocalPub<M> {
             tracing::error!(target: "padnav_bus", "{e}");
             return Err(e);
         }
-        check_reached::<M>(&self.cfg, seq, reached)
+        check_reached::<M>(&self.cfg, seq, reached, &mut self.short_deliveries)
     }
 
     fn flush(&mut self) -> Result<(), BusError> {

@@ -7,10 +7,38 @@
 
 use core::time::Duration;
 use std::os::fd::{AsRawFd, BorrowedFd};
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::time::Instant;
 
 use crossbeam::channel::{Receiver, Select};
 
 use crate::{capped, limits, BusError};
+
+/// How [`wait_any`] waits, for the whole process (set once by the service shell).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WaitMode {
+    /// Sleep on the wake-up primitives (`poll(2)` on the listeners, or crossbeam `Select`).
+    #[default]
+    Event,
+    /// Check every source in a loop, yielding the CPU between checks (`sched_yield`): no
+    /// wake-up latency, one core busy per waiting process.
+    Poll,
+}
+
+static WAIT_MODE: AtomicU8 = AtomicU8::new(0);
+
+/// Set how [`wait_any`] waits in this process.
+pub fn set_wait_mode(m: WaitMode) {
+    WAIT_MODE.store(m as u8, Ordering::Relaxed);
+}
+
+/// How [`wait_any`] waits in this process.
+pub fn wait_mode() -> WaitMode {
+    match WAIT_MODE.load(Ordering::Relaxed) {
+        1 => WaitMode::Poll,
+        _ => WaitMode::Event,
+    }
+}
 
 /// How a subscription can be slept on.
 #[derive(Debug)]
@@ -54,6 +82,9 @@ pub fn wait_any(sources: &[&dyn WakeSource], timeout: Duration) -> Result<bool, 
         }
     }
     let timeout = capped(timeout);
+    if wait_mode() == WaitMode::Poll {
+        return poll_any(sources, timeout);
+    }
     let first_is_fd = matches!(sources[0].wake_handle(), WakeHandle::Fd(_));
     let woken = if first_is_fd {
         let mut fds = [libc::pollfd {
@@ -105,6 +136,26 @@ pub fn wait_any(sources: &[&dyn WakeSource], timeout: Duration) -> Result<bool, 
         s.clear_wake()?;
     }
     Ok(woken)
+}
+
+/// [`WaitMode::Poll`]: spin over `has_data`, yielding between rounds, until data or timeout.
+fn poll_any(sources: &[&dyn WakeSource], timeout: Duration) -> Result<bool, BusError> {
+    let start = Instant::now();
+    loop {
+        for s in sources {
+            if s.has_data()? {
+                // keep the listeners' queues short: publishers notify in either mode
+                for s in sources {
+                    s.clear_wake()?;
+                }
+                return Ok(true);
+            }
+        }
+        if start.elapsed() >= timeout {
+            return Ok(false);
+        }
+        std::thread::yield_now();
+    }
 }
 
 fn mixed() -> BusError {

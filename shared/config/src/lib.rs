@@ -8,6 +8,9 @@
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+mod montecarlo;
+pub use montecarlo::{MonteCarlo, Spread};
+
 /// A configuration error: names the file, the key and what is allowed.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
@@ -47,6 +50,7 @@ pub struct Scenario {
     pub flight: Flight,
     pub navigation: Navigation,
     pub telemetry: Telemetry,
+    pub montecarlo: MonteCarlo,
 }
 
 /// Topic names a `[telemetry.decimation]` table may name (padnav-messages `Topic::name`).
@@ -115,6 +119,29 @@ pub struct Run {
     pub pad_duration_s: f64,
     /// Flight duration after liftoff (s); 0 = pad only.
     pub flight_duration_s: f64,
+    /// How the services wait for their next sample: `event` (sleep on an iceoryx2 event,
+    /// woken by the publisher) or `poll` (spin on the subscription, yielding the CPU).
+    pub wait: WaitStrategy,
+}
+
+/// `[run] wait`: how a service waits for its next sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WaitStrategy {
+    /// Sleep on the subscriptions' event listeners (`poll(2)`); the publisher wakes them.
+    #[default]
+    Event,
+    /// Check the subscriptions in a loop, yielding the CPU between checks (`sched_yield`).
+    Poll,
+}
+impl WaitStrategy {
+    /// The name as written in scenarios and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            WaitStrategy::Event => "event",
+            WaitStrategy::Poll => "poll",
+        }
+    }
 }
 impl Default for Run {
     fn default() -> Self {
@@ -123,6 +150,7 @@ impl Default for Run {
             coarse_duration_s: 30.0,
             pad_duration_s: 430.0,
             flight_duration_s: 540.0,
+            wait: WaitStrategy::Event,
         }
     }
 }
@@ -709,6 +737,7 @@ impl Scenario {
                 "(every Nth message; 0 = none)",
             )?;
         }
+        self.montecarlo.validate(o)?;
         Ok(())
     }
 }

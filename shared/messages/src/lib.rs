@@ -37,6 +37,12 @@ pub struct Header {
     pub t_sample_ns: i64,
     /// Monotonic clock at publish (ns, `CLOCK_MONOTONIC`); 0 in-process when not stamped.
     pub t_pub_ns: u64,
+    /// Monotonic clock (ns, `CLOCK_MONOTONIC`) when the publisher had this message's input in
+    /// hand: for a derived message (alignment, navigation), when it received the IMU sample
+    /// `sample_seq`; for the sensor's samples in real time, the sample's release deadline.
+    /// 0 when not stamped (fast-mode sensor, in-process). With `t_pub_ns` and the receive
+    /// times this gives every hop's latency and every service's compute time.
+    pub t_in_ns: u64,
     /// CRC-32 (IEEE 802.3) over the whole payload with this field set to 0.
     pub crc: u32,
     /// Status/validity bits, see [`status`].
@@ -370,7 +376,7 @@ mod tests {
 
     #[test]
     fn payloads_are_small_fixed_size() {
-        assert_eq!(core::mem::size_of::<Header>(), 40);
+        assert_eq!(core::mem::size_of::<Header>(), 48);
         assert!(core::mem::size_of::<ImuSample>() <= 128);
         assert!(core::mem::size_of::<NavState>() <= 512);
     }

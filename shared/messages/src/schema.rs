@@ -145,6 +145,8 @@ macro_rules! fields {
                 "mission time of that IMU sample since sensor power-on"),
             Field::new("header.t_pub_ns", FieldType::U64, "ns", offset_of!($t, header.t_pub_ns),
                 "CLOCK_MONOTONIC at publish, 0 when not stamped"),
+            Field::new("header.t_in_ns", FieldType::U64, "ns", offset_of!($t, header.t_in_ns),
+                "CLOCK_MONOTONIC when the publisher had the input (IMU receive or release), 0 when not stamped"),
             Field::new("header.crc", FieldType::U32, "", offset_of!($t, header.crc),
                 "CRC-32 (IEEE 802.3) of the payload with this field zeroed"),
             Field::new("header.status", FieldType::U32, "", offset_of!($t, header.status),

@@ -68,20 +68,26 @@ pub mod limits {
     pub const HANDSHAKE_TIMEOUT: Duration = Duration::from_secs(30);
 }
 
-/// Port configuration for a data topic in a mode.
-pub fn data_pub(mode: Mode, expected_subscribers: usize) -> PubConfig {
-    match mode {
-        Mode::Fast => PubConfig::fast(expected_subscribers),
-        Mode::Realtime => PubConfig::realtime(expected_subscribers),
+/// Port configuration for a data topic in a mode: every subscriber of the topology must be
+/// reached, except the optional ones (telemetry), whose loss is warned about, not fatal.
+pub fn data_pub(mode: Mode, topic: padnav_messages::Topic) -> PubConfig {
+    let n = topology::subscribers(topic);
+    let cfg = match mode {
+        Mode::Fast => PubConfig::fast(n),
+        Mode::Realtime => PubConfig::realtime(n),
+    };
+    PubConfig {
+        optional_subscribers: topology::optional_subscribers(topic),
+        ..cfg
     }
 }
 
 /// Port configuration for a low-rate, must-arrive topic (handoff, events, commands): lossless,
 /// notified on every sample.
-pub fn event_pub(mode: Mode, expected_subscribers: usize) -> PubConfig {
+pub fn event_pub(mode: Mode, topic: padnav_messages::Topic) -> PubConfig {
     PubConfig {
         notify_every: 1,
-        ..data_pub(mode, expected_subscribers)
+        ..data_pub(mode, topic)
     }
 }
 
@@ -90,6 +96,7 @@ pub fn heartbeat_pub() -> PubConfig {
     PubConfig {
         delivery: Delivery::DropWhenFull,
         expected_subscribers: 0,
+        optional_subscribers: 0,
         notify_every: 1,
         first_seq: 0,
     }

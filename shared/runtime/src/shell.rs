@@ -97,6 +97,10 @@ pub fn main(service: &str, body: fn(&Args) -> anyhow::Result<()>) -> ! {
             std::process::exit(EXIT_USAGE);
         }
     };
+    padnav_bus::set_wait_mode(match args.scenario.run.wait {
+        padnav_config::WaitStrategy::Event => padnav_bus::WaitMode::Event,
+        padnav_config::WaitStrategy::Poll => padnav_bus::WaitMode::Poll,
+    });
     match body(&args) {
         Ok(()) => std::process::exit(EXIT_OK),
         Err(e) => {

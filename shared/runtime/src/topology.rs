@@ -43,6 +43,18 @@ pub fn subscribers(t: Topic) -> usize {
     subscribers_of(t).len()
 }
 
+/// Services whose loss must not stop the others: the recorder. Flight software keeps
+/// flying when its telemetry dies; the recording then ends at its last complete record.
+pub const OPTIONAL: [ServiceId; 1] = [Telemetry];
+
+/// Number of optional subscribers of a topic (see [`OPTIONAL`]).
+pub fn optional_subscribers(t: Topic) -> usize {
+    subscribers_of(t)
+        .iter()
+        .filter(|s| OPTIONAL.contains(s))
+        .count()
+}
+
 /// The service binaries flightctl starts, in start order.
 pub const SERVICES: [(ServiceId, &str); 4] = [
     (Telemetry, "padnav-telemetry"),

@@ -1,0 +1,253 @@
+//! Line charts as inline SVG through `plotters` (its SVG backend writes text as `<text>`
+//! elements, so no font feature is needed; the browser lays the labels out).
+
+use anyhow::{anyhow, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// Plot width and height of one panel (px).
+const WIDTH_PX: u32 = 960;
+const PANEL_HEIGHT_PX: u32 = 250;
+
+/// Series colours (the matplotlib "tab10" cycle, readable on white and in greyscale print).
+pub const PALETTE: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+/// Reference lines (truth, expected values): dashed black.
+pub const REFERENCE: RGBColor = RGBColor(0, 0, 0);
+
+/// One plotted line.
+pub struct Series {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    pub color: RGBColor,
+    pub dashed: bool,
+}
+
+impl Series {
+    /// A solid line in palette colour `i`.
+    pub fn line(label: impl Into<String>, points: Vec<(f64, f64)>, i: usize) -> Series {
+        Series {
+            label: label.into(),
+            points,
+            color: PALETTE[i % PALETTE.len()],
+            dashed: false,
+        }
+    }
+    /// A dashed black reference line at constant `y` over `[x0, x1]`.
+    pub fn reference(label: impl Into<String>, x0: f64, x1: f64, y: f64) -> Series {
+        Series {
+            label: label.into(),
+            points: vec![(x0, y), (x1, y)],
+            color: REFERENCE,
+            dashed: true,
+        }
+    }
+}
+
+/// One panel: a y axis and its lines; panels of a chart share the x axis.
+pub struct Panel {
+    pub y_desc: String,
+    pub series: Vec<Series>,
+}
+
+/// A chart of one or more stacked panels.
+pub struct Chart {
+    pub x_desc: String,
+    pub log_x: bool,
+    pub log_y: bool,
+    pub panels: Vec<Panel>,
+}
+
+/// A rendered chart.
+pub struct Svg {
+    pub svg: String,
+    /// Points plotted over every series (after filtering what the axes cannot show).
+    pub points: usize,
+}
+
+fn usable(c: &Chart, p: (f64, f64)) -> bool {
+    p.0.is_finite() && p.1.is_finite() && (!c.log_x || p.0 > 0.0) && (!c.log_y || p.1 > 0.0)
+}
+
+/// `[lo, hi]` of the values with a margin; a flat or empty set still gets a range.
+fn range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
+    let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    if !lo.is_finite() {
+        return if log { (0.1, 10.0) } else { (-1.0, 1.0) };
+    }
+    if log {
+        return (lo / 2.0, hi * 2.0);
+    }
+    let span = hi - lo;
+    if span <= f64::EPSILON * hi.abs().max(lo.abs()) {
+        let d = if lo == 0.0 { 1.0 } else { lo.abs() * 0.05 };
+        return (lo - d, hi + d);
+    }
+    (lo - 0.05 * span, hi + 0.05 * span)
+}
+
+/// Draw `series` on a chart with the given coordinate ranges (linear or log per axis).
+macro_rules! draw_panel {
+    ($area:expr, $xr:expr, $yr:expr, $x_desc:expr, $panel:expr, $ok:expr, $legend:expr) => {{
+        let mut chart = ChartBuilder::on($area)
+            .margin(8)
+            .margin_right(20)
+            .x_label_area_size(38)
+            .y_label_area_size(78)
+            .build_cartesian_2d($xr, $yr)?;
+        chart
+            .configure_mesh()
+            .x_desc($x_desc)
+            .y_desc($panel.y_desc.as_str())
+            .light_line_style(RGBColor(238, 238, 238))
+            .label_style(("sans-serif", 13))
+            .axis_desc_style(("sans-serif", 14))
+            .draw()?;
+        let mut labelled = false;
+        for s in &$panel.series {
+            let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|&p| $ok(p)).collect();
+            let color = s.color;
+            let anno = if s.dashed {
+                chart.draw_series(DashedLineSeries::new(
+                    pts,
+                    8,
+                    5,
+                    ShapeStyle::from(&color).stroke_width(1),
+                ))?
+            } else {
+                chart.draw_series(LineSeries::new(
+                    pts,
+                    ShapeStyle::from(&color).stroke_width(1),
+                ))?
+            };
+            if !s.label.is_empty() {
+                labelled = true;
+                anno.label(s.label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                });
+            }
+        }
+        if labelled {
+            chart
+                .configure_series_labels()
+                .position($legend)
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(180, 180, 180))
+                .label_font(("sans-serif", 13))
+                .draw()?;
+        }
+    }};
+}
+
+/// The corner of the panel the fewest points fall in (the legend box covers about 40 % of
+/// the width and 30 % of the height there); upper right on a tie.
+fn legend_corner(c: &Chart, p: &Panel, x: (f64, f64), y: (f64, f64)) -> SeriesLabelPosition {
+    let frac = |v: f64, (lo, hi): (f64, f64), log: bool| {
+        if log {
+            (v.ln() - lo.ln()) / (hi.ln() - lo.ln())
+        } else {
+            (v - lo) / (hi - lo)
+        }
+    };
+    let corners = [
+        (SeriesLabelPosition::UpperRight, true, true),
+        (SeriesLabelPosition::UpperLeft, false, true),
+        (SeriesLabelPosition::LowerRight, true, false),
+        (SeriesLabelPosition::LowerLeft, false, false),
+    ];
+    let count = |right: bool, upper: bool| {
+        p.series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|&&q| usable(c, q))
+            .filter(|&&(a, b)| {
+                let (fx, fy) = (frac(a, x, c.log_x), frac(b, y, c.log_y));
+                (if right { fx > 0.6 } else { fx < 0.4 })
+                    && (if upper { fy > 0.7 } else { fy < 0.3 })
+            })
+            .count()
+    };
+    let mut best = (SeriesLabelPosition::UpperRight, usize::MAX);
+    for (pos, right, upper) in corners {
+        let n = count(right, upper);
+        if n < best.1 {
+            best = (pos, n);
+        }
+    }
+    best.0
+}
+
+fn draw(root: &DrawingArea<SVGBackend<'_>, Shift>, c: &Chart) -> Result<()> {
+    root.fill(&WHITE)?;
+    let all = || {
+        c.panels
+            .iter()
+            .flat_map(|p| p.series.iter())
+            .flat_map(|s| s.points.iter().copied())
+            .filter(|&p| usable(c, p))
+    };
+    // the x axis spans exactly the data, unless that is a single value
+    let lo = all().map(|p| p.0).fold(f64::INFINITY, f64::min);
+    let hi = all().map(|p| p.0).fold(f64::NEG_INFINITY, f64::max);
+    let (x0, x1) = if lo.is_finite() && hi > lo {
+        (lo, hi)
+    } else {
+        range(all().map(|p| p.0), c.log_x)
+    };
+    let areas = root.split_evenly((c.panels.len().max(1), 1));
+    let ok = |p: (f64, f64)| usable(c, p);
+    for (area, panel) in areas.iter().zip(&c.panels) {
+        let (y0, y1) = range(
+            panel
+                .series
+                .iter()
+                .flat_map(|s| s.points.iter().copied())
+                .filter(|&p| usable(c, p))
+                .map(|p| p.1),
+            c.log_y,
+        );
+        let xd = c.x_desc.as_str();
+        let lg = legend_corner(c, panel, (x0, x1), (y0, y1));
+        match (c.log_x, c.log_y) {
+            (false, false) => draw_panel!(area, x0..x1, y0..y1, xd, panel, ok, lg),
+            (true, false) => draw_panel!(area, (x0..x1).log_scale(), y0..y1, xd, panel, ok, lg),
+            (false, true) => draw_panel!(area, x0..x1, (y0..y1).log_scale(), xd, panel, ok, lg),
+            (true, true) => draw_panel!(
+                area,
+                (x0..x1).log_scale(),
+                (y0..y1).log_scale(),
+                xd,
+                panel,
+                ok,
+                lg
+            ),
+        }
+    }
+    root.present()?;
+    Ok(())
+}
+
+/// Render a chart to an SVG string.
+pub fn render(c: &Chart) -> Result<Svg> {
+    let points = c
+        .panels
+        .iter()
+        .flat_map(|p| p.series.iter())
+        .map(|s| s.points.iter().filter(|&&p| usable(c, p)).count())
+        .sum();
+    let mut svg = String::new();
+    {
+        let h = PANEL_HEIGHT_PX * c.panels.len().max(1) as u32;
+        let root = SVGBackend::with_string(&mut svg, (WIDTH_PX, h)).into_drawing_area();
+        draw(&root, c).map_err(|e| anyhow!("drawing the chart ({}): {e}", c.x_desc))?;
+    }
+    Ok(Svg { svg, points })
+}

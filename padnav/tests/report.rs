@@ -1,0 +1,339 @@
+//! The run report (issue 5): every figure of the issue is on the page with data, the
+//! summary numbers on the page are the summary JSON's, and the page stands alone.
+
+use padnav::command::run::run_threads;
+use padnav::report::{self, data, FIGURE_IDS};
+use padnav_config::{Scenario, SwayKind};
+use padnav_runtime::Mode;
+use padnav_telemetry::record::Recording;
+use serde_json::{json, Value};
+
+/// A shortened mission: 20 s coarse + 80 s fine on the pad, 100 s of flight.
+fn short_mission() -> Scenario {
+    let mut sc = Scenario::default();
+    sc.run.coarse_duration_s = 20.0;
+    sc.run.pad_duration_s = 100.0;
+    sc.run.flight_duration_s = 100.0;
+    sc.pad.sway.kind = SwayKind::Translation;
+    sc.run.seed = 7;
+    sc
+}
+
+/// A summary of the shape `padnav run` writes, with every kind of scalar the flattening
+/// must carry exactly (integers, short and long floats, exponents, negatives, escapes).
+fn full_summary() -> Value {
+    json!({
+        "run": {"scenario": "short <mission> & \"quotes\"", "mode": "fast", "seed": 7,
+                "wall_s": 1.2345678901234567, "samples": 20001u64, "ok": true, "note": null},
+        "alignment": {"roll_err_arcsec": 8.2561, "pitch_err_arcsec": -10.3, "tiny": 1e-7,
+                      "huge": 1.5e300, "one": 1.0, "vz_mps": -0.00042,
+                      "final_err_arcsec": [1.0, 2.0, 3.0]},
+        "navigation": {"pos_err_m": 12.5, "vel_err_mps": 0.1, "states": 10000},
+        "orbit": {
+            "nav":   {"perigee_km": 301.25, "apogee_km": 1498.5, "inclination_deg": 80.0012,
+                      "a_km": 7278.0, "e": 0.0822, "raan_deg": 12.5},
+            "truth": {"perigee_km": 300.0, "apogee_km": 1500.0, "inclination_deg": 80.0,
+                      "a_km": 7278.1, "e": 0.0823, "raan_deg": 12.49}},
+        "latency": {
+            "sensor→navigation": {"count": 20001, "p50_us": 12.5, "p99_us": 40.0,
+                                  "p999_us": 95.0, "max_us": 180.0,
+                                  "histogram": [[10.0, 5000], [20.0, 12000], [50.0, 2900],
+                                                [100.0, 90], [200.0, 11]]},
+            "navigation→telemetry": {"count": 10000, "p50_us": 8.0, "p99_us": 30.0,
+                                     "p999_us": 60.0, "max_us": 75.0,
+                                     "histogram": [[10.0, 6000], [20.0, 3900], [50.0, 0],
+                                                   [100.0, 100]]}},
+        "jitter": {"sensor period error": {"count": 20000, "p50_us": -0.5, "p99_us": 20.0,
+                                           "p999_us": 45.0, "max_us": 60.0,
+                                           "histogram": [[-20.0, 10], [-10.0, 400], [0.0, 9000],
+                                                         [10.0, 10000], [20.0, 550], [60.0, 40]]}},
+        "deadline_misses": 0,
+        "accounting": [
+            {"topic": "imu/samples", "source": "", "received": 20001, "gaps": 0, "dup": 0,
+             "ooo": 0, "first": 0, "last": 20000},
+            {"topic": "nav/state", "source": "", "received": 10000, "gaps": 0, "dup": 0,
+             "ooo": 0, "first": 0, "last": 9999}],
+        "faults": [{"kind": "gyro bias step", "target": "sensor", "injected": 1, "detected": 1}]
+    })
+}
+
+/// Write the page to `$PADNAV_REPORT_DUMP/<name>.html` when that is set (to look at it).
+fn dump(html: &str, name: &str) {
+    if let Some(d) = std::env::var_os("PADNAV_REPORT_DUMP") {
+        let p = std::path::Path::new(&d).join(format!("{name}.html"));
+        std::fs::write(&p, html).expect("writing the dump");
+        eprintln!("report written to {}", p.display());
+    }
+}
+
+fn recording(sc: &Scenario) -> Recording {
+    let rec = run_threads(sc, Mode::Fast).expect("in-process crossbeam run");
+    assert!(rec.truncation.is_none(), "{:?}", rec.truncation);
+    rec
+}
+
+/// `data-points` of the element with `id`, or None when the element is missing.
+fn data_points(html: &str, id: &str) -> Option<usize> {
+    let key = format!("id=\"{id}\" data-points=\"");
+    let i = html.find(&key)? + key.len();
+    let n = &html[i..i + html[i..].find('"')?];
+    Some(n.parse().expect("data-points is a number"))
+}
+
+/// The markup of `<figure id="id">…</figure>`.
+fn figure<'a>(html: &'a str, id: &str) -> &'a str {
+    let i = html
+        .find(&format!("<figure id=\"{id}\""))
+        .unwrap_or_else(|| panic!("no figure {id}"));
+    let j = i + html[i..].find("</figure>").expect("figure closed");
+    &html[i..j]
+}
+
+/// Point counts of every `<polyline points="…">` in `svg`.
+fn polylines(svg: &str) -> Vec<usize> {
+    svg.match_indices("<polyline")
+        .filter_map(|(i, _)| {
+            let tag = &svg[i..i + svg[i..].find('>')?];
+            let a = tag.find("points=\"")? + 8;
+            let pts = &tag[a..a + tag[a..].find('"')?];
+            Some(pts.split_whitespace().filter(|p| p.contains(',')).count())
+        })
+        .collect()
+}
+
+fn unescape(s: &str) -> String {
+    s.replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&#39;", "'")
+        .replace("&amp;", "&")
+}
+
+/// Scalar leaves (dotted path, value), arrays skipped — walked here, not by the module.
+fn leaves(v: &Value, path: String, out: &mut Vec<(String, Value)>) {
+    match v {
+        Value::Object(m) => {
+            for (k, c) in m {
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                leaves(c, p, out);
+            }
+        }
+        Value::Array(_) => {}
+        _ => out.push((path, v.clone())),
+    }
+}
+
+/// The text of `<td … id="id">text</td>`.
+fn cell_text(html: &str, id: &str) -> String {
+    let key = format!("id=\"{id}\">");
+    let i = html
+        .find(&key)
+        .unwrap_or_else(|| panic!("no summary cell {id}"))
+        + key.len();
+    unescape(&html[i..i + html[i..].find("</td>").expect("cell closed")])
+}
+
+fn assert_self_contained(html: &str) {
+    let lower = html.to_ascii_lowercase();
+    for bad in [
+        "src=\"http",
+        "src='http",
+        "href=\"http",
+        "<link",
+        "<script",
+        "@import",
+        "url(",
+        "<iframe",
+        "<img",
+    ] {
+        assert!(
+            !lower.contains(bad),
+            "the page has an external reference: {bad}"
+        );
+    }
+}
+
+#[test]
+fn report_has_every_figure_with_data_and_the_summary_numbers() {
+    let sc = short_mission();
+    let rec = recording(&sc);
+    let summary = full_summary();
+    let html = report::render(&sc, &rec, &summary).expect("report renders");
+    dump(&html, "short");
+
+    for id in FIGURE_IDS {
+        let n = data_points(&html, id).unwrap_or_else(|| panic!("{id} missing from the page"));
+        assert!(n > 0, "{id} has no data");
+        if id.starts_with("fig-") {
+            let f = figure(&html, id);
+            assert!(
+                f.contains("<svg") && f.contains("<figcaption>"),
+                "{id}: svg and caption"
+            );
+            let lines = polylines(f);
+            // axis and grid lines have 2 points; a plotted series has more
+            assert!(lines.iter().any(|&k| k > 2), "{id}: no plotted series");
+            assert!(
+                lines.iter().all(|&k| k <= data::MAX_POINTS_PER_SERIES),
+                "{id}: a series is not decimated: {lines:?}"
+            );
+        }
+    }
+    // 80 s of fine alignment at 100 Hz = 8,000 states: decimated to [1000, 2000] points,
+    // plus the two 2-point ±1 mm/s reference lines
+    let vz = data_points(&html, "fig-vz").unwrap_or(0);
+    assert!((1004..=2004).contains(&vz), "fig-vz plots {vz} points");
+    // two complete frequency-response curves
+    assert_eq!(
+        data_points(&html, "fig-cf-response"),
+        Some(2 * data::FREQ_POINTS)
+    );
+
+    // every scalar of the summary, and nothing else, with its exact value
+    let mut expect = Vec::new();
+    leaves(&summary, String::new(), &mut expect);
+    assert_eq!(
+        data_points(&html, "tbl-summary"),
+        Some(expect.len()),
+        "one summary row per scalar"
+    );
+    assert_eq!(
+        html.matches("class=\"val\" id=\"sum-").count(),
+        expect.len()
+    );
+    for (path, v) in &expect {
+        let text = cell_text(&html, &report::summary_id(path));
+        match v {
+            Value::Number(n) if n.is_u64() => {
+                assert_eq!(text.parse::<u64>().ok(), n.as_u64(), "{path}: {text}")
+            }
+            Value::Number(n) if n.is_i64() => {
+                assert_eq!(text.parse::<i64>().ok(), n.as_i64(), "{path}: {text}")
+            }
+            Value::Number(n) => {
+                let f: f64 = text.parse().unwrap_or_else(|_| panic!("{path}: {text}"));
+                assert_eq!(
+                    Some(f.to_bits()),
+                    n.as_f64().map(f64::to_bits),
+                    "{path}: {text}"
+                );
+            }
+            Value::String(s) => assert_eq!(&text, s, "{path}"),
+            Value::Bool(b) => assert_eq!(text, b.to_string(), "{path}"),
+            Value::Null => assert_eq!(text, "null", "{path}"),
+            _ => unreachable!("leaves are scalars"),
+        }
+    }
+    // a path with a space is addressable
+    assert!(html.contains("id=\"sum-jitter.sensor%20period%20error.p99_us\""));
+
+    // header: scenario, mode, seed; the fault banner
+    assert!(html.contains("id=\"run-scenario\">short &lt;mission&gt; &amp; &quot;quotes&quot;<"));
+    assert!(html.contains("id=\"run-mode\">fast<"));
+    assert!(html.contains("id=\"run-seed\">7<"));
+    assert!(html.contains("id=\"faults-banner\""));
+    assert_self_contained(&html);
+    assert!(html.len() < 2_000_000, "page is {} bytes", html.len());
+}
+
+#[test]
+fn missing_summary_keys_leave_the_figures_in_place_saying_no_data() {
+    let sc = short_mission();
+    let rec = recording(&sc);
+    let html = report::render(&sc, &rec, &json!({})).expect("report renders");
+    for id in FIGURE_IDS {
+        assert!(data_points(&html, id).is_some(), "{id} missing");
+    }
+    for id in ["fig-latency", "fig-jitter"] {
+        assert_eq!(data_points(&html, id), Some(0), "{id}");
+        assert!(
+            figure(&html, id).contains("no data"),
+            "{id} says why it is empty"
+        );
+    }
+    // what the recording alone gives is still there: orbit and accounting from the recording
+    for id in ["fig-vz", "fig-nav-error", "tbl-orbit", "tbl-accounting"] {
+        assert!(data_points(&html, id).unwrap_or(0) > 0, "{id} has data");
+    }
+    assert_eq!(data_points(&html, "tbl-faults"), Some(0));
+    assert!(
+        !html.contains("id=\"faults-banner\""),
+        "no faults, no banner"
+    );
+    assert_self_contained(&html);
+}
+
+#[test]
+fn the_pad_imu_counts_follow_earth_rate_gravity_and_biases() {
+    // ALGORITHMS.md: the counts are floor(Θ/q) of the integrated increment, so over the
+    // pad they differ from (sensed rate × t)/q by less than one pulse. On a still pad
+    // (B = N) the gyros sense the earth rate plus their bias and the accelerometers −g^N
+    // plus theirs; the north sway's velocity is back at its start after 100 whole cycles.
+    // Where the exact increment lands on a whole pulse (z_S: 0.5 deg/h × 100 s = 25
+    // pulses), floating-point rounding may floor it to either side: the bound is then
+    // one pulse plus rounding, hence `≤ 1 + 1e-6`.
+    const BOUND_PULSES: f64 = 1.0 + 1e-6;
+    let sc = short_mission();
+    let rec = recording(&sc);
+    let x = data::extract(&sc, &rec);
+    let n = x.imu.t_s.len();
+    assert_eq!(
+        n as u64,
+        sc.pad_samples() + 1,
+        "every pad sample, 0..=liftoff"
+    );
+    let t = x.imu.t_s[n - 1] - x.imu.t_s[0];
+    assert!((t - sc.run.pad_duration_s).abs() < 1e-9);
+    // independent of the module: the spec's earth rate and the mounting, by hand
+    let lat = sc.site.lat_deg.to_radians();
+    let w_ie = 7.292115e-5; // rad/s, ALGORITHMS.md
+    let w_n = [w_ie * lat.cos(), 0.0, -w_ie * lat.sin()];
+    let g_n = padnav_align::params::AlignParams::from_scenario(&sc).g_n_mps2;
+    let m = sc.imu.mounting; // C_S^B; C_B^S = mᵀ
+    let deg_h = std::f64::consts::PI / 180.0 / 3600.0;
+    let ug = 9.80665e-6;
+    let c_b_s = |v: [f64; 3]| [0, 1, 2].map(|i| (0..3).map(|j| m[j][i] * v[j]).sum::<f64>());
+    let rate = c_b_s(w_n);
+    let force = c_b_s([-g_n.x, -g_n.y, -g_n.z]);
+    let counts = x.imu.gyro_counts.iter().zip(&x.imu.accel_counts);
+    for (i, (gyro, accel)) in counts.enumerate() {
+        let rate = rate[i] + sc.imu.gyro_bias_degph[i] * deg_h;
+        let force = force[i] + sc.imu.accel_bias_ug[i] * ug;
+        let g = gyro[n - 1] - rate * t / x.imu.gyro_quantum_rad;
+        let a = accel[n - 1] - force * t / x.imu.accel_quantum_mps;
+        assert!(
+            g.abs() <= BOUND_PULSES,
+            "gyro axis {i}: {g} pulses off the earth rate + bias"
+        );
+        assert!(
+            a.abs() <= BOUND_PULSES,
+            "accel axis {i}: {a} pulses off −g + bias"
+        );
+    }
+    // the fine-alignment rows: one per fine sample of the pad, each matched with truth
+    let fine = sc.pad_samples() - sc.coarse_samples();
+    assert!(
+        (x.pad.rows.len() as u64).abs_diff(fine) <= 1,
+        "{} fine rows for {fine} fine samples",
+        x.pad.rows.len()
+    );
+    // navigation − truth at every flight state
+    assert_eq!(x.flight.errors.len() as u64, sc.flight_samples());
+}
+
+/// The full default mission's page stays small (97,000 samples, about a second in fast mode).
+#[test]
+fn full_mission_page_is_under_2_mb() {
+    let sc = Scenario::from_toml(padnav::scenario::DEFAULT_MISSION, "built-in").expect("default");
+    let rec = recording(&sc);
+    let html = report::render(&sc, &rec, &full_summary()).expect("report renders");
+    dump(&html, "full");
+    for id in FIGURE_IDS {
+        assert!(data_points(&html, id).unwrap_or(0) > 0, "{id} has no data");
+    }
+    assert!(html.len() < 2_000_000, "page is {} bytes", html.len());
+}

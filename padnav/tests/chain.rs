@@ -236,6 +236,22 @@ fn a_dead_service_is_reported_by_name_and_fails_the_run() {
     );
 }
 
+/// Killed at once, before it could attach: the handshake times out, and the error still
+/// names the service and its signal.
+#[test]
+fn a_service_dead_before_it_attached_is_named() {
+    let run = spawn_run(&out_root().join("dead-before-attach"));
+    let nav = wait_for_child(run.id(), "padnav-nav");
+    unsafe { libc::kill(nav as i32, libc::SIGKILL) };
+    let out = run.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "the run must fail");
+    assert!(
+        err.contains("padnav-nav") && err.contains("signal 9"),
+        "stderr does not name the dead service and its signal: {err}"
+    );
+}
+
 #[test]
 fn sigterm_stops_every_child() {
     let run = spawn_run(&out_root().join("sigterm"));

@@ -1,7 +1,7 @@
 //! `padnav run [--scenario F] [--fast|--realtime] [--out DIR]`: the whole chain as separate
 //! processes on iceoryx2 — pad alignment, liftoff, flight — and its outcome.
 
-use crate::flightctl::{sequence, Processes, Threads};
+use crate::flightctl::{sequence, Children, Processes, Threads};
 use crate::scenario;
 use crate::summary::Summary;
 use anyhow::{Context, Result};
@@ -147,7 +147,18 @@ pub fn run_processes(
     let timings = match res {
         Ok(t) => t,
         Err(e) => {
+            // a service that died before it attached makes the handshake time out: name it
+            let mut dead = Vec::new();
+            while let Some((_, name, how, ok)) = children.poll_exit() {
+                if !ok {
+                    dead.push(format!("service {name} {how}"));
+                }
+            }
+            children.kill_all();
             let _ = bus.remove_run_resources();
+            if !dead.is_empty() {
+                return Err(e.context(format!("{} before the run started", dead.join("; "))));
+            }
             return Err(e);
         }
     };

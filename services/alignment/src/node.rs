@@ -67,10 +67,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
             let srcs: [&dyn WakeSource; 3] = [&imu, &opt, ctx.commands()];
             wait_any(&srcs, limits::LOOP_TIMEOUT)?;
         }
-        ctx.tick()?;
-        if ctx.stop_requested {
-            return Err(NodeError::Stopped);
-        }
+        // samples first: the receive stamp is the hop's end, heartbeats and commands can wait
         while let Some(r) = imu.receive()? {
             let s = r.msg;
             let k = s.header.seq;
@@ -138,6 +135,10 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
         }
         state_pub.flush()?;
         ev.flush()?;
+        ctx.tick()?;
+        if ctx.stop_requested && !done {
+            return Err(NodeError::Stopped);
+        }
     }
     report.last_sample = ctx.last_sample_seq;
     ctx.wait_for_stop()?;

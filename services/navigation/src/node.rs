@@ -56,10 +56,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
             let srcs: [&dyn WakeSource; 3] = [&imu, &handoff, ctx.commands()];
             wait_any(&srcs, limits::LOOP_TIMEOUT)?;
         }
-        ctx.tick()?;
-        if ctx.stop_requested {
-            return Err(NodeError::Stopped);
-        }
+        // samples first: the receive stamp is the hop's end, heartbeats and commands can wait
         while let Some(h) = handoff.receive()? {
             let t_in_ns = h.t_recv_ns;
             let r = svc.on_handoff(&h.msg, &mut |s| {
@@ -110,6 +107,10 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
         }
         nav_pub.flush()?;
         ev.flush()?;
+        ctx.tick()?;
+        if ctx.stop_requested && !done {
+            return Err(NodeError::Stopped);
+        }
     }
     report.first_integrated = svc.first_integrated_seq();
     report.last_state = last_state;

@@ -60,8 +60,9 @@ pub trait WakeSource {
 }
 
 /// Sleep until any source has data or was notified, at most `timeout`; `false` on timeout.
-/// Pending notifications of every source are consumed, so drain every source afterwards
-/// (then no stale notification makes the next call return at once).
+/// Pending notifications of every source are consumed before sleeping (whatever they
+/// announced is visible to `has_data` then), so drain every source after a wake-up; the
+/// notifications of the wake-up itself are consumed by the next call.
 /// All sources must come from the same transport.
 pub fn wait_any(sources: &[&dyn WakeSource], timeout: Duration) -> Result<bool, BusError> {
     if sources.is_empty() || sources.len() > limits::MAX_WAIT_SOURCES {
@@ -132,9 +133,8 @@ pub fn wait_any(sources: &[&dyn WakeSource], timeout: Duration) -> Result<bool, 
         }
         sel.ready_timeout(timeout).is_ok()
     };
-    for s in sources {
-        s.clear_wake()?;
-    }
+    // no clearing here: it would sit between the wake-up and the caller's receive, on the
+    // latency path; the next call clears before it sleeps
     Ok(woken)
 }
 

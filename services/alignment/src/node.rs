@@ -63,7 +63,13 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
     let mut pending_optical: Option<OpticalAzimuth> = None;
     let mut done = false;
     while !done {
-        {
+        if mode == Mode::Realtime && report.handoff.is_some() {
+            // in flight only the liftoff confirmation is left: drain on a period and leave
+            // the sample instant to the navigation
+            let srcs: [&dyn WakeSource; 2] = [&opt, ctx.commands()];
+            wait_any(&srcs, limits::PASSIVE_DRAIN_PERIOD)?;
+            padnav_runtime::clear_wakes(&[&imu])?;
+        } else {
             let srcs: [&dyn WakeSource; 3] = [&imu, &opt, ctx.commands()];
             wait_any(&srcs, limits::LOOP_TIMEOUT)?;
         }

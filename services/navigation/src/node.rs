@@ -5,7 +5,7 @@
 //! for every integrated sample and the liftoff-detected event. Samples published before
 //! the handoff arrives wait in the service's history ring, so the handoff may arrive late.
 
-use crate::NavigationService;
+use crate::{NavPhase, NavigationService};
 use padnav_bus::{wait_any, Bus, BusError, Publish, Receive, WakeSource};
 use padnav_config::Scenario;
 use padnav_messages::imu::LiftoffDetector;
@@ -52,7 +52,13 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
     let mut last_state: Option<NavState> = None;
     let mut done = false;
     while !done {
-        {
+        if mode == Mode::Realtime && svc.phase() == NavPhase::AwaitingHandoff {
+            // on the pad the samples only fill the history ring: drain them on a period and
+            // leave the sample instant to the alignment; the handoff still wakes at once
+            let srcs: [&dyn WakeSource; 2] = [&handoff, ctx.commands()];
+            wait_any(&srcs, limits::PASSIVE_DRAIN_PERIOD)?;
+            padnav_runtime::clear_wakes(&[&imu])?;
+        } else {
             let srcs: [&dyn WakeSource; 3] = [&imu, &handoff, ctx.commands()];
             wait_any(&srcs, limits::LOOP_TIMEOUT)?;
         }

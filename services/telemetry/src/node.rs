@@ -30,18 +30,6 @@ fn rec_err(e: RecordError) -> NodeError {
     NodeError::Logic(format!("recording: {e}"))
 }
 
-/// Real-time drain period: 20 ms (two samples) keeps the recording and the downlink within
-/// a few samples of live while waking telemetry 50 times a second instead of ~300.
-pub const REALTIME_DRAIN_PERIOD: core::time::Duration = core::time::Duration::from_millis(20);
-
-/// Consume the pending wake-ups of subscriptions that are drained on a period.
-fn clear_wakes(srcs: &[&dyn WakeSource]) -> Result<(), NodeError> {
-    for s in srcs {
-        s.clear_wake()?;
-    }
-    Ok(())
-}
-
 /// No per-message work beyond recording.
 fn ignore<M>(_: &M, _: u64) {}
 
@@ -96,8 +84,8 @@ pub fn run<B: Bus, W: Write>(
             // recorder never competes with alignment and navigation for a core at the
             // sample instant (the buffers hold 5 s); commands still wake it at once
             let srcs: [&dyn WakeSource; 1] = [ctx.commands()];
-            wait_any(&srcs, REALTIME_DRAIN_PERIOD)?;
-            clear_wakes(&[&imu, &opt, &truth, &ast, &aho, &nav, &hbs, &evs])?;
+            wait_any(&srcs, limits::PASSIVE_DRAIN_PERIOD)?;
+            padnav_runtime::clear_wakes(&[&imu, &opt, &truth, &ast, &aho, &nav, &hbs, &evs])?;
         } else {
             let srcs: [&dyn WakeSource; 9] = [
                 &imu,

@@ -66,6 +66,13 @@ pub mod limits {
     /// How long a node waits for its subscribers to attach (the handshake): every process of
     /// a run starts within a second on an idle machine; 30 s covers a loaded CI machine.
     pub const HANDSHAKE_TIMEOUT: Duration = Duration::from_secs(30);
+    /// Real time: a service with no deadline on the current samples (telemetry always,
+    /// navigation on the pad, alignment in flight) drains them on this period instead of
+    /// waking on each, so only the one service the loop waits for wakes at the sample
+    /// instant (two cores: a second wake-up at the same instant delayed the first by ~2×,
+    /// measured with `padnav latency`). 20 ms = two samples, far inside the 512-sample
+    /// subscriber buffers.
+    pub const PASSIVE_DRAIN_PERIOD: Duration = Duration::from_millis(20);
 }
 
 /// Port configuration for a data topic in a mode: every subscriber of the topology must be
@@ -108,6 +115,15 @@ pub fn sub(n: usize) -> SubConfig {
         attach_timeout: limits::HANDSHAKE_TIMEOUT,
         ..SubConfig::new(n)
     }
+}
+
+/// Consume the pending wake-ups of subscriptions a node drains on a period
+/// ([`limits::PASSIVE_DRAIN_PERIOD`]) rather than sleeps on.
+pub fn clear_wakes(srcs: &[&dyn padnav_bus::WakeSource]) -> Result<(), BusError> {
+    for s in srcs {
+        s.clear_wake()?;
+    }
+    Ok(())
 }
 
 /// Errors of a node.

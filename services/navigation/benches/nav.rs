@@ -1,11 +1,12 @@
-//! Navigation cost: one step with the geodetic solution (issue target ≤ 400 ns, brief
-//! ≤ 300 ns), 54,000 steps = the 540 s flight (≤ 30 ms), the geodetic conversion alone,
-//! and the service's per-sample path (decode, S→B, step, solution, seal).
+//! Navigation cost: one step with the geodetic solution (issue 3 target ≤ 400 ns, issue 7
+//! ≤ 300 ns), 54,000 steps = the 540 s flight (≤ 30 ms), the geodetic conversions alone (the
+//! exact closed form and the one-pass Bowring the solution uses), and the service's
+//! per-sample path (decode, S→B, step, solution, seal).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Matrix3, Vector3};
 use padnav_config::Scenario;
-use padnav_frames::earth::ecef_to_geodetic;
+use padnav_frames::earth::{ecef_to_geodetic, ecef_to_geodetic_bowring_trig};
 use padnav_frames::rot::dcm_from_euler321;
 use padnav_frames::units::DEG;
 use padnav_messages::{AlignHandoff, ImuSample, Message, NavState};
@@ -48,7 +49,10 @@ fn bench(c: &mut Criterion) {
             let (th, dv) = &inc[k % inc.len()];
             k += 1;
             nav.step(black_box(th), black_box(dv), 1);
-            black_box(nav.solution())
+            // sink the 272-byte solution by reference: `black_box(value)` would add a memcpy
+            // of it (~50 instructions) to every iteration
+            let sol = nav.solution();
+            black_box(&sol);
         })
     });
 
@@ -66,6 +70,11 @@ fn bench(c: &mut Criterion) {
     c.bench_function("ecef_to_geodetic", |b| {
         let r = Vector3::new(-3_200_123.4, 4_170_456.7, 3_587_890.1);
         b.iter(|| black_box(ecef_to_geodetic(black_box(&r))))
+    });
+
+    c.bench_function("ecef_to_geodetic_bowring_trig", |b| {
+        let r = Vector3::new(-3_200_123.4, 4_170_456.7, 3_587_890.1);
+        b.iter(|| black_box(ecef_to_geodetic_bowring_trig(black_box(&r))))
     });
 
     let mut g = c.benchmark_group("flight");

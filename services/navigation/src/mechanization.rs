@@ -10,7 +10,8 @@
 //!    `Δv_sf = Δv_k + ½ Δθ_k × Δv_k + 1/12 (Δθ_{k−1} × Δv_k + Δv_{k−1} × Δθ_k)`;
 //!    the 1/12 cross terms assume equal consecutive intervals and are skipped when either
 //!    increment spans a gap (n ≠ 1);
-//! 3. attitude `C_B^E(k) = exp(−[ω_ie^E t ×]) · C_B^E(k−1) · exp([φ ×])`, re-orthonormalized;
+//! 3. attitude `C_B^E(k) = exp(−[ω_ie^E t ×]) · C_B^E(k−1) · exp([φ ×])`, re-orthonormalized
+//!    every [`ORTHONORMALIZE_INTERVALS`] intervals (both factors are rotations to rounding);
 //! 4. specific force to E with the half-interval Earth-rotation correction
 //!    `Δv_sf^E = (I − ½[ω_ie^E t ×]) C_B^E(k−1) Δv_sf`;
 //! 5. velocity `v(k) = v(k−1) + Δv_sf^E + (g^E(r_mid) − 2 ω_ie^E × v_mid) t`, gravity (J2 +
@@ -24,9 +25,10 @@
 use crate::params::{NavInit, NavParams};
 use nalgebra::{Matrix3, Vector3};
 use padnav_frames::earth::{
-    c_e_n_from_trig, ecef_to_geodetic_trig, gravity_e, Geodetic, W_IE_RADPS,
+    asin_fdlibm, atan2_fdlibm, c_e_n_from_trig, ecef_to_geodetic_bowring_trig, gravity_e, Geodetic,
+    W_IE_RADPS,
 };
-use padnav_frames::rot::{euler321_from_dcm, exp_so3, orthonormalize};
+use padnav_frames::rot::{exp_so3, orthonormalize};
 
 /// Two-sample coning coefficient, previous-interval form — Savage 1998, "Strapdown inertial
 /// navigation integration algorithm design, part 1" (JGCD 21(1)); Ignagni 1990 (JGCD 13(2)).
@@ -73,6 +75,12 @@ pub struct NavSnapshot {
     pub intervals_total: u64,
 }
 
+/// Nominal intervals between re-orthonormalizations of `C_B^E`. Each update multiplies by
+/// two rotations that are orthonormal to rounding, so `CᵀC − I` grows by ~1e-16 a step
+/// (rounding, not truncation): 10 steps keep it below 3e-15, where a correction every step
+/// holds 4e-16, and save the correction's ~100 flops on nine steps of ten.
+const ORTHONORMALIZE_INTERVALS: u64 = 10;
+
 /// Earth-fixed strapdown navigator.
 #[derive(Debug, Clone)]
 pub struct Navigator {
@@ -106,9 +114,12 @@ fn exp_rotvec(phi: &Vector3<f64>) -> Matrix3<f64> {
     if th2 >= EXP_SERIES_MAX_TH2 {
         return exp_so3(phi);
     }
-    // sin θ/θ and (1 − cos θ)/θ², Horner in θ²
-    let a = 1.0 - th2 / 6.0 * (1.0 - th2 / 20.0 * (1.0 - th2 / 42.0 * (1.0 - th2 / 72.0)));
-    let b = 0.5 * (1.0 - th2 / 12.0 * (1.0 - th2 / 30.0 * (1.0 - th2 / 56.0 * (1.0 - th2 / 90.0))));
+    // sin θ/θ and (1 − cos θ)/θ², Horner in θ² with the ratios of successive Taylor terms
+    // as reciprocal constants (a division each would put eight in the chain)
+    const A: [f64; 4] = [1.0 / 6.0, 1.0 / 20.0, 1.0 / 42.0, 1.0 / 72.0];
+    const B: [f64; 4] = [1.0 / 12.0, 1.0 / 30.0, 1.0 / 56.0, 1.0 / 90.0];
+    let a = 1.0 - th2 * A[0] * (1.0 - th2 * A[1] * (1.0 - th2 * A[2] * (1.0 - th2 * A[3])));
+    let b = 0.5 * (1.0 - th2 * B[0] * (1.0 - th2 * B[1] * (1.0 - th2 * B[2] * (1.0 - th2 * B[3]))));
     // I + a[φ×] + b[φ×]², with [φ×]² = φφᵀ − θ² I
     let (x, y, z) = (phi.x, phi.y, phi.z);
     let d = 1.0 - b * th2;
@@ -123,6 +134,17 @@ fn exp_rotvec(phi: &Vector3<f64>) -> Matrix3<f64> {
         b * y * z + a * x,
         d + b * z * z,
     )
+}
+
+/// 3-2-1 Euler angles `(roll, pitch, yaw)` (rad) of `C_B^N`: `padnav_frames::rot::euler321_from_dcm`
+/// with the inlined [`atan2_fdlibm`] and [`asin_fdlibm`] (each ≤ 1 ulp from libm's) in place of
+/// three libm calls.
+#[inline]
+fn euler321(c_b_n: &Matrix3<f64>) -> (f64, f64, f64) {
+    let roll = atan2_fdlibm(c_b_n[(2, 1)], c_b_n[(2, 2)]);
+    let pitch = asin_fdlibm((-c_b_n[(2, 0)]).clamp(-1.0, 1.0));
+    let yaw = atan2_fdlibm(c_b_n[(1, 0)], c_b_n[(0, 0)]);
+    (roll, pitch, yaw)
 }
 
 /// θ² bound of the series branch of [`exp_rotvec`]: θ = 0.05 rad.
@@ -227,9 +249,14 @@ impl Navigator {
         }
 
         // specific force to E with the half-interval Earth-rotation correction
-        let w_t = Vector3::new(0.0, 0.0, W_IE_RADPS * t);
+        // ω_ie^E t × Δv with ω_ie along z: (−ω t Δv_y, ω t Δv_x, 0)
+        let half_wt = 0.5 * W_IE_RADPS * t;
         let dv_b_e = s.c_b_e * dv_sf;
-        let dv_sf_e = dv_b_e - 0.5 * w_t.cross(&dv_b_e);
+        let dv_sf_e = Vector3::new(
+            dv_b_e.x + half_wt * dv_b_e.y,
+            dv_b_e.y - half_wt * dv_b_e.x,
+            dv_b_e.z,
+        );
 
         // attitude: Earth-frame rotation on the left, body rotation on the right
         let (c, sn) = if n == 1 {
@@ -239,7 +266,13 @@ impl Navigator {
             (ca, sa)
         };
         let c_new = rot_z_neg_mul(c, sn, &(s.c_b_e * exp_rotvec(&phi)));
-        s.c_b_e = orthonormalize(&c_new);
+        let total = s.intervals_total + n;
+        s.c_b_e =
+            if total / ORTHONORMALIZE_INTERVALS != s.intervals_total / ORTHONORMALIZE_INTERVALS {
+                orthonormalize(&c_new)
+            } else {
+                c_new
+            };
 
         // velocity: gravity at the extrapolated mid-interval position, Coriolis at the
         // predicted mid-interval velocity
@@ -264,10 +297,10 @@ impl Navigator {
     /// The solution with geodetic position, NED velocity, `C_B^N` and 3-2-1 Euler angles.
     pub fn solution(&self) -> NavSolution {
         let s = &self.s;
-        let (geodetic, trig) = ecef_to_geodetic_trig(&s.r_e_m);
+        let (geodetic, trig) = ecef_to_geodetic_bowring_trig(&s.r_e_m);
         let c_en = c_e_n_from_trig(&trig);
         let c_b_n = c_en * s.c_b_e;
-        let (roll, pitch, yaw) = euler321_from_dcm(&c_b_n);
+        let (roll, pitch, yaw) = euler321(&c_b_n);
         NavSolution {
             t_s: self.t_s(),
             r_e_m: s.r_e_m,
@@ -311,6 +344,44 @@ mod tests {
             let d = (exp_rotvec(&phi) - exp_so3(&phi)).abs().max();
             assert!(d < 4e-16, "{phi:?}: {d:e}");
         }
+    }
+
+    /// With the correction every `ORTHONORMALIZE_INTERVALS` steps, `C_B^E` stays orthonormal
+    /// through a 540 s tumbling flight: each step's two 3×3 products round each entry by at
+    /// most ~4 ε, so ten steps stay below 10 · 4 ε ≈ 9e-15 above the corrected level (≤ 4e-16).
+    #[test]
+    fn attitude_stays_orthonormal_between_corrections() {
+        let p = NavParams {
+            dt_s: 0.01,
+            c_s_b: Matrix3::identity(),
+            coning_sculling: true,
+            history_depth: 10,
+        };
+        let init = NavInit::from_geodetic(
+            0.6,
+            2.2,
+            0.0,
+            &Vector3::zeros(),
+            &Matrix3::identity(),
+            &Vector3::zeros(),
+            &Vector3::zeros(),
+        );
+        let mut nav = Navigator::new(&init, &p);
+        let mut worst: f64 = 0.0;
+        for k in 0..54_000u32 {
+            let x = f64::from(k) * 0.01;
+            // ~20 °/s tumbling about all axes with 5 Hz vibration, 2.5 g thrust
+            let th = Vector3::new(
+                3e-3 * (5.0 * x).cos(),
+                1.7e-4 + 2e-3 * (3.0 * x).sin(),
+                1e-3 * (31.4 * x).cos(),
+            );
+            let dv = Vector3::new(0.002 * (31.4 * x).sin(), 0.0, -0.25);
+            nav.step(&th, &dv, if k % 1000 == 999 { 3 } else { 1 });
+            let c = nav.c_b_e();
+            worst = worst.max((c.transpose() * c - Matrix3::identity()).abs().max());
+        }
+        assert!(worst < 1e-14, "orthonormality error {worst:e}");
     }
 
     #[test]

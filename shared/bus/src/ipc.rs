@@ -479,9 +479,13 @@ impl<M: Message> Publish<M> for IpcPub<M> {
     }
 
     fn publish(&mut self, msg: &mut M) -> Result<usize, BusError> {
-        let seq = self.seq;
-        stamp(msg, seq);
+        stamp(msg, self.seq);
         self.seq += 1;
+        self.publish_raw(msg)
+    }
+
+    fn publish_raw(&mut self, msg: &M) -> Result<usize, BusError> {
+        let seq = msg.header().seq;
         let sample = self
             .publisher
             .loan_uninit()

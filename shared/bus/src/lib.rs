@@ -290,6 +290,12 @@ pub trait Publish<M: Message> {
     /// and send. Returns the number of subscribers reached; fewer than
     /// `expected_subscribers` is [`BusError::Undelivered`]. The seq advances even on error.
     fn publish(&mut self, msg: &mut M) -> Result<usize, BusError>;
+    /// Send `msg` exactly as given: no stamping, no sealing, and [`Publish::next_seq`] does
+    /// not advance. The one extension point for fault injection at the edge of the bus
+    /// (padnav-faults `FaultyPublisher` stamps and seals as [`Publish::publish`] would, then
+    /// sends messages dropped, twice, late, out of order or with a broken CRC). Delivery,
+    /// notification and errors as for [`Publish::publish`], naming `msg.header().seq`.
+    fn publish_raw(&mut self, msg: &M) -> Result<usize, BusError>;
     /// Notify subscribers if any sample was published since the last notification.
     fn flush(&mut self) -> Result<(), BusError>;
     /// Block until `n` subscribers have attached and announced it (the handshake), or fail

@@ -266,9 +266,13 @@ impl<M: Message> Publish<M> for LocalPub<M> {
     }
 
     fn publish(&mut self, msg: &mut M) -> Result<usize, BusError> {
-        let seq = self.seq;
-        stamp(msg, seq);
+        stamp(msg, self.seq);
         self.seq += 1;
+        self.publish_raw(msg)
+    }
+
+    fn publish_raw(&mut self, msg: &M) -> Result<usize, BusError> {
+        let seq = msg.header().seq;
         self.refresh();
         let mut reached = 0;
         let mut stuck = false;

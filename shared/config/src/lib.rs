@@ -8,7 +8,9 @@
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+pub mod faults;
 mod montecarlo;
+pub use faults::{Fault, FaultKind, FaultParam, FaultSpec, FaultTarget};
 pub use montecarlo::{MonteCarlo, Spread};
 
 /// A configuration error: names the file, the key and what is allowed.
@@ -51,6 +53,9 @@ pub struct Scenario {
     pub navigation: Navigation,
     pub telemetry: Telemetry,
     pub montecarlo: MonteCarlo,
+    /// `[[faults]]`: faults to inject (none by default), see [`FaultSpec`].
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<FaultSpec>,
 }
 
 /// Topic names a `[telemetry.decimation]` table may name (padnav-messages `Topic::name`).
@@ -738,6 +743,7 @@ impl Scenario {
             )?;
         }
         self.montecarlo.validate(o)?;
+        faults::validate_faults(&self.faults, o, r.pad_duration_s + r.flight_duration_s)?;
         Ok(())
     }
 }

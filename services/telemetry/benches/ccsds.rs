@@ -1,0 +1,105 @@
+//! Telemetry cost per message: CCSDS space-packet encode (primary header, big-endian user
+//! data in schema order, CRC-16) of the two 100 Hz payloads, and one recording write
+//! (`Recorder::write`: length, topic, receive time, payload, CRC-32) into a `Vec`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use padnav_messages::{ImuSample, Message, NavState};
+use padnav_telemetry::ccsds::{encode, MAX_PACKET_LEN};
+use padnav_telemetry::record::Recorder;
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+fn imu(seq: u64) -> ImuSample {
+    let k = seq as i64;
+    let mut s = ImuSample {
+        gyro_counts: [3 * k, -k, 17 * k],
+        accel_counts: [-147 * k, 2 * k, -k],
+        gyro_quantum_rad: 9.696e-6,
+        accel_quantum_mps: 0.0017,
+        ..Default::default()
+    };
+    s.header.seq = seq;
+    s.header.sample_seq = seq;
+    s.seal();
+    s
+}
+
+fn nav(seq: u64) -> NavState {
+    let x = seq as f64;
+    let mut m = NavState {
+        r_e_m: [-3_200_123.4 + x, 4_170_456.7, 3_587_890.1 - x],
+        v_e_mps: [120.5, -310.25, 880.0],
+        c_b_e: [[0.1, -0.2, 0.97], [0.3, 0.94, 0.1], [-0.95, 0.28, 0.12]],
+        lat_rad: 0.59,
+        lon_rad: 2.22,
+        h_m: 85_000.0 + x,
+        v_ned_mps: [-800.0, 140.0, -420.0],
+        rpy_rad: [0.01, 0.6, 2.9],
+        samples_integrated: seq,
+        ..Default::default()
+    };
+    m.header.seq = seq;
+    m.seal();
+    m
+}
+
+/// Records per timed batch: the buffer is allocated and touched before timing, so the
+/// bench sees the write path, not page faults or `Vec` growth.
+const BATCH: usize = 10_000;
+
+fn bench_recorder<M: Message>(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    m: M,
+) {
+    // record = length u32 + topic u16 + flags u16 + t_recv u64 + payload + CRC-32
+    let rec_len = 4 + 2 + 2 + 8 + size_of::<M>() + 4;
+    let mut spare: Option<Vec<u8>> = Some(vec![0u8; 4096 + BATCH * rec_len]);
+    g.bench_function(name, |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            let mut left = iters as usize;
+            while left > 0 {
+                let n = left.min(BATCH);
+                let mut buf = spare.take().expect("buffer");
+                buf.clear();
+                let mut rec = Recorder::new(buf).expect("header into a Vec");
+                let t0 = Instant::now();
+                for t in 0..n as u64 {
+                    rec.write(black_box(&m), t).expect("write into a Vec");
+                }
+                total += t0.elapsed();
+                spare = Some(rec.into_inner());
+                left -= n;
+            }
+            total
+        })
+    });
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("telemetry");
+    let (s, m) = (imu(4_321), nav(4_321));
+    let mut buf = [0u8; MAX_PACKET_LEN];
+
+    g.bench_function("ccsds encode ImuSample", |b| {
+        let mut seq = 0u16;
+        b.iter(|| {
+            seq = seq.wrapping_add(1);
+            black_box(encode(black_box(&s), seq, &mut buf).expect("fits"))
+        })
+    });
+    g.bench_function("ccsds encode NavState", |b| {
+        let mut seq = 0u16;
+        b.iter(|| {
+            seq = seq.wrapping_add(1);
+            black_box(encode(black_box(&m), seq, &mut buf).expect("fits"))
+        })
+    });
+    bench_recorder(&mut g, "recorder write ImuSample", s);
+    bench_recorder(&mut g, "recorder write NavState", m);
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -295,6 +295,9 @@ impl Navigator {
     }
 
     /// The solution with geodetic position, NED velocity, `C_B^N` and 3-2-1 Euler angles.
+    /// Geodetic by the one-pass Bowring conversion (exact to rounding over the flight
+    /// envelope), the angles by the inlined fdlibm `atan2`/`asin` (≤ 1 ulp from libm's): 600
+    /// instructions where the exact closed form and libm calls took 1,140 (BENCHMARKS.md).
     pub fn solution(&self) -> NavSolution {
         let s = &self.s;
         let (geodetic, trig) = ecef_to_geodetic_bowring_trig(&s.r_e_m);

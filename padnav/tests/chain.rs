@@ -365,6 +365,16 @@ fn udp_downlink_matches_the_recording_with_continuous_counts() {
     assert!(xtce.contains("SpaceSystem") && xtce.contains("imu_samples_gyro_counts_0"));
 }
 
+/// A 10 s mission (3 s coarse, 2 s fine, 5 s of flight) without downlink, for real-time runs.
+fn ten_second_mission() -> Scenario {
+    let mut sc = Scenario::default();
+    sc.run.coarse_duration_s = 3.0;
+    sc.run.pad_duration_s = 5.0;
+    sc.run.flight_duration_s = 5.0;
+    sc.telemetry.downlink = false;
+    sc
+}
+
 /// Write a scenario where a `padnav run` child process can read it.
 fn scenario_file(sc: &Scenario, name: &str) -> std::path::PathBuf {
     let p = out_root().join(format!("{name}-{}.toml", std::process::id()));
@@ -390,11 +400,7 @@ fn run_dir(dir: &std::path::Path) -> std::path::PathBuf {
 /// complete record — an unbroken prefix of every topic — and reports the truncation.
 #[test]
 fn killing_telemetry_mid_run_leaves_the_chain_unaffected() {
-    let mut sc = Scenario::default();
-    sc.run.coarse_duration_s = 3.0;
-    sc.run.pad_duration_s = 5.0;
-    sc.run.flight_duration_s = 5.0;
-    sc.telemetry.downlink = false;
+    let sc = ten_second_mission();
     let dir = out_root().join(format!("kill-telemetry-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
@@ -472,11 +478,7 @@ fn killing_telemetry_mid_run_leaves_the_chain_unaffected() {
 #[test]
 fn padnav_run_writes_a_report_that_matches_its_summary() {
     // real time, so the latency and jitter figures hold measurements, not queueing
-    let mut sc = Scenario::default();
-    sc.run.coarse_duration_s = 3.0;
-    sc.run.pad_duration_s = 5.0;
-    sc.run.flight_duration_s = 5.0;
-    sc.telemetry.downlink = false;
+    let sc = ten_second_mission();
     let dir = out_root().join(format!("report-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))

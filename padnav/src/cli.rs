@@ -39,6 +39,10 @@ pub enum Command {
         /// Output folder; each run writes into `<out>/<run-id>/` (default `out`).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Inject a fault, `target:kind[:key=value,...]` (repeatable; added to the
+        /// scenario's `[[faults]]`), e.g. `imu/samples:drop:p=0.01,burst=10`.
+        #[arg(long = "fault", value_name = "SPEC")]
+        faults: Vec<String>,
     },
     /// Recordings and live CCSDS packets: decode to CSV, sequence accounting.
     #[command(subcommand)]
@@ -67,6 +71,9 @@ pub enum Command {
     Fly(FlyArgs),
     /// Monte Carlo campaign of the in-process pipeline: per-run CSV, statistics, HTML histograms.
     Montecarlo(crate::command::montecarlo::MonteCarloArgs),
+    /// Fault injection: the standard fault matrix.
+    #[command(subcommand)]
+    Faults(crate::command::faults::FaultsCommand),
     /// Navigation on a recorded IMU file from a known initial state.
     Replay {
         /// IMU increments CSV (`t_s,dtheta_x_rad,…,dv_z_mps`, IMU frame).

@@ -10,8 +10,9 @@
 use anyhow::{bail, Context, Result};
 use padnav_bus::{wait_any, Bus, Publish, Receive, WakeSource};
 use padnav_config::Scenario;
-use padnav_messages::status::{CommandKind, ServiceId};
+use padnav_messages::status::{CommandKind, EventKind, ServiceId};
 use padnav_messages::{ControlCommand, Heartbeat, SequenceEvent, Topic};
+use padnav_runtime::detect::{Detections, TopicWatch};
 use padnav_runtime::{event_pub, handshake_timeout, hb, limits, sub, topology, Mode};
 use std::time::{Duration, Instant};
 
@@ -63,6 +64,21 @@ pub struct Timings {
     pub mission_s: f64,
     /// From DONE to every service stopped.
     pub shutdown_s: f64,
+    /// What flightctl detected itself (heartbeats, dead nodes) and, per (source, kind,
+    /// topic), the highest count the services' detection events reported.
+    #[serde(skip)]
+    pub detections: Option<crate::flightctl::SeenDetections>,
+}
+
+/// Detections as flightctl saw them over a run.
+#[derive(Debug, Clone)]
+pub struct SeenDetections {
+    /// flightctl's own detections.
+    pub own: padnav_runtime::detect::Detections,
+    /// From the services' events: (source service id, kind, topic id) → last count.
+    pub reported: std::collections::BTreeMap<(u32, u32, u32), u64>,
+    /// Detection events received (every one, including those a later one superseded).
+    pub events: u64,
 }
 
 pub fn sequence<B: Bus>(
@@ -111,13 +127,40 @@ pub fn sequence<B: Bus>(
     let mut timings = Timings::default();
     let mut started = false;
     let total = sc.pad_samples() + sc.flight_samples();
+    let mut seen_det = SeenDetections {
+        own: Detections::new(ServiceId::Flightctl),
+        reported: Default::default(),
+        events: 0,
+    };
+    let mut hb_watch = [TopicWatch::joining(Topic::HealthHeartbeat); 4];
+    let mut hb_lost = [false; 4];
+    let mut end_announced = false;
     loop {
         {
             let srcs: [&dyn WakeSource; 2] = [&hbs, &evs];
             wait_any(&srcs, limits::LOOP_TIMEOUT)?;
         }
         while let Some(h) = hbs.receive()? {
+            if !padnav_messages::Message::crc_ok(&h.msg) {
+                let mut e = seen_det.own.note(
+                    EventKind::Crc,
+                    Some(Topic::HealthHeartbeat),
+                    h.msg.header.sample_seq,
+                    0,
+                    h.msg.header.seq as f64,
+                );
+                let _ = ev.publish(&mut e);
+                continue;
+            }
             if let Some(i) = idx(h.msg.service) {
+                let mut emit = |mut e: SequenceEvent| {
+                    let _ = ev.publish(&mut e);
+                };
+                hb_watch[i].observe(&h.msg, &mut seen_det.own, &mut emit);
+                if hb_lost[i] {
+                    hb_lost[i] = false;
+                    tracing::info!(service = topology::name(services[i]), "heartbeat back");
+                }
                 state[i] = h.msg.state;
                 seen[i] = Instant::now();
                 if services[i] == ServiceId::Sensor {
@@ -126,14 +169,42 @@ pub fn sequence<B: Bus>(
             }
         }
         while let Some(e) = evs.receive()? {
+            let m = e.msg;
+            if m.kind >= EventKind::FIRST_DETECTION {
+                seen_det.events += 1;
+                if padnav_messages::Message::crc_ok(&m) {
+                    let c = seen_det
+                        .reported
+                        .entry((m.source, m.kind, m.topic))
+                        .or_insert(0);
+                    *c = (*c).max(m.count);
+                }
+                tracing::debug!(
+                    kind = EventKind::from_u32(m.kind).map_or("?", |k| k.name()),
+                    source = m.source,
+                    topic = m.topic,
+                    sample = m.header.sample_seq,
+                    count = m.count,
+                    "detection"
+                );
+                continue;
+            }
             tracing::info!(
-                kind = e.msg.kind,
-                source = e.msg.source,
-                sample = e.msg.header.sample_seq,
+                kind = m.kind,
+                source = m.source,
+                sample = m.header.sample_seq,
                 "sequence event"
             );
         }
         if let Some((svc, name, how, ok)) = children.poll_exit() {
+            if !ok {
+                let mut e =
+                    seen_det
+                        .own
+                        .note(EventKind::DeadNode, None, last_sample, 0, svc as u32 as f64);
+                let _ = ev.publish(&mut e);
+                let _ = ev.flush();
+            }
             if started && topology::OPTIONAL.contains(&svc) {
                 // the recorder is not flight software: the flight goes on without it
                 tracing::warn!("service {name} {how} during the run; the others go on");
@@ -185,13 +256,35 @@ pub fn sequence<B: Bus>(
             continue;
         }
         for i in 0..4 {
-            if !lost[i] && seen[i].elapsed() > HEARTBEAT_LOSS && state[i] < hb::DONE {
+            if !lost[i] && !hb_lost[i] && seen[i].elapsed() > HEARTBEAT_LOSS && state[i] < hb::DONE
+            {
+                hb_lost[i] = true;
                 tracing::warn!(
                     service = topology::name(services[i]),
                     "heartbeat lost for {:?}",
                     seen[i].elapsed()
                 );
+                let mut e = seen_det.own.note(
+                    EventKind::HeartbeatLoss,
+                    Some(Topic::HealthHeartbeat),
+                    last_sample,
+                    0,
+                    services[i] as u32 as f64,
+                );
+                let _ = ev.publish(&mut e);
+                let _ = ev.flush();
             }
+        }
+        if !end_announced && state[0] >= hb::DONE {
+            // the sensor has published everything: consumers that lost the last samples
+            // finish on this instead of waiting for them
+            end_announced = true;
+            cmd.publish(&mut command(
+                CommandKind::EndOfStream,
+                ServiceId::All,
+                last_sample,
+            ))?;
+            cmd.flush()?;
         }
         progress(
             if last_sample <= sc.pad_samples() {
@@ -223,6 +316,19 @@ pub fn sequence<B: Bus>(
                 }
             }
             timings.shutdown_s = t_stop.elapsed().as_secs_f64();
+            // the last detection events of the producers, sent before they stopped
+            while let Some(e) = evs.receive()? {
+                let m = e.msg;
+                if m.kind >= EventKind::FIRST_DETECTION && padnav_messages::Message::crc_ok(&m) {
+                    seen_det.events += 1;
+                    let c = seen_det
+                        .reported
+                        .entry((m.source, m.kind, m.topic))
+                        .or_insert(0);
+                    *c = (*c).max(m.count);
+                }
+            }
+            timings.detections = Some(seen_det);
             return Ok(timings);
         }
     }

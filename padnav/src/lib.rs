@@ -5,6 +5,7 @@
 
 pub mod cli;
 pub mod command;
+pub mod faults;
 pub mod flightctl;
 pub mod montecarlo;
 pub mod output;

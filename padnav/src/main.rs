@@ -19,7 +19,8 @@ fn main() {
             fast: _,
             realtime,
             out,
-        } => command::run::run(scenario.as_deref(), realtime, out.as_deref()),
+            faults,
+        } => command::run::run(scenario.as_deref(), realtime, out.as_deref(), &faults),
         Command::Align {
             scenario,
             filter,
@@ -36,6 +37,7 @@ fn main() {
         Command::Tlm(c) => command::tlm::run(&c),
         Command::BareHopSub(a) => command::latency::bare_hop_sub(&a),
         Command::Montecarlo(a) => command::montecarlo::run(&a),
+        Command::Faults(c) => command::faults::run(&c),
         Command::Replay {
             imu,
             initial,

@@ -36,6 +36,8 @@ pub struct RunFacts {
     pub lost_services: Vec<String>,
     /// Why the recording ends early, if it does.
     pub recording_truncation: Option<String>,
+    /// "FAULT INJECTION ON — …" when faults were injected.
+    pub fault_injection: Option<String>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -120,8 +122,15 @@ pub struct Summary {
     pub deadline_misses: Option<u64>,
     pub telemetry: Option<TelemetryCost>,
     pub accounting: Vec<AccountingRow>,
-    /// Injected faults and their detections (none unless asked).
+    /// Injected faults (none unless asked): one row per `[[faults]]` entry / `--fault`,
+    /// `{index, spec, kind, target, injected, detected_by: {receiver: n}, detected}`.
     pub faults: Vec<serde_json::Value>,
+    /// Every detection of the run, `[{service, kind, topic, count}]` (empty when nothing was
+    /// wrong); telemetry's come from the recording.
+    pub detections: Vec<serde_json::Value>,
+    pub detections_total: u64,
+    /// Per service, its named counts (samples accepted, rejected, missing, …).
+    pub service_counts: BTreeMap<String, BTreeMap<String, u64>>,
 }
 
 /// Read a JSON file the telemetry service wrote, if it is there and sound.
@@ -169,7 +178,10 @@ pub fn build(
         total_wall_s: run.wall_s,
         lost_services: t.lost.clone(),
         recording_truncation: run.recording.truncation.clone(),
+        fault_injection: crate::faults::banner(sc),
     };
+    let tlm_det = crate::faults::recording_detections(&run.recording);
+    let det = crate::faults::gather(&run.dir, run.timings.detections.as_ref(), &tlm_det);
     let event_sample = |kind: EventKind, source: Option<ServiceId>| {
         o.events
             .iter()
@@ -273,6 +285,9 @@ pub fn build(
             .map(|l| l.deadline_misses),
         telemetry: read_json(&run.dir.join(padnav_telemetry::COST_FILE)),
         accounting,
-        faults: Vec::new(),
+        faults: crate::faults::rows(sc, &det),
+        detections: crate::faults::detection_rows(&det),
+        detections_total: det.total(),
+        service_counts: det.service_counts,
     }
 }

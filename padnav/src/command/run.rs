@@ -244,6 +244,30 @@ pub fn print_outcome(s: &Summary, o: &Outcome, run: &ChainRun) {
     for l in &r.lost_services {
         println!("warning: {l}; the chain went on without it");
     }
+    if s.detections_total == 0 {
+        println!("detections: none (every message of every topic in order, intact and plausible)");
+    } else {
+        println!("detections: {} in all", s.detections_total);
+        for d in &s.detections {
+            println!(
+                "  {:<10} {:<15} {:<17} {}",
+                d["service"].as_str().unwrap_or(""),
+                d["kind"].as_str().unwrap_or(""),
+                d["topic"].as_str().unwrap_or(""),
+                d["count"]
+            );
+        }
+    }
+    for f in &s.faults {
+        println!(
+            "fault {}: {} — injected {}, detected {} ({})",
+            f["index"],
+            f["spec"].as_str().unwrap_or(""),
+            f["injected"],
+            f["detected"],
+            f["detected_by"]
+        );
+    }
     if let Some(a) = &s.alignment {
         println!(
             "alignment at liftoff (sample {}, estimated − true): roll {:.2}″  pitch {:.2}″  yaw {:.2}″",
@@ -313,8 +337,21 @@ pub fn write_outputs(sc: &Scenario, s: &Summary, run: &ChainRun) -> Result<()> {
     Ok(())
 }
 
-pub fn run(scenario_path: Option<&Path>, realtime: bool, out: Option<&Path>) -> Result<()> {
-    let sc = scenario::load(scenario_path, scenario::DEFAULT_MISSION, "built-in naro1")?;
+pub fn run(
+    scenario_path: Option<&Path>,
+    realtime: bool,
+    out: Option<&Path>,
+    faults: &[String],
+) -> Result<()> {
+    let mut sc = scenario::load(scenario_path, scenario::DEFAULT_MISSION, "built-in naro1")?;
+    let origin = scenario_path
+        .map(|p| p.display().to_string())
+        .unwrap_or_else(|| "built-in naro1".into());
+    // every fault checked before anything starts
+    crate::faults::prepare(&mut sc, &origin, faults)?;
+    if let Some(b) = crate::faults::banner(&sc) {
+        println!("{b}");
+    }
     let mode = if realtime { Mode::Realtime } else { Mode::Fast };
     let root = out
         .map(Path::to_path_buf)

@@ -300,8 +300,9 @@ fn header(p: &mut Page, sc: &Scenario, rec: &Recording, summary: &Value) {
                 .filter_map(|x| x.get("kind").and_then(scalar_text))
                 .collect();
             p.raw(&format!(
-                "<div class=\"banner fault\" id=\"faults-banner\">faults injected: {} ({}) — see <a href=\"#tbl-faults\">Faults</a></div>",
+                "<div class=\"banner fault\" id=\"faults-banner\">FAULT INJECTION ON — {} fault{} ({}) — see <a href=\"#tbl-faults\">Faults</a></div>",
                 f.len(),
+                if f.len() == 1 { "" } else { "s" },
                 esc(&kinds.join(", "))
             ));
         }

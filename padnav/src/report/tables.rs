@@ -253,7 +253,14 @@ pub(super) fn faults(p: &mut Page, summary: &Value) {
             "Faults injected and detected"
         },
         &rows,
-        &["kind", "target", "injected", "detected"],
+        &[
+            "spec",
+            "kind",
+            "target",
+            "injected",
+            "detected",
+            "detected_by",
+        ],
     );
 }
 

@@ -15,6 +15,11 @@ pub const PAD_MAX_RATE_RADPS: f64 = 1.0;
 /// Plausibility limit on the pad specific force (m/s²): 5 g covers gravity, sway (0.4 m/s²)
 /// and the first liftoff samples (thrust/weight ≈ 1.5) and rejects spikes.
 pub const PAD_MAX_SPECIFIC_FORCE_MPS2: f64 = 5.0 * padnav_frames::units::G0_MPS2;
+/// Plausibility floor on the pad specific force (m/s²): a vehicle standing on the pad
+/// reads gravity's reaction, 1 g ± sway (≤ 0.4 m/s² for the paper's 1 cm at 1 Hz) and one
+/// 1.7 mm/s pulse per 10 ms (0.17 m/s²); below 0.5 g it would be falling. A frozen stream
+/// (unchanged counts: zero specific force) is refused at its first sample.
+pub const PAD_MIN_SPECIFIC_FORCE_MPS2: f64 = 0.5 * padnav_frames::units::G0_MPS2;
 /// Longest interval one increment may span (s): a gap beyond a minute is a stalled or
 /// restarted producer, not lost samples; the increment is refused rather than integrated
 /// as one step (a pad attitude is still well defined after 60 s of earth rate, 0.25°).
@@ -233,7 +238,16 @@ impl Aligner {
         }
         self.samples_used += 1;
         self.intervals_used += n;
-        self.window.push(dv_b_mps, n);
+        if n < self.window.span() {
+            // the tilt window takes the increment whole: its sum stays the exact cumulative
+            // specific force over its span, whatever was lost inside it
+            self.window.push(dv_b_mps, n);
+        } else {
+            // a gap as long as the window: what the sway did inside it is unknown, so the
+            // reference stops (the loop coasts on the gyros) until the window has refilled
+            // with measured samples
+            self.window.clear();
+        }
         match self.phase {
             Phase::Coarse => {
                 self.coarse.add(dtheta_b_rad, dv_b_mps, n);
@@ -241,15 +255,31 @@ impl Aligner {
                     self.finish_coarse();
                 }
             }
+            Phase::Fine if n == 1 => self.fine(dtheta_b_rad, dv_b_mps),
             Phase::Fine => {
-                self.fine_intervals += n;
-                match self.filter {
-                    FilterKind::Pi => self.fine_pi(dtheta_b_rad, dv_b_mps, n, dt),
-                    FilterKind::Kf => self.fine_kf(dtheta_b_rad, dv_b_mps, n, dt),
+                // an increment over n intervals (lost or refused samples in between): the
+                // loop runs its n nominal steps on the increment spread evenly (the pad is
+                // at rest to within the sway), as with every sample present; one long step
+                // with the gains at n·T would kick a 200 s-period loop
+                let k = 1.0 / n as f64;
+                let (dth, dv) = (dtheta_b_rad * k, dv_b_mps * k);
+                for _ in 0..n {
+                    self.fine(&dth, &dv);
                 }
             }
         }
         true
+    }
+
+    /// One nominal interval of fine alignment.
+    #[inline]
+    fn fine(&mut self, dtheta_b_rad: &Vector3<f64>, dv_b_mps: &Vector3<f64>) {
+        let dt = self.dt;
+        self.fine_intervals += 1;
+        match self.filter {
+            FilterKind::Pi => self.fine_pi(dtheta_b_rad, dv_b_mps, 1, dt),
+            FilterKind::Kf => self.fine_kf(dtheta_b_rad, dv_b_mps, 1, dt),
+        }
     }
 
     fn finish_coarse(&mut self) {

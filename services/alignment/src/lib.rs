@@ -26,7 +26,7 @@ mod reference;
 
 pub use aligner::{
     AlignSnapshot, Aligner, Phase, Quality, RestoreError, MAX_STEP_S, PAD_MAX_RATE_RADPS,
-    PAD_MAX_SPECIFIC_FORCE_MPS2,
+    PAD_MAX_SPECIFIC_FORCE_MPS2, PAD_MIN_SPECIFIC_FORCE_MPS2,
 };
 pub use coarse::{
     expected_unobservable_offsets, predict_coarse_errors, CoarsePrediction, CoarseReport, YawSource,
@@ -69,6 +69,7 @@ pub struct AlignmentService {
     optical_accepted: u64,
     optical_rejected: u64,
     resumed: bool,
+    imu_fault: bool,
 }
 
 impl AlignmentService {
@@ -86,6 +87,7 @@ impl AlignmentService {
             optical_accepted: 0,
             optical_rejected: 0,
             resumed: false,
+            imu_fault: false,
         }
     }
 
@@ -110,7 +112,16 @@ impl AlignmentService {
     /// one included: it sets the count reference), `None` for a corrupt, duplicate,
     /// out-of-order or implausible one.
     pub fn on_imu(&mut self, s: &ImuSample) -> Option<AlignState> {
-        match self.decoder.push(s) {
+        let dt_s = self.params.dt_s;
+        let intake = self.decoder.push_checked(s, |dth, dv, n| {
+            let span_s = n as f64 * dt_s;
+            let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            let f = norm(dv) / span_s;
+            // written so that NaN fails
+            norm(dth) <= PAD_MAX_RATE_RADPS * span_s
+                && (PAD_MIN_SPECIFIC_FORCE_MPS2..=PAD_MAX_SPECIFIC_FORCE_MPS2).contains(&f)
+        });
+        match intake {
             ImuIntake::First => {}
             ImuIntake::Step {
                 dtheta_s_rad,
@@ -124,7 +135,14 @@ impl AlignmentService {
                     return None;
                 }
             }
-            ImuIntake::Duplicate | ImuIntake::OutOfOrder | ImuIntake::Corrupt => return None,
+            // while the input is flagged faulty, a refused sample still publishes the held
+            // state with IMU_FAULT, so the flag shows at the sample rate
+            ImuIntake::Implausible if self.imu_fault => return Some(self.state()),
+            ImuIntake::Duplicate
+            | ImuIntake::OutOfOrder
+            | ImuIntake::Corrupt
+            | ImuIntake::NonFinite
+            | ImuIntake::Implausible => return None,
         }
         self.last_sample_seq = s.header.seq;
         self.last_t_sample_ns = s.header.t_sample_ns;
@@ -133,13 +151,22 @@ impl AlignmentService {
 
     fn rejected(&self) -> u64 {
         let c = self.decoder.counters();
-        c.corrupt + c.duplicates + c.out_of_order + self.implausible
+        c.corrupt + c.duplicates + c.out_of_order + c.nonfinite + c.implausible + self.implausible
+    }
+
+    /// Flag the IMU input faulty (a frozen stream, found by the shell's monitor): later
+    /// states carry [`status::IMU_FAULT`] until it is cleared.
+    pub fn set_imu_fault(&mut self, on: bool) {
+        self.imu_fault = on;
     }
 
     fn status_bits(&self) -> u32 {
         let mut st = status::VALID;
         if self.resumed {
             st |= status::RESUMED;
+        }
+        if self.imu_fault {
+            st |= status::IMU_FAULT;
         }
         st
     }

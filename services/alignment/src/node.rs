@@ -10,8 +10,12 @@ use crate::AlignmentService;
 use padnav_bus::{wait_any, Bus, Publish, Receive, WakeSource};
 use padnav_config::Scenario;
 use padnav_messages::imu::LiftoffDetector;
+use padnav_messages::seq::SeqVerdict;
 use padnav_messages::status::{CommandKind, EventKind, ServiceId};
 use padnav_messages::{AlignHandoff, AlignState, ImuSample, OpticalAzimuth, SequenceEvent, Topic};
+use padnav_runtime::detect::{
+    decoder_detections, faulty_pub, faulty_sub, Detections, FaultAccount, ImuWatch, TopicWatch,
+};
 use padnav_runtime::{
     data_pub, event, event_pub, handshake_timeout, hb, limits, sub, topology, Mode, NodeCtx,
     NodeError,
@@ -21,11 +25,13 @@ use padnav_runtime::{
 pub const LIFTOFF_COMMANDED: u32 = 1;
 
 /// What the alignment node did.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct AlignReport {
     pub handoff: Option<AlignHandoff>,
     pub liftoff_detected_sample: Option<u64>,
     pub last_sample: u64,
+    /// What it injected (its directed receivers' and its publishers' faults) and detected.
+    pub faults: FaultAccount,
 }
 
 /// Run the alignment node to the end of the scenario.
@@ -35,12 +41,19 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
     let n_state = topology::subscribers(Topic::AlignState);
     let n_handoff = topology::subscribers(Topic::AlignHandoff);
     let n_ev = topology::subscribers(Topic::SequenceEvents);
-    let mut state_pub = bus.publisher::<AlignState>(&data_pub(mode, Topic::AlignState))?;
-    let mut handoff_pub = bus.publisher::<AlignHandoff>(&event_pub(mode, Topic::AlignHandoff))?;
-    let mut ev = bus.publisher::<SequenceEvent>(&event_pub(mode, Topic::SequenceEvents))?;
-    let mut imu = bus.subscriber::<ImuSample>(&sub(topology::publishers(Topic::ImuSamples)))?;
-    let mut opt =
-        bus.subscriber::<OpticalAzimuth>(&sub(topology::publishers(Topic::OpticalAzimuth)))?;
+    let me = ServiceId::Alignment;
+    let mut state_pub = faulty_pub::<B, AlignState>(bus, &data_pub(mode, Topic::AlignState), sc)?;
+    let mut handoff_pub =
+        faulty_pub::<B, AlignHandoff>(bus, &event_pub(mode, Topic::AlignHandoff), sc)?;
+    let mut ev = faulty_pub::<B, SequenceEvent>(bus, &event_pub(mode, Topic::SequenceEvents), sc)?;
+    let mut imu =
+        faulty_sub::<B, ImuSample>(bus, &sub(topology::publishers(Topic::ImuSamples)), sc, me)?;
+    let mut opt = faulty_sub::<B, OpticalAzimuth>(
+        bus,
+        &sub(topology::publishers(Topic::OpticalAzimuth)),
+        sc,
+        me,
+    )?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Alignment, mode, hbp)?;
     let t = handshake_timeout();
     state_pub.wait_for_subscribers(n_state, t)?;
@@ -58,24 +71,52 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
     ctx.set_state(hb::RUNNING)?;
     let last = sc.pad_samples() + sc.flight_samples();
     let dt = sc.dt_s();
-    let mut report = AlignReport::default();
+    let mut det = Detections::new(me);
+    let mut imu_watch = ImuWatch::default();
+    let mut opt_watch = TopicWatch::new(Topic::OpticalAzimuth);
+    let mut report = AlignReport {
+        handoff: None,
+        liftoff_detected_sample: None,
+        last_sample: 0,
+        faults: FaultAccount::new(me, &det),
+    };
     let mut detector = LiftoffDetector::new();
     let mut pending_optical: Option<OpticalAzimuth> = None;
+    let mut pub_err: Option<padnav_bus::BusError> = None;
     let mut done = false;
+    // the stream's end once announced: one more drain, then finish
+    let mut ending = false;
     while !done {
-        if mode == Mode::Realtime && report.handoff.is_some() {
+        if ending {
+            // the end is announced: drain without sleeping
+        } else if mode == Mode::Realtime && report.handoff.is_some() {
             // in flight only the liftoff confirmation is left: drain on a period and leave
             // the sample instant to the navigation
             let srcs: [&dyn WakeSource; 2] = [&opt, ctx.commands()];
             wait_any(&srcs, limits::PASSIVE_DRAIN_PERIOD)?;
-            padnav_runtime::clear_wakes(&[&imu])?;
+            // and stop being signalled for every sample (its listener is dropped)
+            imu.stop_listening();
         } else {
             let srcs: [&dyn WakeSource; 3] = [&imu, &opt, ctx.commands()];
             wait_any(&srcs, limits::LOOP_TIMEOUT)?;
         }
+        if ending {
+            // messages a delay or reorder still holds arrive now, in order
+            imu.release_held();
+            opt.release_held();
+        }
         // samples first: the receive stamp is the hop's end, heartbeats and commands can wait
         while let Some(r) = imu.receive()? {
             let s = r.msg;
+            let mut emit = |mut e: SequenceEvent| {
+                if let Err(err) = ev.publish(&mut e) {
+                    pub_err.get_or_insert(err);
+                }
+            };
+            if !imu_watch.observe(&s, &mut det, &mut emit) {
+                // corrupt, duplicate or late: counted; the logic below would ignore it too
+                continue;
+            }
             let k = s.header.seq;
             // an optical measurement published before this sample is visible now: apply
             // every one up to this sample first, exactly as the plain loop orders them
@@ -88,16 +129,27 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
                     pending_optical = None;
                 }
                 match opt.receive()? {
-                    Some(o) => pending_optical = Some(o.msg),
+                    Some(o) => {
+                        if let SeqVerdict::New { .. } =
+                            opt_watch.observe(&o.msg, &mut det, &mut emit)
+                        {
+                            pending_optical = Some(o.msg);
+                        }
+                    }
                     None => break,
                 }
             }
             if report.handoff.is_none() {
-                if let Some(mut st) = svc.on_imu(&s) {
+                svc.set_imu_fault(imu_watch.freeze.frozen());
+                let before = svc.counters().imu;
+                let st = svc.on_imu(&s);
+                decoder_detections(&before, &svc.counters().imu, &s, &mut det, &mut emit);
+                if let Some(mut st) = st {
                     st.header.t_in_ns = r.t_recv_ns;
                     state_pub.publish(&mut st)?;
                 }
-                if k == liftoff {
+                // by sample number; a lost liftoff sample hands off at the first one after
+                if k >= liftoff {
                     let mut h = svc.handoff(LIFTOFF_COMMANDED);
                     h.header.t_in_ns = r.t_recv_ns;
                     handoff_pub.publish(&mut h)?;
@@ -134,19 +186,78 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
                 ev.publish(&mut e)?;
             }
             ctx.last_sample_seq = k;
+            if let Some(e) = pub_err.take() {
+                return Err(e.into());
+            }
             if k >= last {
                 done = true;
                 break;
             }
         }
+        if let Some(e) = pub_err.take() {
+            return Err(e.into());
+        }
+        if ending && !done {
+            done = true;
+            let end = ctx.end_of_stream.unwrap_or(last);
+            let mut emit = |mut e: SequenceEvent| {
+                if let Err(err) = ev.publish(&mut e) {
+                    pub_err.get_or_insert(err);
+                }
+            };
+            imu_watch.topic.finish(end, &mut det, &mut emit);
+            tracing::info!(
+                last = ctx.last_sample_seq,
+                end,
+                "alignment: end of the IMU stream"
+            );
+        }
         state_pub.flush()?;
         ev.flush()?;
         ctx.tick()?;
+        for (i, on) in ctx.take_toggles() {
+            let _ = imu.injector_mut().set_enabled(i, on)
+                || opt.injector_mut().set_enabled(i, on)
+                || state_pub.injector_mut().set_enabled(i, on)
+                || handoff_pub.injector_mut().set_enabled(i, on)
+                || ev.injector_mut().set_enabled(i, on);
+        }
+        if ctx.end_of_stream.is_some() {
+            ending = true;
+        }
         if ctx.stop_requested && !done {
             return Err(NodeError::Stopped);
         }
     }
+    state_pub.release_held()?;
+    handoff_pub.release_held()?;
+    ev.release_held()?;
+    state_pub.flush()?;
+    handoff_pub.flush()?;
+    ev.flush()?;
     report.last_sample = ctx.last_sample_seq;
+    let mut faults = FaultAccount::new(me, &det);
+    for inj in [
+        imu.injector().report(),
+        opt.injector().report(),
+        state_pub.injector().report(),
+        handoff_pub.injector().report(),
+        ev.injector().report(),
+    ] {
+        faults.injected.extend(inj);
+    }
+    let c = svc.counters();
+    faults.counts = vec![
+        ("imu_accepted", c.imu.accepted),
+        ("imu_missing", imu_watch.topic.seq.counters().missing),
+        ("imu_corrupt", c.imu.corrupt),
+        ("imu_nonfinite", c.imu.nonfinite),
+        ("imu_implausible", c.imu.implausible),
+        ("optical_accepted", c.optical_accepted),
+        ("optical_rejected", c.optical_rejected),
+        ("states_published", c.states_published),
+    ];
+    report.faults = faults;
     ctx.wait_for_stop()?;
     Ok(report)
 }

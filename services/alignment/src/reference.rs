@@ -46,6 +46,11 @@ impl TiltWindow {
         }
     }
 
+    /// The window's length (nominal intervals).
+    pub(crate) fn span(&self) -> u64 {
+        self.window
+    }
+
     /// Empty the window (after a restore it refills before the loop uses it again).
     pub(crate) fn clear(&mut self) {
         self.head = 0;

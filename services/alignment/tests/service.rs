@@ -92,12 +92,13 @@ fn corrupt_duplicate_and_reordered_samples_are_rejected_and_counted() {
         ),
         (1, 1, 1, 1)
     );
-    // a NaN quantum passes the CRC if sealed after the fault: the plausibility check stops it
+    // a NaN quantum passes the CRC if sealed after the fault: the decoder's pulse-weight
+    // check stops it
     let mut nan = data[101].imu;
     nan.gyro_quantum_rad = f64::NAN;
     nan.seal();
     assert!(svc.on_imu(&nan).is_none());
-    assert_eq!(svc.counters().implausible, 1);
+    assert_eq!(svc.counters().imu.nonfinite, 1);
 }
 
 /// Lost samples: the cumulative counts carry the whole increment across the gap, so the

@@ -13,6 +13,10 @@ fn run(args: &shell::Args) -> Result<()> {
         IpcBus::new(RunId::new(&args.run_id)?, "nav").context("creating the iceoryx2 node")?;
     let r = padnav_nav::node::run(&bus, &args.scenario, args.mode)?;
     tracing::info!(first = ?r.first_integrated, last = r.last_integrated, "navigation done");
+    if let (Some(dir), Some(f)) = (&args.out, &r.faults) {
+        f.write(dir)
+            .context("writing the navigation's fault account")?;
+    }
     if let (Some(dir), Some(n)) = (&args.out, &r.last_state) {
         // the navigation's own account of its last state: independent of the recorder
         let v = serde_json::json!({

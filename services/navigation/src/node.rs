@@ -11,6 +11,9 @@ use padnav_config::Scenario;
 use padnav_messages::imu::LiftoffDetector;
 use padnav_messages::status::{EventKind, ServiceId};
 use padnav_messages::{AlignHandoff, ImuSample, NavState, SequenceEvent, Topic};
+use padnav_runtime::detect::{
+    faulty_pub, faulty_sub, Detections, FaultAccount, ImuWatch, TopicWatch,
+};
 use padnav_runtime::{
     data_pub, event, event_pub, handshake_timeout, hb, limits, sub, topology, Mode, NodeCtx,
     NodeError,
@@ -24,6 +27,8 @@ pub struct NavReport {
     pub liftoff_detected_sample: Option<u64>,
     /// The last state published (stamps included).
     pub last_state: Option<NavState>,
+    /// What it injected (its directed receivers' and its publishers' faults) and detected.
+    pub faults: Option<FaultAccount>,
 }
 
 /// Run the navigation node to the end of the scenario.
@@ -32,11 +37,17 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
     let hbp = NodeCtx::<B>::publishers(bus)?;
     let n_nav = topology::subscribers(Topic::NavState);
     let n_ev = topology::subscribers(Topic::SequenceEvents);
-    let mut nav_pub = bus.publisher::<NavState>(&data_pub(mode, Topic::NavState))?;
-    let mut ev = bus.publisher::<SequenceEvent>(&event_pub(mode, Topic::SequenceEvents))?;
-    let mut imu = bus.subscriber::<ImuSample>(&sub(topology::publishers(Topic::ImuSamples)))?;
-    let mut handoff =
-        bus.subscriber::<AlignHandoff>(&sub(topology::publishers(Topic::AlignHandoff)))?;
+    let me = ServiceId::Navigation;
+    let mut nav_pub = faulty_pub::<B, NavState>(bus, &data_pub(mode, Topic::NavState), sc)?;
+    let mut ev = faulty_pub::<B, SequenceEvent>(bus, &event_pub(mode, Topic::SequenceEvents), sc)?;
+    let mut imu =
+        faulty_sub::<B, ImuSample>(bus, &sub(topology::publishers(Topic::ImuSamples)), sc, me)?;
+    let mut handoff = faulty_sub::<B, AlignHandoff>(
+        bus,
+        &sub(topology::publishers(Topic::AlignHandoff)),
+        sc,
+        me,
+    )?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Navigation, mode, hbp)?;
     let t = handshake_timeout();
     nav_pub.wait_for_subscribers(n_nav, t)?;
@@ -50,20 +61,40 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
     let mut report = NavReport::default();
     let mut pub_err: Option<BusError> = None;
     let mut last_state: Option<NavState> = None;
+    let mut det = Detections::new(me);
+    let mut imu_watch = ImuWatch::default();
+    let mut handoff_watch = TopicWatch::new(Topic::AlignHandoff);
     let mut done = false;
+    let mut ending = false;
+    let mut degraded = false;
+    let mut seen_counters = svc.counters();
     while !done {
-        if mode == Mode::Realtime && svc.phase() == NavPhase::AwaitingHandoff {
+        if ending {
+            // the end is announced: drain without sleeping
+            imu.release_held();
+            handoff.release_held();
+        } else if mode == Mode::Realtime && svc.phase() == NavPhase::AwaitingHandoff {
             // on the pad the samples only fill the history ring: drain them on a period and
             // leave the sample instant to the alignment; the handoff still wakes at once
             let srcs: [&dyn WakeSource; 2] = [&handoff, ctx.commands()];
             wait_any(&srcs, limits::PASSIVE_DRAIN_PERIOD)?;
-            padnav_runtime::clear_wakes(&[&imu])?;
+            // not signalled for every pad sample (its listener is dropped until liftoff)
+            imu.stop_listening();
         } else {
+            // in flight each sample wakes the navigation at once (samples that came while
+            // not listening are seen by has_data before any sleep)
+            imu.start_listening()?;
             let srcs: [&dyn WakeSource; 3] = [&imu, &handoff, ctx.commands()];
             wait_any(&srcs, limits::LOOP_TIMEOUT)?;
         }
         // samples first: the receive stamp is the hop's end, heartbeats and commands can wait
         while let Some(h) = handoff.receive()? {
+            let mut emit = |mut e: SequenceEvent| {
+                if let Err(err) = ev.publish(&mut e) {
+                    pub_err.get_or_insert(err);
+                }
+            };
+            handoff_watch.observe(&h.msg, &mut det, &mut emit);
             let t_in_ns = h.t_recv_ns;
             let r = svc.on_handoff(&h.msg, &mut |s| {
                 let mut m = *s;
@@ -80,6 +111,14 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
         }
         while let Some(r) = imu.receive()? {
             let s = r.msg;
+            let mut emit = |mut e: SequenceEvent| {
+                if let Err(err) = ev.publish(&mut e) {
+                    pub_err.get_or_insert(err);
+                }
+            };
+            if !imu_watch.observe(&s, &mut det, &mut emit) {
+                continue;
+            }
             svc.on_imu(&s, &mut |n| {
                 let mut m = *n;
                 m.header.t_in_ns = r.t_recv_ns;
@@ -88,6 +127,28 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
                 }
                 last_state = Some(m);
             });
+            // the counters' growth since the last look (this sample, or a handoff's
+            // catch-up of buffered samples)
+            let after = svc.counters();
+            let before = core::mem::replace(&mut seen_counters, after);
+            let (k, t_ns) = (s.header.seq, s.header.t_sample_ns);
+            for _ in before.implausible..after.implausible {
+                let mut e = det.note(
+                    EventKind::Implausible,
+                    Some(Topic::ImuSamples),
+                    k,
+                    t_ns,
+                    k as f64,
+                );
+                ev.publish(&mut e)?;
+            }
+            if svc.degraded() && !degraded {
+                degraded = true;
+                let lost = after.lost_at_handoff + after.rereferenced;
+                tracing::warn!(sample = k, lost, "navigation DEGRADED");
+                let mut e = det.note(EventKind::Degraded, None, k, t_ns, lost as f64);
+                ev.publish(&mut e)?;
+            }
             if let Some(e) = pub_err.take() {
                 return Err(e.into());
             }
@@ -111,16 +172,67 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
         if let Some(e) = pub_err.take() {
             return Err(e.into());
         }
+        if ending && !done {
+            done = true;
+            let end = ctx.end_of_stream.unwrap_or(last);
+            let mut emit = |mut e: SequenceEvent| {
+                if let Err(err) = ev.publish(&mut e) {
+                    pub_err.get_or_insert(err);
+                }
+            };
+            imu_watch.topic.finish(end, &mut det, &mut emit);
+            tracing::info!(
+                last = ctx.last_sample_seq,
+                end,
+                "navigation: end of the IMU stream"
+            );
+        }
         nav_pub.flush()?;
         ev.flush()?;
         ctx.tick()?;
+        for (i, on) in ctx.take_toggles() {
+            let _ = imu.injector_mut().set_enabled(i, on)
+                || handoff.injector_mut().set_enabled(i, on)
+                || nav_pub.injector_mut().set_enabled(i, on)
+                || ev.injector_mut().set_enabled(i, on);
+        }
+        if ctx.end_of_stream.is_some() {
+            ending = true;
+        }
         if ctx.stop_requested && !done {
             return Err(NodeError::Stopped);
         }
     }
+    nav_pub.release_held()?;
+    ev.release_held()?;
+    nav_pub.flush()?;
+    ev.flush()?;
     report.first_integrated = svc.first_integrated_seq();
     report.last_state = last_state;
     report.last_integrated = ctx.last_sample_seq;
+    let mut faults = FaultAccount::new(me, &det);
+    for inj in [
+        imu.injector().report(),
+        handoff.injector().report(),
+        nav_pub.injector().report(),
+        ev.injector().report(),
+    ] {
+        faults.injected.extend(inj);
+    }
+    let c = svc.counters();
+    faults.counts = vec![
+        ("imu_missing", imu_watch.topic.seq.counters().missing),
+        ("integrated", c.integrated),
+        ("missing_in_flight", c.missing),
+        ("corrupt", c.corrupt),
+        ("nonfinite", c.nonfinite),
+        ("implausible", c.implausible),
+        ("rereferenced", c.rereferenced),
+        ("lost_at_handoff", c.lost_at_handoff),
+        ("handoffs_rejected", c.handoffs_rejected),
+        ("degraded", u64::from(svc.degraded())),
+    ];
+    report.faults = Some(faults);
     ctx.wait_for_stop()?;
     Ok(report)
 }

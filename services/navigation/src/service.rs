@@ -60,6 +60,8 @@ pub struct NavCounters {
     pub corrupt: u64,
     /// Increments beyond the plausibility limits, rejected.
     pub implausible: u64,
+    /// Samples with a pulse weight that is NaN, infinite or not positive, rejected.
+    pub nonfinite: u64,
     /// Decoder re-referenced after `MAX_CONSECUTIVE_IMPLAUSIBLE` rejections (increment lost).
     pub rereferenced: u64,
     /// Increments lost at the start because the handoff's sample was not available.
@@ -371,7 +373,11 @@ impl NavigationService {
                 self.counters.corrupt += 1;
                 return;
             }
-            ImuIntake::First => return,
+            ImuIntake::NonFinite => {
+                self.counters.nonfinite += 1;
+                return;
+            }
+            ImuIntake::First | ImuIntake::Implausible => return,
         };
         let c_s_b = &self.params.c_s_b;
         let dtheta_b = c_s_b * Vector3::from(dtheta_s_rad);

@@ -84,6 +84,9 @@ pub struct SensorSim {
     optical_sigma_rad: f64,
     optical_seq: u64,
     last_truth: TruthState,
+    /// Sensor-level faults of the scenario (`imu` targets), applied to the measured
+    /// increments before quantization.
+    imu_faults: padnav_faults::ImuFaults,
 }
 
 impl SensorSim {
@@ -111,7 +114,10 @@ impl SensorSim {
         let optical_sigma_rad = sc.optical.azimuth_sigma_arcsec * ARCSEC;
         let pad = pad::PadTruth::new(site, &sc.pad.sway, dt_s);
         let last_truth = pad.truth_at(0.0);
+        let imu_faults = padnav_faults::ImuFaults::new(&sc.faults)
+            .map_err(|e| SensorError::Scenario(e.to_string()))?;
         Ok(SensorSim {
+            imu_faults,
             dt_s,
             dt_ns: (1e9 / sc.imu.rate_hz).round() as i64,
             n_pad: sc.pad_samples(),
@@ -152,6 +158,14 @@ impl SensorSim {
     /// The IMU error model, mutable (sensor-level faults).
     pub fn model_mut(&mut self) -> &mut ImuErrorModel {
         &mut self.model
+    }
+    /// What the sensor-level faults did so far.
+    pub fn imu_fault_report(&self) -> Vec<padnav_faults::FaultReport> {
+        self.imu_faults.report()
+    }
+    /// Switch sensor-level fault `index` on or off (a command); `false` if it is not one.
+    pub fn set_imu_fault(&mut self, index: usize, on: bool) -> bool {
+        self.imu_faults.set_enabled(index, on)
     }
     /// The ascent generator, once the flight has started.
     pub fn ascent(&self) -> Option<&ascent::Ascent> {
@@ -203,13 +217,21 @@ impl SensorSim {
         };
         self.last_truth = true_sample.truth;
         let mut imu = ImuSample::default();
+        let mut fault_bits = 0;
         if k > 0 {
             let (dth_s, dv_s) =
                 self.model
                     .measure(&true_sample.dtheta_b_rad, &true_sample.dv_b_mps, self.dt_s);
+            let mut dth = [dth_s.x, dth_s.y, dth_s.z];
+            let mut dv = [dv_s.x, dv_s.y, dv_s.z];
+            if !self.imu_faults.is_empty() {
+                fault_bits =
+                    self.imu_faults
+                        .apply(k as f64 * self.dt_s, self.dt_s, &mut dth, &mut dv);
+            }
             for i in 0..3 {
-                imu.gyro_counts[i] = self.qg[i].push(dth_s[i]);
-                imu.accel_counts[i] = self.qa[i].push(dv_s[i]);
+                imu.gyro_counts[i] = self.qg[i].push(dth[i]);
+                imu.accel_counts[i] = self.qa[i].push(dv[i]);
             }
         }
         imu.gyro_quantum_rad = self.qg[0].quantum();
@@ -218,6 +240,7 @@ impl SensorSim {
         if phase == SimPhase::Flight {
             imu.header.status |= status::IN_FLIGHT;
         }
+        imu.header.status |= fault_bits;
         imu.seal();
         let optical = if phase != SimPhase::Flight && k.is_multiple_of(self.optical_every) {
             let (_, _, yaw) = euler321_from_dcm(

@@ -2,6 +2,8 @@
 
 use anyhow::{Context, Result};
 use padnav_bus::{ipc::IpcBus, RunId};
+use padnav_messages::status::ServiceId;
+use padnav_runtime::detect::{Detections, FaultAccount};
 use padnav_runtime::shell;
 
 fn main() {
@@ -18,6 +20,11 @@ fn run(args: &shell::Args) -> Result<()> {
         "sensor done"
     );
     if let Some(dir) = &args.out {
+        if !report.injected.is_empty() {
+            let mut a = FaultAccount::new(ServiceId::Sensor, &Detections::new(ServiceId::Sensor));
+            a.injected = report.injected.clone();
+            a.write(dir).context("writing the sensor's fault account")?;
+        }
         if !report.lateness_ns.is_empty() {
             let text: String = report
                 .lateness_ns

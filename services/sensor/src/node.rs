@@ -9,6 +9,7 @@ use padnav_bus::{clock::monotonic_ns, Bus, PubConfig, Publish};
 use padnav_config::Scenario;
 use padnav_messages::status::{EventKind, ServiceId};
 use padnav_messages::{ImuSample, OpticalAzimuth, SequenceEvent, Topic, Truth};
+use padnav_runtime::detect::faulty_pub;
 use padnav_runtime::{
     data_pub, event, event_pub, handshake_timeout, hb, pacing, topology, Mode, NodeCtx, NodeError,
 };
@@ -26,6 +27,8 @@ pub struct SensorReport {
     /// Real time only: wake-up lateness after each deadline (ns), one per sample.
     pub lateness_ns: Vec<u32>,
     pub deadline_misses: u64,
+    /// What the injected faults did (the IMU model's and the publishers').
+    pub injected: Vec<padnav_faults::FaultReport>,
 }
 
 fn batched(cfg: PubConfig, mode: Mode) -> PubConfig {
@@ -48,11 +51,16 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
     let n_opt = topology::subscribers(Topic::OpticalAzimuth);
     let n_truth = topology::subscribers(Topic::SimTruth);
     let n_ev = topology::subscribers(Topic::SequenceEvents);
-    let mut imu = bus.publisher::<ImuSample>(&batched(data_pub(mode, Topic::ImuSamples), mode))?;
-    let mut opt =
-        bus.publisher::<OpticalAzimuth>(&batched(data_pub(mode, Topic::OpticalAzimuth), mode))?;
-    let mut truth = bus.publisher::<Truth>(&batched(data_pub(mode, Topic::SimTruth), mode))?;
-    let mut ev = bus.publisher::<SequenceEvent>(&event_pub(mode, Topic::SequenceEvents))?;
+    let mut imu =
+        faulty_pub::<B, ImuSample>(bus, &batched(data_pub(mode, Topic::ImuSamples), mode), sc)?;
+    let mut opt = faulty_pub::<B, OpticalAzimuth>(
+        bus,
+        &batched(data_pub(mode, Topic::OpticalAzimuth), mode),
+        sc,
+    )?;
+    let mut truth =
+        faulty_pub::<B, Truth>(bus, &batched(data_pub(mode, Topic::SimTruth), mode), sc)?;
+    let mut ev = faulty_pub::<B, SequenceEvent>(bus, &event_pub(mode, Topic::SequenceEvents), sc)?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Sensor, mode, hbp)?;
     let t = handshake_timeout();
     imu.wait_for_subscribers(n_imu, t)?;
@@ -104,8 +112,20 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
             if ctx.stop_requested {
                 return Err(NodeError::Stopped);
             }
+            for (i, on) in ctx.take_toggles() {
+                // each fault lives in one place: the IMU model or one of the publishers
+                let _ = sim.set_imu_fault(i, on)
+                    || imu.injector_mut().set_enabled(i, on)
+                    || opt.injector_mut().set_enabled(i, on)
+                    || truth.injector_mut().set_enabled(i, on)
+                    || ev.injector_mut().set_enabled(i, on);
+            }
         }
     }
+    // held messages (delay, reorder) leave before the end of the stream
+    opt.release_held()?;
+    imu.release_held()?;
+    truth.release_held()?;
     opt.flush()?;
     imu.flush()?;
     truth.flush()?;
@@ -118,8 +138,15 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
         last as f64,
     );
     ev.publish(&mut e)?;
+    ev.release_held()?;
     ev.flush()?;
     ctx.last_sample_seq = last;
+    report.injected = sim.imu_fault_report();
+    report.injected.extend(imu.injector().report());
+    report.injected.extend(opt.injector().report());
+    report.injected.extend(truth.injector().report());
+    report.injected.extend(ev.injector().report());
+    report.injected.sort_by_key(|r| r.index);
     ctx.wait_for_stop()?;
     Ok(report)
 }

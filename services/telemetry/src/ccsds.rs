@@ -41,9 +41,70 @@ const SEQ_FLAGS_UNSEGMENTED: u16 = 0b11;
 /// CRC-16-CCITT as used by CCSDS/ECSS: polynomial 0x1021, initial value 0xFFFF, no
 /// reflection, no final XOR (a.k.a. CRC-16/CCITT-FALSE, catalogued as CRC-16/IBM-3740;
 /// ECSS-E-ST-70-41C Annex B.1, CCSDS 232.0-B §4.1.4.2). Check value of "123456789" = 0x29B1.
-/// Implemented by `spacepackets::crc::CRC_CCITT_FALSE` (the `crc` crate's CRC_16_IBM_3740).
+///
+/// Slice-by-8 (Kounavis & Berry, "A Systematic Approach to Building High Performance
+/// Software-Based CRC Generators", 2005): eight 256-entry tables built at compile time fold
+/// eight bytes per step (~2 instructions a byte instead of ~8 for the one-table byte loop);
+/// the tail goes byte by byte. Tested against the check value and, on random data of every
+/// length, against the byte-wise `spacepackets::crc::CRC_CCITT_FALSE`.
 pub fn crc16_ccitt(bytes: &[u8]) -> u16 {
-    spacepackets::crc::CRC_CCITT_FALSE.checksum(bytes)
+    let t = &CRC16_TABLES;
+    let mut crc = CRC16_INIT;
+    let mut chunks = bytes.chunks_exact(8);
+    for c in &mut chunks {
+        // the register enters as the first two bytes of the block (the CRC is linear)
+        let [hi, lo] = crc.to_be_bytes();
+        crc = t[7][usize::from(c[0] ^ hi)]
+            ^ t[6][usize::from(c[1] ^ lo)]
+            ^ t[5][usize::from(c[2])]
+            ^ t[4][usize::from(c[3])]
+            ^ t[3][usize::from(c[4])]
+            ^ t[2][usize::from(c[5])]
+            ^ t[1][usize::from(c[6])]
+            ^ t[0][usize::from(c[7])];
+    }
+    for &b in chunks.remainder() {
+        crc = (crc << 8) ^ t[0][usize::from((crc >> 8) as u8 ^ b)];
+    }
+    crc
+}
+
+/// CRC-16-CCITT generator polynomial x^16 + x^12 + x^5 + 1 (ECSS-E-ST-70-41C Annex B.1).
+const CRC16_POLY: u16 = 0x1021;
+/// CRC-16-CCITT initial register value (ECSS-E-ST-70-41C Annex B.1).
+const CRC16_INIT: u16 = 0xFFFF;
+
+/// `CRC16_TABLES[j][b]`: the register (from 0) after byte `b` followed by `j` zero bytes.
+static CRC16_TABLES: [[u16; 256]; 8] = crc16_tables();
+
+const fn crc16_tables() -> [[u16; 256]; 8] {
+    let mut t = [[0u16; 256]; 8];
+    let mut i = 0;
+    while i < 256 {
+        let mut c = (i as u16) << 8;
+        let mut k = 0;
+        while k < 8 {
+            c = if c & 0x8000 != 0 {
+                (c << 1) ^ CRC16_POLY
+            } else {
+                c << 1
+            };
+            k += 1;
+        }
+        t[0][i] = c;
+        i += 1;
+    }
+    let mut j = 1;
+    while j < 8 {
+        let mut i = 0;
+        while i < 256 {
+            let prev = t[j - 1][i];
+            t[j][i] = (prev << 8) ^ t[0][(prev >> 8) as usize];
+            i += 1;
+        }
+        j += 1;
+    }
+    t
 }
 
 /// APID of a topic.
@@ -377,6 +438,27 @@ pub(crate) mod tests {
     fn crc16_ccitt_check_value() {
         // CRC-16/CCITT-FALSE (IBM-3740) catalogue check value (Williams / reveng catalogue)
         assert_eq!(crc16_ccitt(b"123456789"), 0x29B1);
+        // nothing processed: the initial register
+        assert_eq!(crc16_ccitt(b""), 0xFFFF);
+    }
+
+    #[test]
+    fn crc16_ccitt_equals_the_bytewise_reference_at_every_length() {
+        // every length 0..=600 (over the largest packet, 8-byte blocks plus every tail) and
+        // every alignment of the start, against the independent byte-wise implementation
+        let mut rng = ChaCha8Rng::seed_from_u64(16);
+        let mut data = vec![0u8; 608];
+        rng.fill(&mut data[..]);
+        for start in 0..8 {
+            for len in 0..=600 {
+                let d = &data[start..start + len];
+                assert_eq!(
+                    crc16_ccitt(d),
+                    spacepackets::crc::CRC_CCITT_FALSE.checksum(d),
+                    "start {start}, length {len}"
+                );
+            }
+        }
     }
 
     #[test]

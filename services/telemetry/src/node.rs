@@ -5,7 +5,7 @@ use crate::accounting::Accounting;
 use crate::downlink::Downlink;
 use crate::latency::{LatencyStats, LatencySummary};
 use crate::record::{RecordError, Recorder};
-use padnav_bus::{wait_any, Bus, Receive, WakeSource};
+use padnav_bus::{wait_any, Bus, Receive, SubConfig, WakeSource};
 use padnav_messages::status::ServiceId;
 use padnav_messages::{
     AlignHandoff, AlignState, Heartbeat, ImuSample, Message, NavState, OpticalAzimuth,
@@ -63,7 +63,13 @@ pub fn run<B: Bus, W: Write>(
     mut downlink: Option<Downlink>,
 ) -> Result<(TelemetryReport, W), NodeError> {
     let hbp = NodeCtx::<B>::publishers(bus)?;
-    let p = |t: Topic| sub(topology::publishers(t));
+    // real time: every data topic is drained on a period (below), never slept on, so its
+    // subscription has no listener and the publishers' notifications skip telemetry (one
+    // `sendto(2)` less per sample in the sensor, ahead of or behind navigation's wake-up)
+    let p = |t: Topic| SubConfig {
+        listen: mode != Mode::Realtime,
+        ..sub(topology::publishers(t))
+    };
     let mut imu = bus.subscriber::<ImuSample>(&p(Topic::ImuSamples))?;
     let mut opt = bus.subscriber::<OpticalAzimuth>(&p(Topic::OpticalAzimuth))?;
     let mut truth = bus.subscriber::<Truth>(&p(Topic::SimTruth))?;
@@ -82,10 +88,10 @@ pub fn run<B: Bus, W: Write>(
         if mode == Mode::Realtime {
             // real time: drain on a period instead of on every sample's wake-up, so the
             // recorder never competes with alignment and navigation for a core at the
-            // sample instant (the buffers hold 5 s); commands still wake it at once
+            // sample instant (the buffers hold 5 s); commands still wake it at once. The data
+            // subscriptions do not listen: no wake-ups to clear
             let srcs: [&dyn WakeSource; 1] = [ctx.commands()];
             wait_any(&srcs, limits::PASSIVE_DRAIN_PERIOD)?;
-            padnav_runtime::clear_wakes(&[&imu, &opt, &truth, &ast, &aho, &nav, &hbs, &evs])?;
         } else {
             let srcs: [&dyn WakeSource; 9] = [
                 &imu,

@@ -5,7 +5,7 @@
 //! | service | pattern | who |
 //! |---|---|---|
 //! | `padnav/<run>/<topic>` | publish-subscribe of `M`, safe overflow **off** | publishers send, subscribers receive |
-//! | `padnav/<run>/<topic>` | event | publishers notify (wake-ups), each subscriber has a listener |
+//! | `padnav/<run>/<topic>` | event | publishers notify (wake-ups), each listening subscriber has a listener (`SubConfig::listen`) |
 //! | `padnav/<run>/<topic>/ready` | event | each subscriber notifies once attached, each publisher listens (handshake) |
 //!
 //! **Lossless.** Publishers use `RetryUntilDelivered` with a back-pressure handler that gives
@@ -363,6 +363,7 @@ impl Bus for IpcBus {
             unnotified: 0,
             short_deliveries: 0,
             ready_count: 0,
+            last_notified: 0,
             publisher,
             notifier,
             ready_listener,
@@ -381,10 +382,11 @@ impl Bus for IpcBus {
         let ready_name = format!("{name}{READY_SUFFIX}");
         let ready = self.open_event(&ready_name, q.max_subscribers, q.max_publishers)?;
         // the wake listener exists before the subscriber port: no notification is missed
-        let listener = wake
-            .listener_builder()
-            .create()
-            .map_err(|e| BusError::iox(&name, "listener creation", e))?;
+        let listener = if cfg.listen {
+            Some(new_listener(&wake, &name)?)
+        } else {
+            None
+        };
         let subscriber = service
             .subscriber_builder()
             .buffer_size(cfg.buffer_size)
@@ -431,10 +433,20 @@ impl Bus for IpcBus {
             listener,
             service,
             _ready_notifier: ready_notifier,
-            _wake: wake,
+            wake,
             _ready: ready,
         })
     }
+}
+
+/// A wake-up listener on a topic's event service.
+fn new_listener(
+    wake: &ev_factory::PortFactory<Svc>,
+    name: &str,
+) -> Result<Listener<Svc>, BusError> {
+    wake.listener_builder()
+        .create()
+        .map_err(|e| BusError::iox(name, "listener creation", e))
 }
 
 /// An iceoryx2 publisher with its wake-up notifier and handshake listener.
@@ -446,6 +458,8 @@ pub struct IpcPub<M: Message> {
     /// Publishes that reached fewer than expected but every required subscriber.
     short_deliveries: u64,
     ready_count: usize,
+    /// Listeners the last notification signalled.
+    last_notified: usize,
     publisher: Publisher<Svc, M, ()>,
     notifier: Notifier<Svc>,
     ready_listener: Listener<Svc>,
@@ -466,10 +480,21 @@ impl<M: Message> core::fmt::Debug for IpcPub<M> {
 impl<M: Message> IpcPub<M> {
     fn notify_now(&mut self) -> Result<(), BusError> {
         self.unnotified = 0;
-        self.notifier
+        // iceoryx2 0.10 `Notifier::notify` first refreshes its connections from the event
+        // service's listener list, then signals every connected listener in the order of
+        // their slots in that list (one `sendto(2)` each): a dropped listener is no longer
+        // signalled from this notification on
+        self.last_notified = self
+            .notifier
             .notify()
-            .map(|_| ())
-            .map_err(|e| BusError::iox(&self.name, "notify", e))
+            .map_err(|e| BusError::iox(&self.name, "notify", e))?;
+        Ok(())
+    }
+
+    /// Listeners (subscribers that listen) the last notification signalled; 0 before the
+    /// first.
+    pub fn last_notified(&self) -> usize {
+        self.last_notified
     }
 }
 
@@ -573,14 +598,14 @@ impl<M: Message> Drop for IpcPub<M> {
     }
 }
 
-/// An iceoryx2 subscriber with its wake-up listener.
+/// An iceoryx2 subscriber with its wake-up listener (none when it does not listen).
 pub struct IpcSub<M: Message> {
     name: String,
     subscriber: Subscriber<Svc, M, ()>,
-    listener: Listener<Svc>,
+    listener: Option<Listener<Svc>>,
     service: ps_factory::PortFactory<Svc, M, ()>,
     _ready_notifier: Option<Notifier<Svc>>,
-    _wake: ev_factory::PortFactory<Svc>,
+    wake: ev_factory::PortFactory<Svc>,
     _ready: ev_factory::PortFactory<Svc>,
 }
 
@@ -588,15 +613,19 @@ impl<M: Message> core::fmt::Debug for IpcSub<M> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("IpcSub")
             .field("service", &self.name)
+            .field("listening", &self.listener.is_some())
             .finish()
     }
 }
 
 impl<M: Message> WakeSource for IpcSub<M> {
     fn wake_handle(&self) -> WakeHandle<'_> {
-        // SAFETY: the descriptor belongs to `self.listener`, which lives as long as the
-        // returned borrow of `self`.
-        let fd = unsafe { self.listener.file_descriptor().native_handle() };
+        let Some(listener) = self.listener.as_ref() else {
+            return WakeHandle::Never;
+        };
+        // SAFETY: the descriptor belongs to `listener`, which lives as long as the returned
+        // borrow of `self` (it is dropped only through `&mut self`).
+        let fd = unsafe { listener.file_descriptor().native_handle() };
         // SAFETY: as above; the fd stays open while `self` is borrowed.
         WakeHandle::Fd(unsafe { std::os::fd::BorrowedFd::borrow_raw(fd) })
     }
@@ -608,10 +637,13 @@ impl<M: Message> WakeSource for IpcSub<M> {
     }
 
     fn clear_wake(&self) -> Result<(), BusError> {
-        self.listener
-            .try_wait(|_| {})
-            .map(|_| ())
-            .map_err(|e| BusError::iox(&self.name, "listener try_wait", e))
+        match self.listener.as_ref() {
+            Some(l) => l
+                .try_wait(|_| {})
+                .map(|_| ())
+                .map_err(|e| BusError::iox(&self.name, "listener try_wait", e)),
+            None => Ok(()),
+        }
     }
 }
 
@@ -644,11 +676,15 @@ impl<M: Message> Receive<M> for IpcSub<M> {
             if left.is_zero() {
                 return Ok(false);
             }
+            let Some(listener) = self.listener.as_ref() else {
+                // not listening: nothing can wake it (see `SubConfig::listen`)
+                std::thread::sleep(left);
+                return Ok(false);
+            };
             // 0 notifications is not a timeout: the listener also wakes on a wake-up datagram
             // whose event bit an earlier `clear_wake` already consumed (measured), so sleep on
             // for the rest of the timeout
-            let n = self
-                .listener
+            let n = listener
                 .timed_wait(|_| {}, left)
                 .map_err(|e| BusError::iox(&self.name, "listener wait", e))?;
             if n > 0 {
@@ -659,5 +695,22 @@ impl<M: Message> Receive<M> for IpcSub<M> {
 
     fn publisher_count(&self) -> usize {
         self.service.dynamic_config().number_of_publishers()
+    }
+
+    fn stop_listening(&mut self) {
+        // dropping the listener deregisters it from the event service; each notifier drops
+        // its connection when it next refreshes (at its next notify)
+        self.listener = None;
+    }
+
+    fn start_listening(&mut self) -> Result<(), BusError> {
+        if self.listener.is_none() {
+            self.listener = Some(new_listener(&self.wake, &self.name)?);
+        }
+        Ok(())
+    }
+
+    fn is_listening(&self) -> bool {
+        self.listener.is_some()
     }
 }

@@ -13,6 +13,7 @@
 //! | loss | lossless by back-pressure ([`Delivery::Lossless`]): a full subscriber buffer blocks the publisher up to a deadline, then [`BusError::Backpressure`] |
 //! | short delivery | a publish reaching fewer than [`PubConfig::expected_subscribers`] is [`BusError::Undelivered`] |
 //! | wake-ups | publishers notify every [`PubConfig::notify_every`] samples and on [`Publish::flush`]; consumers sleep in [`Receive::wait`] or [`wait_any`] |
+//! | no wake-ups | a subscription drained on a period is created with [`SubConfig::listen`] `false` (or calls [`Receive::stop_listening`]): publishers do not signal it |
 //! | handshake | a subscriber attaches when it is created and announces it; [`Publish::wait_for_subscribers`] waits for the announcements |
 //!
 //! # The consumer loop
@@ -193,6 +194,15 @@ pub struct SubConfig {
     pub attach_timeout: Duration,
     /// Samples of history requested from each publisher (at most `ServiceQos::history_size`).
     pub history: usize,
+    /// Create the subscription's wake-up primitive (iceoryx2 `Listener`, in-process doorbell).
+    /// `false` for a subscription drained on a period rather than slept on: publishers then
+    /// never signal it (iceoryx2: one `sendto(2)` less per notification, off the path of the
+    /// consumers that do wait), and its [`WakeSource`] never wakes — its
+    /// [`WakeSource::wake_handle`] is [`WakeHandle::Never`], [`wait_any`] on it alone and
+    /// [`Receive::wait`] just time out unless a sample is already there when they are
+    /// called. Data, loss, back-pressure and the handshake are the same either way. See
+    /// [`Receive::stop_listening`] / [`Receive::start_listening`] to change it at run time.
+    pub listen: bool,
 }
 
 impl SubConfig {
@@ -203,6 +213,7 @@ impl SubConfig {
             expected_publishers,
             attach_timeout: limits::DEFAULT_ATTACH_TIMEOUT,
             history: 0,
+            listen: true,
         }
     }
 
@@ -319,9 +330,31 @@ pub trait Receive<M: Message>: WakeSource {
     fn receive(&mut self) -> Result<Option<Received<M>>, BusError>;
     /// Sleep until a sample is available or a publisher notified, at most `timeout`.
     /// Returns `false` on timeout. A wake-up is a hint: drain with [`Receive::receive`].
+    /// A subscription that is not listening ([`SubConfig::listen`]) returns `true` at once if
+    /// a sample is there, and otherwise sleeps the whole `timeout` and returns `false`.
     fn wait(&mut self, timeout: Duration) -> Result<bool, BusError>;
     /// Publishers registered on the topic now.
     fn publisher_count(&self) -> usize;
+    /// Drop the wake-up primitive at run time (a consumer that stops sleeping on this topic
+    /// and drains it on a period from now on): publishers stop signalling it — iceoryx2: the
+    /// `Listener` is dropped, which deregisters it from the event service, and every notifier
+    /// drops its connection on its next notify (iceoryx2 0.10 `Notifier::notify` refreshes its
+    /// listener list first) — and the subscription behaves as one created with
+    /// `listen: false`. Samples keep arriving. Idempotent. The default does nothing: a
+    /// wrapper port must forward it (with [`Receive::start_listening`] and
+    /// [`Receive::is_listening`]).
+    fn stop_listening(&mut self) {}
+    /// Create the wake-up primitive again (after [`Receive::stop_listening`] or
+    /// `listen: false`); publishers signal it from their next notification on. Samples that
+    /// arrived while not listening are in the buffer, and [`wait_any`]/[`Receive::wait`] see
+    /// them through `has_data` before sleeping, so nothing is missed. Idempotent.
+    fn start_listening(&mut self) -> Result<(), BusError> {
+        Ok(())
+    }
+    /// Whether publishers signal this subscription (it has its wake-up primitive).
+    fn is_listening(&self) -> bool {
+        true
+    }
 }
 
 /// A transport: creates the ports of one run.
@@ -399,6 +432,7 @@ mod tests {
         PubConfig::fast(3).validate(&q).unwrap();
         PubConfig::realtime(3).validate(&q).unwrap();
         SubConfig::new(1).validate(&q).unwrap();
+        assert!(SubConfig::new(1).listen && SubConfig::default().listen);
         let mut p = PubConfig::fast(1);
         p.notify_every = limits::MAX_NOTIFY_EVERY + 1;
         assert!(p.validate(&q).is_err());

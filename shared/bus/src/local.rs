@@ -90,7 +90,8 @@ struct Hub<M> {
 struct Entry<M> {
     id: u64,
     data: Sender<M>,
-    bell: Sender<()>,
+    /// The doorbell, if the subscriber listens.
+    bell: Option<Sender<()>>,
 }
 
 impl<M> Clone for Entry<M> {
@@ -125,6 +126,21 @@ impl<M: Message> Hub<M> {
         }
         self.generation.fetch_add(1, Ordering::Release);
     }
+
+    /// Replace subscriber `id`'s doorbell (publishers pick it up at their next publish or
+    /// flush, as they do a new subscriber).
+    fn set_bell(&self, id: u64, bell: Option<Sender<()>>) -> Result<(), BusError> {
+        let mut subs = self
+            .subs
+            .write()
+            .map_err(|_| BusError::Config("in-process topic registry poisoned".into()))?;
+        if let Some(e) = subs.iter_mut().find(|e| e.id == id) {
+            e.bell = bell;
+        }
+        drop(subs);
+        self.generation.fetch_add(1, Ordering::Release);
+        Ok(())
+    }
 }
 
 impl Bus for LocalBus {
@@ -152,6 +168,7 @@ impl Bus for LocalBus {
             seq: cfg.first_seq,
             unnotified: 0,
             short_deliveries: 0,
+            last_notified: 0,
             cache: Vec::new(),
             cache_generation: u64::MAX,
             hub,
@@ -179,7 +196,12 @@ impl Bus for LocalBus {
             std::thread::sleep(limits::HANDSHAKE_POLL);
         }
         let (data_tx, data_rx) = bounded(cfg.buffer_size);
-        let (bell_tx, bell_rx) = bounded(1);
+        let (bell_tx, bell_rx) = if cfg.listen {
+            let (tx, rx) = bounded(1);
+            (Some(tx), Some(rx))
+        } else {
+            (None, None)
+        };
         let id = hub.next_id.fetch_add(1, Ordering::Relaxed);
         {
             let mut subs = hub
@@ -226,6 +248,8 @@ pub struct LocalPub<M: Message> {
     unnotified: usize,
     /// Publishes that reached fewer than expected but every required subscriber.
     short_deliveries: u64,
+    /// Doorbells the last notification rang (or found already ringing).
+    last_notified: usize,
     cache: Vec<Entry<M>>,
     cache_generation: u64,
     hub: Arc<Hub<M>>,
@@ -253,10 +277,20 @@ impl<M: Message> LocalPub<M> {
 
     fn notify_now(&mut self) {
         self.unnotified = 0;
-        for e in &self.cache {
+        let mut n = 0;
+        for bell in self.cache.iter().filter_map(|e| e.bell.as_ref()) {
             // a full doorbell already holds a pending wake-up
-            let _ = e.bell.try_send(());
+            if !matches!(bell.try_send(()), Err(TrySendError::Disconnected(_))) {
+                n += 1;
+            }
         }
+        self.last_notified = n;
+    }
+
+    /// Listening subscribers the last notification signalled (as [`crate::ipc::IpcPub`]'s);
+    /// 0 before the first.
+    pub fn last_notified(&self) -> usize {
+        self.last_notified
     }
 }
 
@@ -382,7 +416,8 @@ pub struct LocalSub<M: Message> {
     name: String,
     id: u64,
     data: Receiver<M>,
-    bell: Receiver<()>,
+    /// The doorbell, if listening.
+    bell: Option<Receiver<()>>,
     hub: Arc<Hub<M>>,
 }
 
@@ -390,13 +425,17 @@ impl<M: Message> core::fmt::Debug for LocalSub<M> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("LocalSub")
             .field("service", &self.name)
+            .field("listening", &self.bell.is_some())
             .finish()
     }
 }
 
 impl<M: Message> WakeSource for LocalSub<M> {
     fn wake_handle(&self) -> WakeHandle<'_> {
-        WakeHandle::Bell(&self.bell)
+        match self.bell.as_ref() {
+            Some(b) => WakeHandle::Bell(b),
+            None => WakeHandle::Never,
+        }
     }
 
     fn has_data(&self) -> Result<bool, BusError> {
@@ -404,7 +443,9 @@ impl<M: Message> WakeSource for LocalSub<M> {
     }
 
     fn clear_wake(&self) -> Result<(), BusError> {
-        while self.bell.try_recv().is_ok() {}
+        if let Some(b) = self.bell.as_ref() {
+            while b.try_recv().is_ok() {}
+        }
         Ok(())
     }
 }
@@ -427,7 +468,12 @@ impl<M: Message> Receive<M> for LocalSub<M> {
         if !self.data.is_empty() {
             return Ok(true);
         }
-        match self.bell.recv_timeout(capped(timeout)) {
+        let Some(bell) = self.bell.as_ref() else {
+            // not listening: nothing can wake it (see `SubConfig::listen`)
+            std::thread::sleep(capped(timeout));
+            return Ok(false);
+        };
+        match bell.recv_timeout(capped(timeout)) {
             Ok(()) => Ok(true),
             Err(RecvTimeoutError::Timeout) => Ok(false),
             // the hub holds the sender as long as this subscriber is registered
@@ -437,6 +483,27 @@ impl<M: Message> Receive<M> for LocalSub<M> {
 
     fn publisher_count(&self) -> usize {
         self.hub.publishers.load(Ordering::Acquire)
+    }
+
+    fn stop_listening(&mut self) {
+        if self.bell.take().is_some() {
+            // the dropped receiver already disconnects the doorbell; deregistering it also
+            // spares publishers the try_send, as iceoryx2 drops the connection
+            let _ = self.hub.set_bell(self.id, None);
+        }
+    }
+
+    fn start_listening(&mut self) -> Result<(), BusError> {
+        if self.bell.is_none() {
+            let (tx, rx) = bounded(1);
+            self.hub.set_bell(self.id, Some(tx))?;
+            self.bell = Some(rx);
+        }
+        Ok(())
+    }
+
+    fn is_listening(&self) -> bool {
+        self.bell.is_some()
     }
 }
 

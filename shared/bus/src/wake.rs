@@ -47,6 +47,10 @@ pub enum WakeHandle<'a> {
     Fd(BorrowedFd<'a>),
     /// Holds a token when a publisher notified (in-process doorbell).
     Bell(&'a Receiver<()>),
+    /// Nothing to sleep on: a subscription that does not listen (`SubConfig::listen` false
+    /// or after `Receive::stop_listening`). Publishers do not signal it; [`wait_any`] looks
+    /// at its data before sleeping but is never woken by it.
+    Never,
 }
 
 /// A subscription [`wait_any`] can sleep on. Implemented by every `Receive` port.
@@ -64,6 +68,11 @@ pub trait WakeSource {
 /// announced is visible to `has_data` then), so drain every source after a wake-up; the
 /// notifications of the wake-up itself are consumed by the next call.
 /// All sources must come from the same transport.
+///
+/// A source that does not listen ([`WakeHandle::Never`]) counts only in the data check
+/// before sleeping: a sample it receives during the sleep does not wake the call. On such
+/// sources alone `wait_any` is a plain sleep of `timeout` (returning `false`) unless one of
+/// them already has data. [`WaitMode::Poll`] watches every source's data, listening or not.
 pub fn wait_any(sources: &[&dyn WakeSource], timeout: Duration) -> Result<bool, BusError> {
     if sources.is_empty() || sources.len() > limits::MAX_WAIT_SOURCES {
         return Err(BusError::Config(format!(
@@ -86,56 +95,75 @@ pub fn wait_any(sources: &[&dyn WakeSource], timeout: Duration) -> Result<bool, 
     if wait_mode() == WaitMode::Poll {
         return poll_any(sources, timeout);
     }
-    let first_is_fd = matches!(sources[0].wake_handle(), WakeHandle::Fd(_));
-    let woken = if first_is_fd {
-        let mut fds = [libc::pollfd {
-            fd: -1,
-            events: 0,
-            revents: 0,
-        }; limits::MAX_WAIT_SOURCES];
-        for (slot, s) in fds.iter_mut().zip(sources) {
-            match s.wake_handle() {
-                WakeHandle::Fd(fd) => {
-                    slot.fd = fd.as_raw_fd();
-                    slot.events = libc::POLLIN;
-                }
-                WakeHandle::Bell(_) => return Err(mixed()),
-            }
-        }
-        let ms = timeout.as_millis().min(i32::MAX as u128) as i32;
-        // round up so a sub-millisecond timeout still sleeps
-        let ms = if Duration::from_millis(ms as u64) < timeout {
-            ms.saturating_add(1)
-        } else {
-            ms
-        };
-        // SAFETY: `fds` holds `sources.len()` initialised pollfd entries whose descriptors are
-        // borrowed from listeners that outlive this call; poll writes only `revents`.
-        let rc = unsafe { libc::poll(fds.as_mut_ptr(), sources.len() as libc::nfds_t, ms) };
-        if rc < 0 {
-            let err = std::io::Error::last_os_error();
-            if err.kind() != std::io::ErrorKind::Interrupted {
-                return Err(BusError::iox("wait_any", "poll", err));
-            }
+    // the transport of the sources that can wake the call; none: nothing can
+    let kind = sources.iter().find_map(|s| match s.wake_handle() {
+        WakeHandle::Fd(_) => Some(true),
+        WakeHandle::Bell(_) => Some(false),
+        WakeHandle::Never => None,
+    });
+    let woken = match kind {
+        None => {
+            std::thread::sleep(timeout);
             false
-        } else {
-            rc > 0
         }
-    } else {
-        let mut sel = Select::new();
-        for s in sources {
-            match s.wake_handle() {
-                WakeHandle::Bell(rx) => {
-                    sel.recv(rx);
+        Some(true) => poll_fds(sources, timeout)?,
+        Some(false) => {
+            let mut sel = Select::new();
+            for s in sources {
+                match s.wake_handle() {
+                    WakeHandle::Bell(rx) => {
+                        sel.recv(rx);
+                    }
+                    WakeHandle::Never => {}
+                    WakeHandle::Fd(_) => return Err(mixed()),
                 }
-                WakeHandle::Fd(_) => return Err(mixed()),
             }
+            sel.ready_timeout(timeout).is_ok()
         }
-        sel.ready_timeout(timeout).is_ok()
     };
     // no clearing here: it would sit between the wake-up and the caller's receive, on the
     // latency path; the next call clears before it sleeps
     Ok(woken)
+}
+
+/// `poll(2)` over the listeners' descriptors; a source that does not listen takes a slot of
+/// fd −1, which `poll` ignores (POSIX: "If the value of fd is less than 0, events shall be
+/// ignored, and revents shall be set to 0").
+fn poll_fds(sources: &[&dyn WakeSource], timeout: Duration) -> Result<bool, BusError> {
+    let mut fds = [libc::pollfd {
+        fd: -1,
+        events: 0,
+        revents: 0,
+    }; limits::MAX_WAIT_SOURCES];
+    for (slot, s) in fds.iter_mut().zip(sources) {
+        match s.wake_handle() {
+            WakeHandle::Fd(fd) => {
+                slot.fd = fd.as_raw_fd();
+                slot.events = libc::POLLIN;
+            }
+            WakeHandle::Never => {}
+            WakeHandle::Bell(_) => return Err(mixed()),
+        }
+    }
+    let ms = timeout.as_millis().min(i32::MAX as u128) as i32;
+    // round up so a sub-millisecond timeout still sleeps
+    let ms = if Duration::from_millis(ms as u64) < timeout {
+        ms.saturating_add(1)
+    } else {
+        ms
+    };
+    // SAFETY: `fds` holds `sources.len()` initialised pollfd entries whose descriptors are
+    // borrowed from listeners that outlive this call (or are -1); poll writes only `revents`.
+    let rc = unsafe { libc::poll(fds.as_mut_ptr(), sources.len() as libc::nfds_t, ms) };
+    if rc < 0 {
+        let err = std::io::Error::last_os_error();
+        if err.kind() != std::io::ErrorKind::Interrupted {
+            return Err(BusError::iox("wait_any", "poll", err));
+        }
+        Ok(false)
+    } else {
+        Ok(rc > 0)
+    }
 }
 
 /// [`WaitMode::Poll`]: spin over `has_data`, yielding between rounds, until data or timeout.

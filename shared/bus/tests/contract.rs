@@ -6,8 +6,8 @@ mod common;
 use std::time::Duration;
 
 use common::*;
-use padnav_bus::ipc::IpcBus;
-use padnav_bus::local::LocalBus;
+use padnav_bus::ipc::{IpcBus, IpcPub};
+use padnav_bus::local::{LocalBus, LocalPub};
 use padnav_bus::{
     wait_any, Bus, BusError, Delivery, Message, PubConfig, Publish, Receive, RunId, ServiceQos,
     SubConfig, Topic, WakeSource,
@@ -268,6 +268,7 @@ fn wait_on_bell(s: &dyn padnav_bus::WakeSource, t: Duration) -> bool {
             // SAFETY: one valid pollfd; the fd is borrowed from a live listener.
             unsafe { libc::poll(&mut pfd, 1, t.as_millis() as i32) > 0 }
         }
+        padnav_bus::WakeHandle::Never => false,
     }
 }
 
@@ -386,4 +387,137 @@ fn every_topic_travels_ipc() {
 #[test]
 fn every_topic_travels_local() {
     every_topic_travels(local("c-all"));
+}
+
+/// How many listeners a publisher's last notification signalled (both transports say it).
+trait LastNotified {
+    fn last_notified(&self) -> usize;
+}
+impl<M: Message> LastNotified for IpcPub<M> {
+    fn last_notified(&self) -> usize {
+        IpcPub::last_notified(self)
+    }
+}
+impl<M: Message> LastNotified for LocalPub<M> {
+    fn last_notified(&self) -> usize {
+        LocalPub::last_notified(self)
+    }
+}
+
+/// `listen: false`: a subscriber without a wake-up primitive. It attaches and announces
+/// itself like any other (the handshake counts it), receives every sample losslessly, but
+/// publishers do not signal it: of two subscribers only the listening one is notified. Its
+/// wake handle is `Never`; `wait_any` and `wait` on it alone time out unless data is there.
+fn a_subscriber_can_be_created_without_a_listener<B: Bus>(bus: B)
+where
+    B::Pub<ImuSample>: LastNotified,
+{
+    let mut p = bus.publisher::<ImuSample>(&PubConfig::fast(2)).unwrap();
+    let mut waker = bus.subscriber::<ImuSample>(&SubConfig::new(1)).unwrap();
+    let quiet_cfg = SubConfig {
+        listen: false,
+        ..SubConfig::new(1)
+    };
+    let mut quiet = bus.subscriber::<ImuSample>(&quiet_cfg).unwrap();
+    assert_eq!(
+        p.wait_for_subscribers(2, Duration::from_secs(5)).unwrap(),
+        2
+    );
+    assert!(waker.is_listening());
+    assert!(!quiet.is_listening());
+    assert!(matches!(quiet.wake_handle(), padnav_bus::WakeHandle::Never));
+    let short = Duration::from_millis(10);
+    // nothing published: a plain timeout, alone or beside a listening source
+    assert!(!wait_any(&[&quiet], short).unwrap());
+    assert!(!quiet.wait(short).unwrap());
+    assert!(!wait_any(&[&quiet, &waker], short).unwrap());
+
+    // a full batch: one notification, one listener signalled (two subscribers reached)
+    let n = padnav_bus::limits::FAST_NOTIFY_EVERY as u64;
+    for i in 0..n {
+        assert_eq!(p.publish(&mut imu_sample(i, 3)).unwrap(), 2);
+    }
+    assert_eq!(p.last_notified(), 1);
+    assert!(wait_on_bell(&waker, Duration::from_secs(5)));
+    assert!(!wait_on_bell(&quiet, short));
+    // data already there is seen before sleeping, listening or not
+    assert!(wait_any(&[&quiet], short).unwrap());
+    assert!(quiet.wait(short).unwrap());
+    for i in 0..n {
+        check_sample(&quiet.receive().unwrap().unwrap(), i, 3).unwrap();
+        check_sample(&waker.receive().unwrap().unwrap(), i, 3).unwrap();
+    }
+    assert!(quiet.receive().unwrap().is_none());
+    // drained: no wake-up is pending for it, a plain timeout again
+    assert!(!wait_any(&[&quiet], short).unwrap());
+}
+
+#[test]
+fn a_subscriber_can_be_created_without_a_listener_ipc() {
+    a_subscriber_can_be_created_without_a_listener(ipc("c-nolisten"));
+}
+#[test]
+fn a_subscriber_can_be_created_without_a_listener_local() {
+    a_subscriber_can_be_created_without_a_listener(local("c-nolisten"));
+}
+
+/// `stop_listening` at run time: from the next notification on the publisher signals one
+/// listener fewer, the port still receives everything and never wakes; `start_listening`
+/// brings its wake-ups back (the next flush rings it), and samples that came while it was
+/// not listening are still seen by `wait_any` before it sleeps. Both are idempotent.
+fn a_subscriber_can_stop_and_resume_listening<B: Bus>(bus: B)
+where
+    B::Pub<ImuSample>: LastNotified,
+{
+    let mut p = bus.publisher::<ImuSample>(&PubConfig::realtime(2)).unwrap();
+    let mut a = bus.subscriber::<ImuSample>(&SubConfig::new(1)).unwrap();
+    let mut b = bus.subscriber::<ImuSample>(&SubConfig::new(1)).unwrap();
+    assert_eq!(
+        p.wait_for_subscribers(2, Duration::from_secs(5)).unwrap(),
+        2
+    );
+    let short = Duration::from_millis(10);
+    // realtime: one notification per sample
+    assert_eq!(p.publish(&mut imu_sample(0, 5)).unwrap(), 2);
+    assert_eq!(p.last_notified(), 2);
+    assert!(wait_on_bell(&a, Duration::from_secs(5)));
+
+    a.stop_listening();
+    a.stop_listening();
+    assert!(!a.is_listening());
+    assert!(matches!(a.wake_handle(), padnav_bus::WakeHandle::Never));
+    assert_eq!(p.publish(&mut imu_sample(1, 5)).unwrap(), 2);
+    assert_eq!(p.last_notified(), 1);
+    assert!(wait_on_bell(&b, Duration::from_secs(5)));
+    for i in 0..2 {
+        check_sample(&a.receive().unwrap().unwrap(), i, 5).unwrap();
+        check_sample(&b.receive().unwrap().unwrap(), i, 5).unwrap();
+    }
+    // not listening and drained: a plain timeout
+    assert!(!wait_any(&[&a], short).unwrap());
+
+    // a sample while not listening, then listen again: wait_any sees it before sleeping
+    assert_eq!(p.publish(&mut imu_sample(2, 5)).unwrap(), 2);
+    assert_eq!(p.last_notified(), 1);
+    a.start_listening().unwrap();
+    a.start_listening().unwrap();
+    assert!(a.is_listening());
+    assert!(wait_any(&[&a], Duration::from_secs(5)).unwrap());
+    check_sample(&a.receive().unwrap().unwrap(), 2, 5).unwrap();
+    check_sample(&b.receive().unwrap().unwrap(), 2, 5).unwrap();
+    // signalled again from the next notification on
+    a.clear_wake().unwrap();
+    assert_eq!(p.publish(&mut imu_sample(3, 5)).unwrap(), 2);
+    assert_eq!(p.last_notified(), 2);
+    assert!(wait_on_bell(&a, Duration::from_secs(5)));
+    check_sample(&a.receive().unwrap().unwrap(), 3, 5).unwrap();
+}
+
+#[test]
+fn a_subscriber_can_stop_and_resume_listening_ipc() {
+    a_subscriber_can_stop_and_resume_listening(ipc("c-stoplisten"));
+}
+#[test]
+fn a_subscriber_can_stop_and_resume_listening_local() {
+    a_subscriber_can_stop_and_resume_listening(local("c-stoplisten"));
 }

@@ -276,4 +276,16 @@ impl<R: Receive<M>, M: Message> Receive<M> for FaultyReceiver<R, M> {
     fn publisher_count(&self) -> usize {
         self.inner.publisher_count()
     }
+
+    fn stop_listening(&mut self) {
+        self.inner.stop_listening()
+    }
+
+    fn start_listening(&mut self) -> Result<(), BusError> {
+        self.inner.start_listening()
+    }
+
+    fn is_listening(&self) -> bool {
+        self.inner.is_listening()
+    }
 }

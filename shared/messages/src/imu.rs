@@ -29,6 +29,12 @@ pub enum ImuIntake {
     OutOfOrder,
     /// CRC mismatch: rejected.
     Corrupt,
+    /// A pulse weight is NaN, infinite or not positive: rejected.
+    NonFinite,
+    /// The increments failed the caller's plausibility test ([`ImuDecoder::push_checked`]):
+    /// rejected, and the reference stays on the last accepted sample, so the next good
+    /// sample's increment bridges it without losing integrated motion.
+    Implausible,
 }
 
 /// Counters of a decoder.
@@ -42,13 +48,32 @@ pub struct ImuCounters {
     pub duplicates: u64,
     pub out_of_order: u64,
     pub corrupt: u64,
+    /// Pulse weights not finite and positive.
+    pub nonfinite: u64,
+    /// Increments refused by the plausibility test.
+    pub implausible: u64,
+    /// The reference moved onto an implausible sample after
+    /// [`MAX_CONSECUTIVE_IMPLAUSIBLE`] in a row (a persistent jump: that increment is lost).
+    pub rereferenced: u64,
 }
+
+/// Implausible samples in a row after which the decoder accepts the jump as its new
+/// reference: 10 samples (0.1 s) is longer than any spike burst of a corrupted link, and a
+/// persistent offset (a re-powered IMU) must not stop the consumer forever.
+pub const MAX_CONSECUTIVE_IMPLAUSIBLE: u32 = 10;
+
+/// Samples with every count unchanged after which an IMU stream is declared frozen: the
+/// earth rate alone (15.04 deg/h, ≥ 8.7″/s on the most exposed of three orthogonal axes)
+/// moves at least one 2″ gyro channel by 2 pulses in 0.5 s, so 50 unchanged samples at
+/// 100 Hz do not happen with a live IMU, on the pad or in flight.
+pub const FROZEN_SAMPLES: u64 = 50;
 
 /// Stateful decoder of cumulative counts.
 #[derive(Debug, Clone, Default)]
 pub struct ImuDecoder {
     last: Option<ImuSample>,
     counters: ImuCounters,
+    consecutive_implausible: u32,
 }
 
 impl ImuDecoder {
@@ -60,7 +85,7 @@ impl ImuDecoder {
     pub fn starting_at(sample: &ImuSample) -> Self {
         ImuDecoder {
             last: Some(*sample),
-            counters: ImuCounters::default(),
+            ..Default::default()
         }
     }
 
@@ -75,9 +100,24 @@ impl ImuDecoder {
 
     /// Take one sample.
     pub fn push(&mut self, s: &ImuSample) -> ImuIntake {
+        self.push_checked(s, |_, _, _| true)
+    }
+
+    /// Take one sample whose increments (angle, velocity in S, intervals) must pass
+    /// `plausible`; a refused one leaves the reference where it was ([`ImuIntake::Implausible`]).
+    pub fn push_checked(
+        &mut self,
+        s: &ImuSample,
+        plausible: impl FnOnce(&[f64; 3], &[f64; 3], u64) -> bool,
+    ) -> ImuIntake {
         if !s.crc_ok() {
             self.counters.corrupt += 1;
             return ImuIntake::Corrupt;
+        }
+        let weight_ok = |q: f64| q.is_finite() && q > 0.0;
+        if !weight_ok(s.gyro_quantum_rad) || !weight_ok(s.accel_quantum_mps) {
+            self.counters.nonfinite += 1;
+            return ImuIntake::NonFinite;
         }
         let Some(prev) = self.last else {
             self.last = Some(*s);
@@ -94,15 +134,35 @@ impl ImuDecoder {
             return ImuIntake::OutOfOrder;
         }
         let intervals = seq - prev_seq;
-        if intervals > 1 {
-            self.counters.gaps += 1;
-            self.counters.missing += intervals - 1;
-        }
         let mut dtheta_s_rad = [0.0; 3];
         let mut dv_s_mps = [0.0; 3];
         for i in 0..3 {
-            dtheta_s_rad[i] = (s.gyro_counts[i] - prev.gyro_counts[i]) as f64 * s.gyro_quantum_rad;
-            dv_s_mps[i] = (s.accel_counts[i] - prev.accel_counts[i]) as f64 * s.accel_quantum_mps;
+            // wrapping: a spiked count must not overflow; the plausibility test refuses it
+            dtheta_s_rad[i] =
+                s.gyro_counts[i].wrapping_sub(prev.gyro_counts[i]) as f64 * s.gyro_quantum_rad;
+            dv_s_mps[i] =
+                s.accel_counts[i].wrapping_sub(prev.accel_counts[i]) as f64 * s.accel_quantum_mps;
+        }
+        if !plausible(&dtheta_s_rad, &dv_s_mps, intervals) {
+            self.counters.implausible += 1;
+            self.consecutive_implausible += 1;
+            // a sample with the reference's very counts (a frozen stream) is never a new
+            // reference: when the counts move again, the increment from the reference
+            // carries the whole interval
+            let same = s.gyro_counts == prev.gyro_counts && s.accel_counts == prev.accel_counts;
+            if self.consecutive_implausible <= MAX_CONSECUTIVE_IMPLAUSIBLE || same {
+                return ImuIntake::Implausible;
+            }
+            // a persistent jump: take it as the new reference, the increment is lost
+            self.counters.rereferenced += 1;
+            self.consecutive_implausible = 0;
+            self.last = Some(*s);
+            return ImuIntake::Implausible;
+        }
+        self.consecutive_implausible = 0;
+        if intervals > 1 {
+            self.counters.gaps += 1;
+            self.counters.missing += intervals - 1;
         }
         self.last = Some(*s);
         self.counters.accepted += 1;
@@ -114,9 +174,78 @@ impl ImuDecoder {
     }
 }
 
+/// Detection of a frozen IMU stream: fresh sequence numbers whose counts stopped changing
+/// on every axis for [`FROZEN_SAMPLES`]. Fed every new (in-order, CRC-good) sample,
+/// whatever the consumer then does with it.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FreezeMonitor {
+    last: Option<(u64, [i64; 3], [i64; 3])>,
+    /// Intervals with every count unchanged, in a row.
+    unchanged: u64,
+    frozen: bool,
+}
+
+impl FreezeMonitor {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Whether the stream is frozen now.
+    pub fn frozen(&self) -> bool {
+        self.frozen
+    }
+
+    /// Feed one new sample; `Some(true)` when the stream has just been found frozen (at the
+    /// [`FROZEN_SAMPLES`]-th unchanged interval), `Some(false)` when it moves again.
+    pub fn push(&mut self, s: &ImuSample) -> Option<bool> {
+        let cur = (s.header.seq, s.gyro_counts, s.accel_counts);
+        let (seq, g, a) = self.last.replace(cur)?;
+        if s.header.seq <= seq {
+            self.last = Some((seq, g, a));
+            return None;
+        }
+        if g == s.gyro_counts && a == s.accel_counts {
+            self.unchanged += s.header.seq - seq;
+        } else {
+            self.unchanged = 0;
+        }
+        let now = self.unchanged >= FROZEN_SAMPLES;
+        if now != self.frozen {
+            self.frozen = now;
+            return Some(now);
+        }
+        None
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_frozen_stream_is_found_at_the_limit_and_released_when_it_moves() {
+        let mut m = FreezeMonitor::new();
+        let mut onset = None;
+        for k in 0..200u64 {
+            // counts move until 100, stand still from 100 to 169, move again
+            let c = if k < 100 {
+                k as i64
+            } else if k < 170 {
+                100
+            } else {
+                k as i64
+            };
+            let r = m.push(&sample(k, c, c));
+            if r == Some(true) {
+                onset = Some(k);
+            }
+            if k == 170 {
+                assert_eq!(r, Some(false));
+            }
+        }
+        // the counts of sample 100 repeat from 101 on: the 50th unchanged interval ends at 150
+        assert_eq!(onset, Some(100 + FROZEN_SAMPLES));
+    }
 
     fn sample(seq: u64, g: i64, a: i64) -> ImuSample {
         let mut s = ImuSample {

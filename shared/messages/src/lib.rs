@@ -23,6 +23,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 pub mod imu;
 pub mod schema;
+pub mod seq;
 pub mod status;
 
 /// The common header every payload starts with.
@@ -73,6 +74,33 @@ pub trait Message: Pod + ZeroCopySend + core::fmt::Debug + Send + 'static {
     fn crc_ok(&self) -> bool {
         self.compute_crc() == self.header().crc
     }
+}
+
+/// The CRC check of a payload known only as bytes (a recording, a packet): the header's
+/// `crc` field (CRC-32 over the payload with the field zeroed) against the bytes; `false`
+/// for a payload shorter than the header.
+pub fn raw_crc_ok(payload: &[u8]) -> bool {
+    let at = core::mem::offset_of!(Header, crc);
+    if payload.len() < core::mem::size_of::<Header>() {
+        return false;
+    }
+    let stored = u32::from_le_bytes([
+        payload[at],
+        payload[at + 1],
+        payload[at + 2],
+        payload[at + 3],
+    ]);
+    let mut h = crc32fast::Hasher::new();
+    h.update(&payload[..at]);
+    h.update(&[0; 4]);
+    h.update(&payload[at + 4..]);
+    h.finalize() == stored
+}
+
+/// The `header.seq` of a payload known only as bytes (`None` if shorter than the header).
+pub fn raw_seq(payload: &[u8]) -> Option<u64> {
+    let b: [u8; 8] = payload.get(..8)?.try_into().ok()?;
+    Some(u64::from_le_bytes(b))
 }
 
 /// Topics of the padnav bus.
@@ -308,7 +336,12 @@ pub struct Heartbeat {
 }
 impl_message!(Heartbeat, Topic::HealthHeartbeat);
 
-/// A sequence event (countdown, liftoff, staging, detections).
+/// A sequence event (countdown, liftoff, staging) or a fault detection.
+///
+/// A detection (`kind` ≥ [`status::EventKind::FIRST_DETECTION`]) names the topic it was
+/// seen on and carries the detecting service's running count of that kind on that topic,
+/// so the last event of each (source, kind, topic) is the total and a lost event is visible
+/// as a jump in `count`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Pod, Zeroable, ZeroCopySend)]
 #[type_name("padnav::SequenceEvent")]
 #[repr(C)]
@@ -318,8 +351,15 @@ pub struct SequenceEvent {
     pub kind: u32,
     /// Source service id.
     pub source: u32,
-    /// Event-specific value (e.g. the sample number).
+    /// Topic id ([`Topic::id`]) a detection was seen on; 0 for sequence events.
+    pub topic: u32,
+    /// Severity: see [`status::Severity`].
+    pub severity: u32,
+    /// Event-specific value (the sample number; for a gap its length in samples; for a
+    /// restart the attempt number; for degraded navigation the gap in samples).
     pub value: f64,
+    /// Detections: this source's count of this kind on this topic, this one included.
+    pub count: u64,
 }
 impl_message!(SequenceEvent, Topic::SequenceEvents);
 
@@ -362,6 +402,20 @@ mod tests {
             let m: ImuSample = bytemuck::pod_read_unaligned(&b);
             assert!(!m.crc_ok(), "flip of bit {bit} went undetected");
         }
+    }
+
+    #[test]
+    fn raw_checks_agree_with_the_typed_ones() {
+        let mut s = ImuSample::default();
+        s.header.seq = 77;
+        s.gyro_counts = [5, 6, 7];
+        s.seal();
+        let mut b = bytemuck::bytes_of(&s).to_vec();
+        assert!(raw_crc_ok(&b));
+        assert_eq!(raw_seq(&b), Some(77));
+        b[60] ^= 4;
+        assert!(!raw_crc_ok(&b));
+        assert!(!raw_crc_ok(&b[..20]));
     }
 
     #[test]

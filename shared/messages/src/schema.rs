@@ -289,7 +289,10 @@ impl Schema for SequenceEvent {
         header;
         kind: U32, "", "event kind (status::EventKind)";
         source: U32, "", "source service id";
-        value: F64, "", "event-specific value, e.g. the sample number";
+        topic: U32, "", "topic id a detection was seen on, 0 for sequence events";
+        severity: U32, "", "severity: 0 info, 1 warning, 2 error, 3 critical";
+        value: F64, "", "event-specific value, e.g. the sample number or a gap length";
+        count: U64, "", "detections: the source's running count of this kind on this topic";
     );
 }
 

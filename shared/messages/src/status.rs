@@ -10,6 +10,9 @@ pub const DEGRADED: u32 = 1 << 2;
 pub const IN_FLIGHT: u32 = 1 << 3;
 /// `Header::status`: the producer resumed from a saved state after a restart.
 pub const RESUMED: u32 = 1 << 4;
+/// `Header::status`: the producer's IMU input is faulty now (a frozen stream); the state
+/// is held on the last good input.
+pub const IMU_FAULT: u32 = 1 << 5;
 
 /// Alignment phase (`AlignState::phase`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,6 +48,140 @@ pub enum EventKind {
     KickBurnout = 7,
     SatelliteSeparation = 8,
     EndOfRun = 9,
+    // ---- detections (a receiver saw something wrong; `SequenceEvent::topic` says where)
+    /// Samples missing in the sequence numbers (`value` = the gap's length).
+    Gap = 20,
+    /// A sequence number seen again: ignored.
+    Duplicate = 21,
+    /// A sample older than the newest seen, arriving late: ignored.
+    OutOfOrder = 22,
+    /// Checksum mismatch: rejected.
+    Crc = 23,
+    /// No sample within the deadline (real time).
+    Stale = 24,
+    /// Values beyond the plausibility limits: rejected.
+    Implausible = 25,
+    /// NaN or infinity in a value field: rejected.
+    NonFinite = 26,
+    /// The IMU counts stopped changing on every axis (a frozen stream).
+    Frozen = 27,
+    /// The IMU flagged saturation in a sample's status.
+    Saturated = 28,
+    /// A service's heartbeat stopped arriving.
+    HeartbeatLoss = 29,
+    /// A service's process died (flightctl).
+    DeadNode = 30,
+    /// A service was restarted (flightctl; `value` = attempt).
+    Restarted = 31,
+    /// A producer flagged itself degraded (`value` = samples it could not account for).
+    Degraded = 32,
+    /// A fault injection was switched on or off by command (`value` = fault index).
+    FaultCommand = 33,
+}
+
+/// Severity of an event (`SequenceEvent::severity`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+#[repr(u32)]
+pub enum Severity {
+    /// A sequence event, or a fault absorbed with no effect (duplicate, late sample).
+    Info = 0,
+    /// Data rejected or missing, bridged without loss of integrated motion.
+    Warning = 1,
+    /// A service or sensor channel failed; the flight goes on degraded.
+    Error = 2,
+    /// Navigation cannot account for motion.
+    Critical = 3,
+}
+
+impl EventKind {
+    /// First detection kind (kinds below are sequence events).
+    pub const FIRST_DETECTION: u32 = 20;
+
+    /// Every detection kind, in id order.
+    pub const DETECTIONS: [EventKind; 14] = [
+        EventKind::Gap,
+        EventKind::Duplicate,
+        EventKind::OutOfOrder,
+        EventKind::Crc,
+        EventKind::Stale,
+        EventKind::Implausible,
+        EventKind::NonFinite,
+        EventKind::Frozen,
+        EventKind::Saturated,
+        EventKind::HeartbeatLoss,
+        EventKind::DeadNode,
+        EventKind::Restarted,
+        EventKind::Degraded,
+        EventKind::FaultCommand,
+    ];
+
+    /// The kind with this id.
+    pub fn from_u32(v: u32) -> Option<EventKind> {
+        use EventKind::*;
+        [
+            CoarseStart,
+            FineStart,
+            LiftoffCommanded,
+            LiftoffDetected,
+            Stage1Cutoff,
+            KickIgnition,
+            KickBurnout,
+            SatelliteSeparation,
+            EndOfRun,
+        ]
+        .into_iter()
+        .chain(Self::DETECTIONS)
+        .find(|k| *k as u32 == v)
+    }
+
+    /// Whether this kind is a detection.
+    pub fn is_detection(self) -> bool {
+        self as u32 >= Self::FIRST_DETECTION
+    }
+
+    /// The name users read in reports and summaries (`gap`, `crc`, …).
+    pub const fn name(self) -> &'static str {
+        use EventKind::*;
+        match self {
+            CoarseStart => "coarse_start",
+            FineStart => "fine_start",
+            LiftoffCommanded => "liftoff_commanded",
+            LiftoffDetected => "liftoff_detected",
+            Stage1Cutoff => "stage1_cutoff",
+            KickIgnition => "kick_ignition",
+            KickBurnout => "kick_burnout",
+            SatelliteSeparation => "satellite_separation",
+            EndOfRun => "end_of_run",
+            Gap => "gap",
+            Duplicate => "duplicate",
+            OutOfOrder => "out_of_order",
+            Crc => "crc",
+            Stale => "stale",
+            Implausible => "implausible",
+            NonFinite => "non_finite",
+            Frozen => "frozen",
+            Saturated => "saturated",
+            HeartbeatLoss => "heartbeat_loss",
+            DeadNode => "dead_node",
+            Restarted => "restarted",
+            Degraded => "degraded",
+            FaultCommand => "fault_command",
+        }
+    }
+
+    /// The severity of this kind.
+    pub const fn severity(self) -> Severity {
+        use EventKind::*;
+        match self {
+            Duplicate | OutOfOrder | FaultCommand => Severity::Info,
+            Gap | Crc | Stale | Implausible | NonFinite | Saturated | HeartbeatLoss | Restarted => {
+                Severity::Warning
+            }
+            Frozen | DeadNode => Severity::Error,
+            Degraded => Severity::Critical,
+            _ => Severity::Info,
+        }
+    }
 }
 
 /// Command kinds (`ControlCommand::kind`).
@@ -56,4 +193,11 @@ pub enum CommandKind {
     Liftoff = 2,
     /// Start publishing (sensor) / processing: every node is attached and ready.
     Start = 3,
+    /// The sensor has published its last sample, `arg`: drain what is queued and finish
+    /// (a consumer that lost the last samples would otherwise wait for them).
+    EndOfStream = 4,
+    /// Switch fault `arg` of the scenario's `[[faults]]` list on (fault injection).
+    FaultOn = 5,
+    /// Switch fault `arg` off.
+    FaultOff = 6,
 }

@@ -11,6 +11,7 @@
 //! subscribers (which wait for their publishers to appear), then waits for its own
 //! subscribers (the handshake) before publishing data.
 
+pub mod detect;
 pub mod pacing;
 pub mod shell;
 pub mod topology;
@@ -149,6 +150,11 @@ pub struct NodeCtx<B: Bus> {
     /// Commands received and not yet taken by the node.
     pending: Vec<ControlCommand>,
     pub stop_requested: bool,
+    /// The sensor's last sample, once flightctl announced the end of the stream
+    /// (`EndOfStream`): drain what is queued and finish.
+    pub end_of_stream: Option<u64>,
+    /// Fault switches commanded and not yet applied: (fault index, on).
+    toggles: Vec<(usize, bool)>,
 }
 
 impl<B: Bus> NodeCtx<B> {
@@ -178,6 +184,8 @@ impl<B: Bus> NodeCtx<B> {
             last_sample_seq: 0,
             pending: Vec::with_capacity(16),
             stop_requested: false,
+            end_of_stream: None,
+            toggles: Vec::with_capacity(16),
         })
     }
 
@@ -227,9 +235,23 @@ impl<B: Bus> NodeCtx<B> {
             if c.kind == CommandKind::Stop as u32 {
                 self.stop_requested = true;
             }
+            if c.kind == CommandKind::EndOfStream as u32 {
+                self.end_of_stream = Some(c.arg);
+            }
+            if c.kind == CommandKind::FaultOn as u32 || c.kind == CommandKind::FaultOff as u32 {
+                let on = c.kind == CommandKind::FaultOn as u32;
+                tracing::info!(service = ?self.service, fault = c.arg, on, "fault switched by command");
+                self.toggles.push((c.arg as usize, on));
+                continue;
+            }
             self.pending.push(c);
         }
         Ok(())
+    }
+
+    /// Take the fault switches commanded since the last call: (fault index, on).
+    pub fn take_toggles(&mut self) -> impl Iterator<Item = (usize, bool)> + '_ {
+        self.toggles.drain(..)
     }
 
     /// Take the commands received since the last call.

@@ -1,0 +1,322 @@
+//! Fault injection as the operator sees it: the `--fault` specs joined to the scenario and
+//! checked before anything starts, the telemetry-side detections read back from the
+//! recording, and the per-fault table of a run (injected, detected by each receiver).
+
+use crate::flightctl::SeenDetections;
+use anyhow::{bail, Result};
+use padnav_config::{FaultSpec, FaultTarget, Scenario};
+use padnav_messages::seq::{SeqMonitor, SeqVerdict};
+use padnav_messages::status::{EventKind, ServiceId};
+use padnav_messages::Topic;
+use padnav_runtime::detect::{account_file, Detections};
+use padnav_runtime::topology;
+use serde_json::{json, Value};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// Append the `--fault` specs to the scenario's `[[faults]]` and check every fault against
+/// the scenario, the payloads and the topology — before any process starts. Errors name
+/// the entry (`faults[i]`, `--fault '…'`), the key and the range.
+pub fn prepare(sc: &mut Scenario, origin: &str, cli: &[String]) -> Result<()> {
+    let scenario_faults = sc.faults.len();
+    for text in cli {
+        let spec =
+            FaultSpec::parse_cli(text).map_err(|e| anyhow::anyhow!("--fault '{text}': {e}"))?;
+        sc.faults.push(spec);
+    }
+    let name = |i: usize| -> String {
+        if i < scenario_faults {
+            format!("{origin} [[faults]] entry {i}")
+        } else {
+            format!("--fault '{}'", cli[i - scenario_faults])
+        }
+    };
+    if let Err(e) = sc.validate(origin) {
+        bail!("{e}");
+    }
+    let subs = |t: Topic| -> Vec<&'static str> {
+        topology::subscribers_of(t)
+            .iter()
+            .map(|s| topology::name(*s))
+            .collect()
+    };
+    padnav_faults::check(&sc.faults, origin, &subs).map_err(|e| anyhow::anyhow!("{e}"))?;
+    for (i, spec) in sc.faults.iter().enumerate() {
+        let f = spec
+            .resolve(origin, i)
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        if let FaultTarget::Topic { topic, .. } = f.target {
+            if topic == Topic::ControlCommand.name() {
+                bail!(
+                    "{}: faults on `control/command` are not supported: it is the sequencer's own \
+                     channel (start, liftoff, stop), without retries; inject on the data topics, \
+                     heartbeats or events instead",
+                    name(i)
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The banner a run with faults prints first and the report shows at its top.
+pub fn banner(sc: &Scenario) -> Option<String> {
+    if sc.faults.is_empty() {
+        return None;
+    }
+    let list: Vec<String> = sc.faults.iter().map(|f| f.to_string()).collect();
+    Some(format!(
+        "FAULT INJECTION ON — {} fault{}: {}",
+        list.len(),
+        if list.len() == 1 { "" } else { "s" },
+        list.join("; ")
+    ))
+}
+
+/// The telemetry's view: detections in a recording (CRC, gaps, duplicates, late messages
+/// per topic and publisher), as a ground station decoding it finds them.
+pub fn recording_detections(rec: &padnav_telemetry::record::Recording) -> Detections {
+    let mut det = Detections::new(ServiceId::Telemetry);
+    let mut mons: BTreeMap<(u16, u32), SeqMonitor> = BTreeMap::new();
+    // corrupt messages of multi-publisher topics not yet matched to a hole: their
+    // publisher is unknown, so the next gap of any publisher of the topic takes them
+    let mut unmatched: BTreeMap<u16, u64> = BTreeMap::new();
+    for r in &rec.records {
+        let Some(topic) = padnav_telemetry::record::topic_of(r.topic) else {
+            continue;
+        };
+        let ok = padnav_messages::raw_crc_ok(&r.payload);
+        let src = if ok {
+            padnav_telemetry::accounting::source_of(topic, &r.payload)
+        } else {
+            0
+        };
+        let seq = padnav_messages::raw_seq(&r.payload).unwrap_or(0);
+        let key = (topic.id(), src);
+        let m = mons.entry(key).or_insert_with(|| {
+            if topic == Topic::HealthHeartbeat {
+                SeqMonitor::joining()
+            } else {
+                SeqMonitor::new(0)
+            }
+        });
+        let single = padnav_runtime::topology::publishers(topic) == 1;
+        let v = if ok || single {
+            m.push_checked(ok, seq)
+        } else {
+            *unmatched.entry(topic.id()).or_default() += 1;
+            SeqVerdict::Corrupt
+        };
+        let v = match v {
+            SeqVerdict::New { missing } if missing > 0 && !single => {
+                let u = unmatched.entry(topic.id()).or_default();
+                let by_corrupt = missing.min(*u);
+                *u -= by_corrupt;
+                SeqVerdict::New {
+                    missing: missing - by_corrupt,
+                }
+            }
+            v => v,
+        };
+        det.seq_verdict(topic, v, 0, 0);
+    }
+    det
+}
+
+/// What detects a fault of `kind`: the detection kind a receiver counts for it.
+pub fn detection_of(kind: &str) -> Option<EventKind> {
+    Some(match kind {
+        "drop" => EventKind::Gap,
+        "corrupt" => EventKind::Crc,
+        "duplicate" => EventKind::Duplicate,
+        "reorder" | "delay" => EventKind::OutOfOrder,
+        "nan" => EventKind::NonFinite,
+        "spike" => EventKind::Implausible,
+        "freeze" => EventKind::Frozen,
+        "saturation" => EventKind::Saturated,
+        "kill" => EventKind::DeadNode,
+        _ => return None,
+    })
+}
+
+/// Per-service detections of a run: the nodes' accounts (`faults-<service>.json`),
+/// flightctl's own, and the recording's.
+pub struct RunDetections {
+    /// (service, kind, topic) → detections.
+    pub counts: BTreeMap<(String, String, String), u64>,
+    /// (service, kind, topic) → samples the detections stand for (gaps: samples missing).
+    pub samples: BTreeMap<(String, String, String), u64>,
+    /// Faults injected, per fault index: (kind, target, injecting service, injected).
+    pub injected: BTreeMap<usize, (String, String, String, u64)>,
+    /// Named counts per service (samples used, rejected, …).
+    pub service_counts: BTreeMap<String, BTreeMap<String, u64>>,
+}
+
+impl RunDetections {
+    /// Detections of `kind` on `topic` by `service`.
+    pub fn get(&self, service: &str, kind: EventKind, topic: Topic) -> u64 {
+        self.counts
+            .get(&(service.into(), kind.name().into(), topic.name().into()))
+            .copied()
+            .unwrap_or(0)
+    }
+
+    /// Samples the detections of `kind` on `topic` by `service` stand for (gaps: missing).
+    pub fn samples(&self, service: &str, kind: EventKind, topic: Topic) -> u64 {
+        self.samples
+            .get(&(service.into(), kind.name().into(), topic.name().into()))
+            .copied()
+            .unwrap_or(0)
+    }
+
+    /// Every detection counted, over every service.
+    pub fn total(&self) -> u64 {
+        self.counts.values().sum()
+    }
+}
+
+/// Gather a run's detections.
+pub fn gather(dir: &Path, seen: Option<&SeenDetections>, tlm: &Detections) -> RunDetections {
+    let mut d = RunDetections {
+        counts: BTreeMap::new(),
+        samples: BTreeMap::new(),
+        injected: BTreeMap::new(),
+        service_counts: BTreeMap::new(),
+    };
+    let mut add_rows = |svc: &str, det: &Detections| {
+        for (k, t, c, n) in det.rows() {
+            let key: (String, String, String) = (
+                svc.into(),
+                k.name().into(),
+                t.map_or("", |t| t.name()).into(),
+            );
+            *d.counts.entry(key.clone()).or_default() += c;
+            *d.samples.entry(key).or_default() += n;
+        }
+    };
+    add_rows("telemetry", tlm);
+    if let Some(s) = seen {
+        add_rows("flightctl", &s.own);
+    }
+    for svc in [
+        ServiceId::Sensor,
+        ServiceId::Alignment,
+        ServiceId::Navigation,
+    ] {
+        let p = dir.join(account_file(svc));
+        let Ok(text) = std::fs::read_to_string(&p) else {
+            continue;
+        };
+        let v: Value = match serde_json::from_str(&text) {
+            Ok(v) => v,
+            Err(e) => {
+                tracing::warn!("{}: {e}", p.display());
+                continue;
+            }
+        };
+        let name = topology::name(svc).to_string();
+        for r in v["detections"].as_array().into_iter().flatten() {
+            let key = (
+                name.clone(),
+                r["kind"].as_str().unwrap_or("?").to_string(),
+                r["topic"].as_str().unwrap_or("").to_string(),
+            );
+            *d.counts.entry(key.clone()).or_default() += r["count"].as_u64().unwrap_or(0);
+            *d.samples.entry(key).or_default() += r["samples"].as_u64().unwrap_or(0);
+        }
+        for r in v["injected"].as_array().into_iter().flatten() {
+            let Some(i) = r["index"].as_u64() else {
+                continue;
+            };
+            let e = d.injected.entry(i as usize).or_insert((
+                r["kind"].as_str().unwrap_or("?").into(),
+                r["target"].as_str().unwrap_or("?").into(),
+                name.clone(),
+                0,
+            ));
+            e.3 += r["injected"].as_u64().unwrap_or(0);
+        }
+        if let Some(m) = v["counts"].as_object() {
+            let c = d.service_counts.entry(name).or_default();
+            for (k, x) in m {
+                c.insert(k.clone(), x.as_u64().unwrap_or(0));
+            }
+        }
+    }
+    d
+}
+
+/// The receivers of a fault's target, by name (a directed target has one).
+fn receivers(spec: &FaultSpec) -> Vec<String> {
+    let (topic, sub) = match spec.target.split_once('>') {
+        Some((t, s)) => (t, Some(s)),
+        None => (spec.target.as_str(), None),
+    };
+    if let Some(s) = sub {
+        return vec![s.to_string()];
+    }
+    if spec.target == "imu" {
+        return vec!["alignment".into(), "navigation".into()];
+    }
+    match Topic::from_name(topic) {
+        Some(t) => topology::subscribers_of(t)
+            .iter()
+            .map(|s| topology::name(*s).to_string())
+            .collect(),
+        None => vec!["flightctl".into()],
+    }
+}
+
+/// One row per fault for `summary.json`/the report: `{index, spec, kind, target,
+/// injected, detected_by: {receiver: n}, detected}` where `detected` is the smallest count
+/// over the receivers (every receiver found at least this many).
+pub fn rows(sc: &Scenario, d: &RunDetections) -> Vec<Value> {
+    sc.faults
+        .iter()
+        .enumerate()
+        .map(|(i, spec)| {
+            let injected = d.injected.get(&i).map_or(0, |x| x.3);
+            let topic = spec.target.split('>').next().unwrap_or("");
+            let topic = if spec.target == "imu" {
+                Topic::ImuSamples.name()
+            } else {
+                topic
+            };
+            let mut by = serde_json::Map::new();
+            let mut min: Option<u64> = None;
+            if let Some(k) = detection_of(&spec.kind) {
+                for r in receivers(spec) {
+                    let t = if k == EventKind::DeadNode { "" } else { topic };
+                    let n = d
+                        .samples
+                        .get(&(r.clone(), k.name().to_string(), t.to_string()))
+                        .copied()
+                        .unwrap_or(0);
+                    min = Some(min.map_or(n, |m: u64| m.min(n)));
+                    by.insert(r, json!(n));
+                }
+            }
+            json!({
+                "index": i,
+                "spec": spec.to_string(),
+                "kind": spec.kind,
+                "target": spec.target,
+                "injected": injected,
+                "detected_by": by,
+                "detected": min,
+            })
+        })
+        .collect()
+}
+
+/// Every detection of a run for `summary.json`: `[{service, kind, topic, count}]`.
+pub fn detection_rows(d: &RunDetections) -> Vec<Value> {
+    d.counts
+        .iter()
+        .map(|(key, c)| {
+            let (s, k, t) = key;
+            let n = d.samples.get(key).copied().unwrap_or(0);
+            json!({"service": s, "kind": k, "topic": t, "count": c, "samples": n})
+        })
+        .collect()
+}

@@ -1,0 +1,443 @@
+//! Fault injection through the real processes (iceoryx2, fast mode, fixed seeds): every
+//! injected fault is detected by the receivers that see it, and the flight software keeps
+//! its results within the issue's bounds.
+//!
+//! Why the navigation bounds are taken against a run whose *alignment* saw the same faults:
+//! a fault on `imu/samples` before liftoff changes the handoff by ~0.1″ (the PI loop's
+//! quantization ripple at the liftoff instant, well inside the 0.5″ alignment bound), and a
+//! 0.1″ tilt alone moves the vehicle ~5 m by separation (issue 3's error budget). So the
+//! navigation's own response to a fault is the difference between a run with the fault on
+//! both consumers and a run with it on the alignment only — the same handoff, bit for bit.
+
+use nalgebra::{Matrix3, Vector3};
+use padnav::command::run::{decode, run_processes, ChainRun, Outcome};
+use padnav::faults::{gather, prepare, recording_detections, RunDetections};
+use padnav_config::{Scenario, SwayKind};
+use padnav_messages::status::{self, EventKind};
+use padnav_messages::{AlignHandoff, AlignState, ImuSample, Message, NavState, Topic};
+use padnav_runtime::Mode;
+
+/// 20 s coarse + 80 s fine on the pad, 100 s of flight (20,001 samples).
+fn short_mission() -> Scenario {
+    let mut sc = Scenario::default();
+    sc.run.coarse_duration_s = 20.0;
+    sc.run.pad_duration_s = 100.0;
+    sc.run.flight_duration_s = 100.0;
+    sc.pad.sway.kind = SwayKind::Translation;
+    sc.run.seed = 11;
+    sc
+}
+
+struct Run {
+    run: ChainRun,
+    out: Outcome,
+    det: RunDetections,
+}
+
+fn run_with(faults: &[&str]) -> Run {
+    let mut sc = short_mission();
+    let specs: Vec<String> = faults.iter().map(|s| s.to_string()).collect();
+    prepare(&mut sc, "test", &specs).expect("faults check");
+    let root = std::env::temp_dir().join("padnav-fault-tests");
+    std::fs::create_dir_all(&root).unwrap();
+    let run = run_processes(&sc, Mode::Fast, &root, false).expect("chain run");
+    let out = decode(&run.recording);
+    let det = gather(
+        &run.dir,
+        run.timings.detections.as_ref(),
+        &recording_detections(&run.recording),
+    );
+    Run { run, out, det }
+}
+
+fn handoff(r: &Run) -> AlignHandoff {
+    r.out.handoff.expect("a handoff was recorded")
+}
+
+/// Largest 3-2-1 angle difference between two handoff attitudes (arcsec).
+fn handoff_diff_arcsec(a: &AlignHandoff, b: &AlignHandoff) -> f64 {
+    let m = |h: &AlignHandoff| Matrix3::from_fn(|i, j| h.c_b_n[i][j]);
+    padnav::pipeline::euler_error_arcsec(&m(a), &m(b))
+        .iter()
+        .fold(0.0f64, |x, y| x.max(y.abs()))
+}
+
+/// Position (m) and velocity (m/s) differences of the last navigation states.
+fn nav_diff(a: &Run, b: &Run) -> (f64, f64) {
+    let (x, y) = (a.out.nav.last().unwrap(), b.out.nav.last().unwrap());
+    assert_eq!(x.header.sample_seq, y.header.sample_seq, "same last sample");
+    (
+        (Vector3::from(x.r_e_m) - Vector3::from(y.r_e_m)).norm(),
+        (Vector3::from(x.v_e_mps) - Vector3::from(y.v_e_mps)).norm(),
+    )
+}
+
+fn injected(r: &Run, index: usize) -> u64 {
+    r.det.injected.get(&index).map_or(0, |x| x.3)
+}
+
+/// Issue 6's bounds on the results with a fault.
+const ALIGN_BOUND_ARCSEC: f64 = 0.5;
+const NAV_POS_BOUND_M: f64 = 1.0;
+const NAV_VEL_BOUND_MPS: f64 = 0.01;
+
+#[test]
+fn a_fault_free_run_counts_no_detection_of_any_kind() {
+    let r = run_with(&[]);
+    assert_eq!(
+        r.det.total(),
+        0,
+        "false alarms in a fault-free run: {:?}",
+        r.det.counts
+    );
+    assert!(r.det.injected.is_empty());
+    // the status of every state is clean
+    for n in &r.out.nav {
+        assert_eq!(
+            n.header.status & (status::DEGRADED | status::IMU_FAULT),
+            0,
+            "nav state {} flagged",
+            n.header.sample_seq
+        );
+    }
+}
+
+#[test]
+fn drops_and_bursts_are_counted_and_lose_no_integrated_motion() {
+    let free = run_with(&[]);
+    let drop = "imu/samples:drop:p=0.01,burst=10";
+    let both = run_with(&[drop]);
+    let align_only = run_with(&["imu/samples>alignment:drop:p=0.01,burst=10"]);
+    let n = injected(&both, 0);
+    assert!(
+        n > 1000,
+        "1 % bursts of 10 over 20,001 samples drop ~2,000; got {n}"
+    );
+    // every drop counted, by every receiver
+    for who in ["alignment", "navigation", "telemetry"] {
+        assert_eq!(
+            both.det.samples(who, EventKind::Gap, Topic::ImuSamples),
+            n,
+            "{who}: samples counted missing vs dropped"
+        );
+    }
+    assert_eq!(
+        align_only
+            .det
+            .samples("alignment", EventKind::Gap, Topic::ImuSamples),
+        injected(&align_only, 0)
+    );
+    // the alignment's handoff
+    let d = handoff_diff_arcsec(&handoff(&both), &handoff(&free));
+    assert!(
+        d < ALIGN_BOUND_ARCSEC,
+        "handoff moved {d:.3}″ with the drops"
+    );
+    // the same drops reach the alignment in both runs: the same handoff
+    assert_eq!(handoff(&both).c_b_n, handoff(&align_only).c_b_n);
+    // navigation's own response to the drops
+    let (dp, dv) = nav_diff(&both, &align_only);
+    assert!(
+        dp < NAV_POS_BOUND_M && dv < NAV_VEL_BOUND_MPS,
+        "navigation moved {dp:.3} m, {dv:.5} m/s with the drops"
+    );
+    // the states say how many samples were bridged
+    let last = both.out.nav.last().unwrap();
+    assert!(last.samples_missing > 0);
+}
+
+#[test]
+fn corrupted_messages_on_every_topic_are_all_caught_by_their_crc_and_none_is_used() {
+    // every topic a fault may target (control/command is refused: see faults::prepare)
+    let topics = [
+        Topic::ImuSamples,
+        Topic::OpticalAzimuth,
+        Topic::SimTruth,
+        Topic::AlignState,
+        Topic::AlignHandoff,
+        Topic::NavState,
+        Topic::HealthHeartbeat,
+        Topic::SequenceEvents,
+    ];
+    let specs: Vec<String> = topics
+        .iter()
+        .map(|t| format!("{}:corrupt:p=0.01", t.name()))
+        .collect();
+    let refs: Vec<&str> = specs.iter().map(String::as_str).collect();
+    let r = run_with(&refs);
+    for (i, t) in topics.iter().enumerate() {
+        let n = injected(&r, i);
+        // 1 % of 20,001 (imu, truth) or 10,001 (align/state) messages: 200 ± 14, 100 ± 10
+        if matches!(t, Topic::ImuSamples | Topic::SimTruth) {
+            assert!(n > 140, "{}: got {n}", t.name());
+        }
+        if *t == Topic::AlignState {
+            assert!(n > 60, "{}: got {n}", t.name());
+        }
+        for s in padnav_runtime::topology::subscribers_of(*t) {
+            let who = padnav_runtime::topology::name(*s);
+            if matches!(t, Topic::HealthHeartbeat | Topic::SequenceEvents) && who == "flightctl" {
+                // flightctl counts what it checks: heartbeats; events only feed its tallies
+                if *t == Topic::SequenceEvents {
+                    continue;
+                }
+            }
+            assert_eq!(
+                r.det.get(who, EventKind::Crc, *t),
+                n,
+                "{who} on {}: CRC failures vs corrupted",
+                t.name()
+            );
+            // a corrupt message's hole is not counted as a loss
+            assert_eq!(
+                r.det.samples(who, EventKind::Gap, *t),
+                0,
+                "{who} on {}: a corrupted message counted as lost",
+                t.name()
+            );
+        }
+    }
+    // none used: the IMU samples that failed their CRC in the recording (the same corrupted
+    // copy reached every subscriber) are exactly those no state was computed from
+    let mut good = std::collections::BTreeSet::new();
+    let mut last = 0;
+    for rec in &r.run.recording.records {
+        if let Some(s) = rec.decode::<ImuSample>() {
+            if s.crc_ok() {
+                good.insert(s.header.seq);
+                last = last.max(s.header.seq);
+            }
+        }
+    }
+    let corrupted: Vec<u64> = (0..=last).filter(|k| !good.contains(k)).collect();
+    assert_eq!(corrupted.len() as u64, injected(&r, 0));
+    let nav_good = r.out.nav.iter().filter(|n| n.crc_ok());
+    for n in nav_good {
+        assert!(
+            good.contains(&n.header.sample_seq),
+            "a nav state from corrupted sample {}",
+            n.header.sample_seq
+        );
+    }
+    for rec in &r.run.recording.records {
+        if let Some(a) = rec.decode::<AlignState>() {
+            if a.crc_ok() && a.header.sample_seq > 0 {
+                assert!(
+                    good.contains(&a.header.sample_seq),
+                    "an alignment state from corrupted sample {}",
+                    a.header.sample_seq
+                );
+            }
+        }
+    }
+    let h = handoff(&r);
+    assert!(good.contains(&h.header.sample_seq));
+}
+
+#[test]
+fn nan_inf_and_spikes_are_rejected_counted_and_bridged() {
+    let free = run_with(&[]);
+    let pad_end = short_mission().run.pad_duration_s;
+    // disjoint windows, so no sample takes two faults: NaN/Inf in the first half of the pad,
+    // the alignment's spikes in the second, the navigation's in flight
+    let half = 0.5 * pad_end;
+    let nan = format!("imu/samples:nan:p=0.01,field=gyro_quantum_rad,end_s={half}");
+    let inf = format!("imu/samples:nan:p=0.005,field=accel_quantum_mps,inf=true,end_s={half}");
+    // a spike far beyond every plausibility limit (pad 1 rad/s, 5 g; flight 400°/s, 50 g)
+    let spike_pad = format!(
+        "imu/samples>alignment:spike:p=0.01,field=accel_counts,magnitude=1000000,start_s={half},end_s={pad_end}"
+    );
+    let spike_flight = format!(
+        "imu/samples>navigation:spike:p=0.01,field=gyro_counts,magnitude=1000000,start_s={}",
+        pad_end + 0.005
+    );
+    let all = run_with(&[&nan, &inf, &spike_pad, &spike_flight]);
+    let align_only = run_with(&[
+        &nan.replace("imu/samples:", "imu/samples>alignment:"),
+        &inf.replace("imu/samples:", "imu/samples>alignment:"),
+        &spike_pad,
+    ]);
+    // the distinct samples changed (a NaN and an Inf may hit the same one), as recorded
+    let nonfinite = all
+        .run
+        .recording
+        .records
+        .iter()
+        .filter_map(|r| r.decode::<ImuSample>())
+        .filter(|s| !(s.gyro_quantum_rad.is_finite() && s.accel_quantum_mps.is_finite()))
+        .count() as u64;
+    assert_eq!(nonfinite, injected(&all, 0) + injected(&all, 1));
+    assert!(nonfinite > 40, "1.5 % of 5,000 samples; got {nonfinite}");
+    for who in ["alignment", "navigation"] {
+        assert_eq!(
+            all.det.get(who, EventKind::NonFinite, Topic::ImuSamples),
+            nonfinite,
+            "{who}: non-finite samples counted vs injected"
+        );
+    }
+    assert_eq!(
+        all.det
+            .get("alignment", EventKind::Implausible, Topic::ImuSamples),
+        injected(&all, 2),
+        "alignment: spikes rejected vs injected"
+    );
+    assert_eq!(
+        all.det
+            .get("navigation", EventKind::Implausible, Topic::ImuSamples),
+        injected(&all, 3),
+        "navigation: spikes rejected vs injected"
+    );
+    let d = handoff_diff_arcsec(&handoff(&all), &handoff(&free));
+    assert!(d < ALIGN_BOUND_ARCSEC, "handoff moved {d:.3}″");
+    assert_eq!(handoff(&all).c_b_n, handoff(&align_only).c_b_n);
+    let (dp, dv) = nav_diff(&all, &align_only);
+    assert!(
+        dp < NAV_POS_BOUND_M && dv < NAV_VEL_BOUND_MPS,
+        "navigation moved {dp:.3} m, {dv:.5} m/s"
+    );
+    // no state is non-finite, and a spike never re-referenced the navigation
+    for n in &all.out.nav {
+        assert!(n.r_e_m.iter().chain(&n.v_e_mps).all(|x| x.is_finite()));
+        assert_eq!(n.header.status & status::DEGRADED, 0);
+    }
+}
+
+#[test]
+fn duplicates_are_ignored_byte_for_byte_and_reordering_is_counted() {
+    let free = run_with(&[]);
+    let dup = run_with(&["imu/samples:duplicate:p=0.01"]);
+    let n = injected(&dup, 0);
+    assert!(n > 100);
+    for who in ["alignment", "navigation", "telemetry"] {
+        assert_eq!(
+            dup.det.get(who, EventKind::Duplicate, Topic::ImuSamples),
+            n,
+            "{who}: duplicates counted vs injected"
+        );
+    }
+    // byte-identical results (without the transport's stamps)
+    let strip_nav = |m: &NavState| {
+        let mut m = *m;
+        m.header.t_pub_ns = 0;
+        m.header.t_in_ns = 0;
+        m.header.crc = 0;
+        bytemuck::bytes_of(&m).to_vec()
+    };
+    assert_eq!(free.out.nav.len(), dup.out.nav.len());
+    for (a, b) in free.out.nav.iter().zip(&dup.out.nav) {
+        assert_eq!(
+            strip_nav(a),
+            strip_nav(b),
+            "nav state {}",
+            a.header.sample_seq
+        );
+    }
+    let strip_h = |m: &AlignHandoff| {
+        let mut m = *m;
+        m.header.t_pub_ns = 0;
+        m.header.t_in_ns = 0;
+        m.header.crc = 0;
+        bytemuck::bytes_of(&m).to_vec()
+    };
+    assert_eq!(strip_h(&handoff(&free)), strip_h(&handoff(&dup)));
+
+    let both = run_with(&["imu/samples:reorder:p=0.01,depth=1"]);
+    let align_only = run_with(&["imu/samples>alignment:reorder:p=0.01,depth=1"]);
+    let n = injected(&both, 0);
+    assert!(n > 100);
+    for who in ["alignment", "navigation", "telemetry"] {
+        assert_eq!(
+            both.det.get(who, EventKind::OutOfOrder, Topic::ImuSamples),
+            n,
+            "{who}: late samples counted vs reordered"
+        );
+        // a late sample fills the gap it left: nothing is lost
+        assert_eq!(
+            both.det.samples(who, EventKind::Gap, Topic::ImuSamples),
+            0,
+            "{who}"
+        );
+    }
+    let d = handoff_diff_arcsec(&handoff(&both), &handoff(&free));
+    assert!(d < ALIGN_BOUND_ARCSEC, "handoff moved {d:.3}″");
+    let (dp, dv) = nav_diff(&both, &align_only);
+    assert!(
+        dp < NAV_POS_BOUND_M && dv < NAV_VEL_BOUND_MPS,
+        "navigation moved {dp:.3} m, {dv:.5} m/s"
+    );
+}
+
+#[test]
+fn a_frozen_imu_stream_is_detected_within_a_second_and_flagged() {
+    // the stream freezes for 3 s at T−40 s (mission time 60 s)
+    let r = run_with(&["imu/samples:freeze:p=1,duration_s=3,count=1,start_s=60"]);
+    let start = 6000u64; // sample at 60 s, 100 Hz
+    let mut first = None;
+    let mut flagged = 0;
+    let mut before: Option<AlignState> = None;
+    for rec in &r.run.recording.records {
+        if let Some(e) = rec.decode::<padnav_messages::SequenceEvent>() {
+            if e.kind == EventKind::Frozen as u32 && first.is_none() {
+                first = Some(e.header.sample_seq);
+            }
+        }
+        if let Some(a) = rec.decode::<AlignState>() {
+            if a.header.status & status::IMU_FAULT == 0 && flagged == 0 {
+                before = Some(a);
+            }
+            if a.header.status & status::IMU_FAULT != 0 {
+                flagged += 1;
+                // held, not integrated: the estimate of the last good sample
+                let b = before.expect("a state before the freeze");
+                assert_eq!(a.c_b_n, b.c_b_n, "the estimate moved on frozen samples");
+                assert_eq!(a.vz_mps, b.vz_mps);
+                // the held state is that of the last good sample, just before the freeze
+                assert!(
+                    (start - 1..start + 400).contains(&a.header.sample_seq),
+                    "flag outside the freeze: {}",
+                    a.header.sample_seq
+                );
+            }
+        }
+    }
+    let at = first.expect("a frozen-stream detection event");
+    assert!(
+        at >= start && at - start <= 100,
+        "detected at sample {at}, {} samples after the freeze began",
+        at - start
+    );
+    assert!(flagged > 0, "no alignment state carried IMU_FAULT");
+    for who in ["alignment", "navigation"] {
+        assert_eq!(
+            r.det.get(who, EventKind::Frozen, Topic::ImuSamples),
+            1,
+            "{who}"
+        );
+    }
+}
+
+#[test]
+fn a_bad_fault_entry_is_named_before_anything_starts() {
+    let exe = env!("CARGO_BIN_EXE_padnav");
+    let out = std::env::temp_dir().join(format!("padnav-bad-fault-{}", std::process::id()));
+    for (spec, expect) in [
+        ("imu/samplez:drop:p=0.1", "imu/samplez"),
+        ("imu/samples:explode:p=0.1", "explode"),
+        ("imu/samples:drop:p=1.5", "p"),
+        ("control/command:drop:p=0.1", "control/command"),
+        ("sim/truth>navigation:drop:p=0.1", "does not subscribe"),
+    ] {
+        let o = std::process::Command::new(exe)
+            .args(["run", "--fault", spec, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{spec} was accepted");
+        assert!(
+            err.contains(expect),
+            "{spec}: error does not name `{expect}`: {err}"
+        );
+        assert!(!out.exists(), "{spec}: a run folder was created");
+    }
+}

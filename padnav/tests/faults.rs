@@ -159,9 +159,13 @@ fn corrupted_messages_on_every_topic_are_all_caught_by_their_crc_and_none_is_use
         Topic::HealthHeartbeat,
         Topic::SequenceEvents,
     ];
+    // 1 % on each; the 10 Hz heartbeats of a ~2 s run are only ~80 messages, so 20 % there
     let specs: Vec<String> = topics
         .iter()
-        .map(|t| format!("{}:corrupt:p=0.01", t.name()))
+        .map(|t| match t {
+            Topic::HealthHeartbeat => format!("{}:corrupt:p=0.2", t.name()),
+            _ => format!("{}:corrupt:p=0.01", t.name()),
+        })
         .collect();
     let refs: Vec<&str> = specs.iter().map(String::as_str).collect();
     let r = run_with(&refs);
@@ -173,6 +177,9 @@ fn corrupted_messages_on_every_topic_are_all_caught_by_their_crc_and_none_is_use
         }
         if *t == Topic::AlignState {
             assert!(n > 60, "{}: got {n}", t.name());
+        }
+        if *t == Topic::HealthHeartbeat {
+            assert!(n > 0, "no heartbeat corrupted");
         }
         for s in padnav_runtime::topology::subscribers_of(*t) {
             let who = padnav_runtime::topology::name(*s);

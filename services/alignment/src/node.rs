@@ -37,7 +37,7 @@ pub struct AlignReport {
 /// Run the alignment node to the end of the scenario.
 pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, NodeError> {
     let mut svc = AlignmentService::new(sc);
-    let hbp = NodeCtx::<B>::publishers(bus)?;
+    let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc)?;
     let n_state = topology::subscribers(Topic::AlignState);
     let n_handoff = topology::subscribers(Topic::AlignHandoff);
     let n_ev = topology::subscribers(Topic::SequenceEvents);
@@ -243,6 +243,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
         state_pub.injector().report(),
         handoff_pub.injector().report(),
         ev.injector().report(),
+        ctx.heartbeat_faults(),
     ] {
         faults.injected.extend(inj);
     }

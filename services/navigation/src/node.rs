@@ -34,7 +34,7 @@ pub struct NavReport {
 /// Run the navigation node to the end of the scenario.
 pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, NodeError> {
     let mut svc = NavigationService::new(sc);
-    let hbp = NodeCtx::<B>::publishers(bus)?;
+    let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc)?;
     let n_nav = topology::subscribers(Topic::NavState);
     let n_ev = topology::subscribers(Topic::SequenceEvents);
     let me = ServiceId::Navigation;
@@ -216,6 +216,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
         handoff.injector().report(),
         nav_pub.injector().report(),
         ev.injector().report(),
+        ctx.heartbeat_faults(),
     ] {
         faults.injected.extend(inj);
     }

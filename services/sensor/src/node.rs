@@ -46,7 +46,7 @@ fn batched(cfg: PubConfig, mode: Mode) -> PubConfig {
 pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, NodeError> {
     let mut sim = SensorSim::new(sc).map_err(|e| NodeError::Logic(e.to_string()))?;
     // publishers first (padnav-runtime start-up rule)
-    let hbp = NodeCtx::<B>::publishers(bus)?;
+    let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc)?;
     let n_imu = topology::subscribers(Topic::ImuSamples);
     let n_opt = topology::subscribers(Topic::OpticalAzimuth);
     let n_truth = topology::subscribers(Topic::SimTruth);
@@ -146,6 +146,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
     report.injected.extend(opt.injector().report());
     report.injected.extend(truth.injector().report());
     report.injected.extend(ev.injector().report());
+    report.injected.extend(ctx.heartbeat_faults());
     report.injected.sort_by_key(|r| r.index);
     ctx.wait_for_stop()?;
     Ok(report)

@@ -142,7 +142,7 @@ pub enum NodeError {
 pub struct NodeCtx<B: Bus> {
     pub service: ServiceId,
     pub mode: Mode,
-    hb: B::Pub<Heartbeat>,
+    hb: detect::FaultyPub<B, Heartbeat>,
     cmd: B::Sub<ControlCommand>,
     last_hb: std::time::Instant,
     pub state: u32,
@@ -160,8 +160,25 @@ pub struct NodeCtx<B: Bus> {
 impl<B: Bus> NodeCtx<B> {
     /// Create the heartbeat publisher. Call before creating subscribers; then
     /// [`NodeCtx::attach`] to subscribe to the commands.
-    pub fn publishers(bus: &B) -> Result<B::Pub<Heartbeat>, BusError> {
-        bus.publisher::<Heartbeat>(&heartbeat_pub())
+    pub fn publishers(bus: &B) -> Result<detect::FaultyPub<B, Heartbeat>, BusError> {
+        Ok(padnav_faults::FaultyPublisher::new(
+            bus.publisher::<Heartbeat>(&heartbeat_pub())?,
+            padnav_faults::BusInjector::default(),
+        ))
+    }
+
+    /// [`NodeCtx::publishers`] with the scenario's `health/heartbeat` faults (heartbeats
+    /// carry mission time 0: a fault window on them starts at 0).
+    pub fn publishers_with_faults(
+        bus: &B,
+        sc: &padnav_config::Scenario,
+    ) -> Result<detect::FaultyPub<B, Heartbeat>, NodeError> {
+        detect::faulty_pub::<B, Heartbeat>(bus, &heartbeat_pub(), sc)
+    }
+
+    /// What the heartbeat faults did.
+    pub fn heartbeat_faults(&self) -> Vec<padnav_faults::FaultReport> {
+        self.hb.injector().report()
     }
 
     /// Subscribe to `control/command` (waits for flightctl's publisher).
@@ -169,7 +186,7 @@ impl<B: Bus> NodeCtx<B> {
         bus: &B,
         service: ServiceId,
         mode: Mode,
-        hb: B::Pub<Heartbeat>,
+        hb: detect::FaultyPub<B, Heartbeat>,
     ) -> Result<Self, BusError> {
         let cmd = bus.subscriber::<ControlCommand>(&sub(topology::publishers(
             padnav_messages::Topic::ControlCommand,

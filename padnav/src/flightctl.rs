@@ -10,6 +10,7 @@
 use anyhow::{bail, Context, Result};
 use padnav_bus::{wait_any, Bus, Publish, Receive, WakeSource};
 use padnav_config::Scenario;
+use padnav_messages::seq::SeqVerdict;
 use padnav_messages::status::{CommandKind, EventKind, ServiceId};
 use padnav_messages::{ControlCommand, Heartbeat, SequenceEvent, Topic};
 use padnav_runtime::detect::{Detections, TopicWatch};
@@ -134,6 +135,7 @@ pub fn sequence<B: Bus>(
     };
     let mut hb_watch = [TopicWatch::joining(Topic::HealthHeartbeat); 4];
     let mut hb_lost = [false; 4];
+    let mut hb_unmatched = 0u64;
     let mut end_announced = false;
     loop {
         {
@@ -142,6 +144,7 @@ pub fn sequence<B: Bus>(
         }
         while let Some(h) = hbs.receive()? {
             if !padnav_messages::Message::crc_ok(&h.msg) {
+                hb_unmatched += 1;
                 let mut e = seen_det.own.note(
                     EventKind::Crc,
                     Some(Topic::HealthHeartbeat),
@@ -153,10 +156,26 @@ pub fn sequence<B: Bus>(
                 continue;
             }
             if let Some(i) = idx(h.msg.service) {
-                let mut emit = |mut e: SequenceEvent| {
-                    let _ = ev.publish(&mut e);
+                // a corrupt heartbeat's service is unknown: the next gap of any service's
+                // beats takes it, it is not a loss
+                let v = match hb_watch[i].seq.push(&h.msg) {
+                    SeqVerdict::New { missing } if missing > 0 => {
+                        let by_corrupt = missing.min(hb_unmatched);
+                        hb_unmatched -= by_corrupt;
+                        SeqVerdict::New {
+                            missing: missing - by_corrupt,
+                        }
+                    }
+                    v => v,
                 };
-                hb_watch[i].observe(&h.msg, &mut seen_det.own, &mut emit);
+                let k = h.msg.header.sample_seq;
+                if let Some(mut e) =
+                    seen_det
+                        .own
+                        .seq_verdict(Topic::HealthHeartbeat, v, k, h.msg.header.t_sample_ns)
+                {
+                    let _ = ev.publish(&mut e);
+                }
                 if hb_lost[i] {
                     hb_lost[i] = false;
                     tracing::info!(service = topology::name(services[i]), "heartbeat back");

@@ -159,11 +159,11 @@ fn corrupted_messages_on_every_topic_are_all_caught_by_their_crc_and_none_is_use
         Topic::HealthHeartbeat,
         Topic::SequenceEvents,
     ];
-    // 1 % on each; the 10 Hz heartbeats of a ~2 s run are only ~80 messages, so 20 % there
+    // 1 % on each; a fast run beats only a dozen times (start, 10 Hz, end), so 50 % there
     let specs: Vec<String> = topics
         .iter()
         .map(|t| match t {
-            Topic::HealthHeartbeat => format!("{}:corrupt:p=0.2", t.name()),
+            Topic::HealthHeartbeat => format!("{}:corrupt:p=0.5", t.name()),
             _ => format!("{}:corrupt:p=0.01", t.name()),
         })
         .collect();

@@ -243,7 +243,6 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
         state_pub.injector().report(),
         handoff_pub.injector().report(),
         ev.injector().report(),
-        ctx.heartbeat_faults(),
     ] {
         faults.injected.extend(inj);
     }
@@ -260,5 +259,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
     ];
     report.faults = faults;
     ctx.wait_for_stop()?;
+    // after the last beat
+    report.faults.injected.extend(ctx.heartbeat_faults());
     Ok(report)
 }

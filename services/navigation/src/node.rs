@@ -216,7 +216,6 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
         handoff.injector().report(),
         nav_pub.injector().report(),
         ev.injector().report(),
-        ctx.heartbeat_faults(),
     ] {
         faults.injected.extend(inj);
     }
@@ -233,7 +232,9 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
         ("handoffs_rejected", c.handoffs_rejected),
         ("degraded", u64::from(svc.degraded())),
     ];
-    report.faults = Some(faults);
     ctx.wait_for_stop()?;
+    // after the last beat
+    faults.injected.extend(ctx.heartbeat_faults());
+    report.faults = Some(faults);
     Ok(report)
 }

@@ -146,8 +146,9 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
     report.injected.extend(opt.injector().report());
     report.injected.extend(truth.injector().report());
     report.injected.extend(ev.injector().report());
+    ctx.wait_for_stop()?;
+    // after the last beat
     report.injected.extend(ctx.heartbeat_faults());
     report.injected.sort_by_key(|r| r.index);
-    ctx.wait_for_stop()?;
     Ok(report)
 }

@@ -46,6 +46,17 @@ pub fn prepare(sc: &mut Scenario, origin: &str, cli: &[String]) -> Result<()> {
             .resolve(origin, i)
             .map_err(|e| anyhow::anyhow!("{e}"))?;
         if let FaultTarget::Topic { topic, .. } = f.target {
+            if let FaultTarget::Topic {
+                subscriber: Some("telemetry"),
+                ..
+            } = f.target
+            {
+                bail!(
+                    "{}: faults directed at the telemetry's subscriptions are not supported (the \
+                     recorder takes what the bus delivers); target the topic itself",
+                    name(i)
+                );
+            }
             if topic == Topic::ControlCommand.name() {
                 bail!(
                     "{}: faults on `control/command` are not supported: it is the sequencer's own \
@@ -148,6 +159,8 @@ pub struct RunDetections {
     pub samples: BTreeMap<(String, String, String), u64>,
     /// Faults injected, per fault index: (kind, target, injecting service, injected).
     pub injected: BTreeMap<usize, (String, String, String, u64)>,
+    /// Fault events started, per fault index (a burst, a freeze: one each).
+    pub injected_events: BTreeMap<usize, u64>,
     /// Named counts per service (samples used, rejected, …).
     pub service_counts: BTreeMap<String, BTreeMap<String, u64>>,
 }
@@ -181,6 +194,7 @@ pub fn gather(dir: &Path, seen: Option<&SeenDetections>, tlm: &Detections) -> Ru
         counts: BTreeMap::new(),
         samples: BTreeMap::new(),
         injected: BTreeMap::new(),
+        injected_events: BTreeMap::new(),
         service_counts: BTreeMap::new(),
     };
     let mut add_rows = |svc: &str, det: &Detections| {
@@ -235,6 +249,7 @@ pub fn gather(dir: &Path, seen: Option<&SeenDetections>, tlm: &Detections) -> Ru
                 0,
             ));
             e.3 += r["injected"].as_u64().unwrap_or(0);
+            *d.injected_events.entry(i as usize).or_default() += r["events"].as_u64().unwrap_or(0);
         }
         if let Some(m) = v["counts"].as_object() {
             let c = d.service_counts.entry(name).or_default();
@@ -244,6 +259,27 @@ pub fn gather(dir: &Path, seen: Option<&SeenDetections>, tlm: &Detections) -> Ru
         }
     }
     d
+}
+
+/// How a fault's detections compare with what it injected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tally {
+    /// Every receiver sees every message: each must detect all (the smallest count).
+    EachReceiver,
+    /// The consumers' own checks (plausibility): a sample is judged by whichever consumer
+    /// uses it — the alignment on the pad, the navigation in flight — so the counts add.
+    SumOfConsumers,
+    /// Counted per event (a frozen stream: one detection per freeze, by each consumer).
+    EventsEachConsumer,
+}
+
+/// The tally of a fault kind.
+pub fn tally_of(kind: &str) -> Tally {
+    match kind {
+        "spike" => Tally::SumOfConsumers,
+        "freeze" => Tally::EventsEachConsumer,
+        _ => Tally::EachReceiver,
+    }
 }
 
 /// The receivers of a fault's target, by name (a directed target has one).
@@ -275,7 +311,11 @@ pub fn rows(sc: &Scenario, d: &RunDetections) -> Vec<Value> {
         .iter()
         .enumerate()
         .map(|(i, spec)| {
-            let injected = d.injected.get(&i).map_or(0, |x| x.3);
+            let tally = tally_of(&spec.kind);
+            let injected = match tally {
+                Tally::EventsEachConsumer => d.injected_events.get(&i).copied().unwrap_or(0),
+                _ => d.injected.get(&i).map_or(0, |x| x.3),
+            };
             let topic = spec.target.split('>').next().unwrap_or("");
             let topic = if spec.target == "imu" {
                 Topic::ImuSamples.name()
@@ -285,7 +325,19 @@ pub fn rows(sc: &Scenario, d: &RunDetections) -> Vec<Value> {
             let mut by = serde_json::Map::new();
             let mut min: Option<u64> = None;
             if let Some(k) = detection_of(&spec.kind) {
+                // the recorder checks CRC and sequence, not values
+                let consumer_check = matches!(
+                    k,
+                    EventKind::NonFinite
+                        | EventKind::Implausible
+                        | EventKind::Frozen
+                        | EventKind::Saturated
+                );
+                let mut sum = 0;
                 for r in receivers(spec) {
+                    if consumer_check && r == "telemetry" {
+                        continue;
+                    }
                     let t = if k == EventKind::DeadNode { "" } else { topic };
                     let n = d
                         .samples
@@ -293,11 +345,16 @@ pub fn rows(sc: &Scenario, d: &RunDetections) -> Vec<Value> {
                         .copied()
                         .unwrap_or(0);
                     min = Some(min.map_or(n, |m: u64| m.min(n)));
+                    sum += n;
                     by.insert(r, json!(n));
+                }
+                if tally == Tally::SumOfConsumers {
+                    min = Some(sum);
                 }
             }
             json!({
                 "index": i,
+                "tally": format!("{tally:?}"),
                 "spec": spec.to_string(),
                 "kind": spec.kind,
                 "target": spec.target,

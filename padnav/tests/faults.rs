@@ -433,6 +433,7 @@ fn a_bad_fault_entry_is_named_before_anything_starts() {
         ("imu/samples:drop:p=1.5", "p"),
         ("control/command:drop:p=0.1", "control/command"),
         ("sim/truth>navigation:drop:p=0.1", "does not subscribe"),
+        ("nav/state>telemetry:drop:p=0.1", "telemetry"),
     ] {
         let o = std::process::Command::new(exe)
             .args(["run", "--fault", spec, "--out"])
@@ -447,4 +448,48 @@ fn a_bad_fault_entry_is_named_before_anything_starts() {
         );
         assert!(!out.exists(), "{spec}: a run folder was created");
     }
+}
+
+#[test]
+fn the_fault_matrix_detects_every_standard_fault_without_false_alarms() {
+    let dir = std::env::temp_dir().join(format!("padnav-matrix-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scen = dir.join("short.toml");
+    std::fs::write(&scen, toml::to_string(&short_mission()).unwrap()).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
+        .args(["faults", "matrix", "--scenario"])
+        .arg(&scen)
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(dir.join("faults-matrix/faults-matrix.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(v["fault_free_detections"], 0);
+    let cases = v["cases"].as_array().unwrap();
+    assert!(cases.len() >= 10);
+    for c in cases {
+        let f = c["fault"].as_str().unwrap();
+        assert_eq!(c["missed"], 0, "{f}: missed detections");
+        assert_eq!(c["false_alarms"], 0, "{f}: false alarms");
+        assert_eq!(c["increments_lost"], 0, "{f}: increments lost");
+        if f.starts_with("imu/samples") {
+            assert!(c["injected"].as_u64().unwrap() > 0, "{f}: nothing injected");
+            // the 0.5″ bound is the for lost and rejected samples; a 3 s frozen
+            // stream is 3 s without a reference for a loop 80 s into its 200 s period
+            if f.contains(":freeze:") {
+                continue;
+            }
+            assert!(
+                c["alignment_effect_arcsec"].as_f64().unwrap() < ALIGN_BOUND_ARCSEC,
+                "{f}: alignment"
+            );
+            assert!(
+                c["navigation_own_position_effect_m"].as_f64().unwrap() < NAV_POS_BOUND_M,
+                "{f}: navigation"
+            );
+        }
+    }
+    assert!(dir.join("faults-matrix/faults-matrix.html").exists());
 }

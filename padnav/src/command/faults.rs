@@ -56,7 +56,7 @@ fn standard_set(sc: &Scenario) -> Vec<Case> {
             twin: None,
         },
         Case {
-            spec: "align/handoff>telemetry:corrupt:p=1".into(),
+            spec: "align/state:corrupt:p=0.01".into(),
             twin: None,
         },
         Case {
@@ -64,7 +64,8 @@ fn standard_set(sc: &Scenario) -> Vec<Case> {
             twin: None,
         },
         Case {
-            spec: "health/heartbeat:corrupt:p=0.01".into(),
+            // a fast run beats only a few dozen times
+            spec: "health/heartbeat:corrupt:p=0.2".into(),
             twin: None,
         },
     ]
@@ -164,7 +165,6 @@ pub fn run(c: &FaultsCommand) -> Result<()> {
             }
             None => None,
         };
-        let injected = r.det.injected.get(&0).map_or(0, |x| x.3);
         let kind = c.spec.split(':').nth(1).unwrap_or("");
         let row = &crate::faults::rows(
             &{
@@ -175,7 +175,10 @@ pub fn run(c: &FaultsCommand) -> Result<()> {
             &r.det,
         )[0];
         let detected = row["detected"].as_u64().unwrap_or(0);
+        let injected = row["injected"].as_u64().unwrap_or(0);
         let expected = detection_of(kind);
+        // detections of other kinds; gaps by their net samples (a late sample takes back
+        // the gap it opened)
         let false_alarms: u64 = r
             .det
             .counts
@@ -183,7 +186,13 @@ pub fn run(c: &FaultsCommand) -> Result<()> {
             .filter(|((_, k, _), _)| Some(k.as_str()) != expected.map(|e| e.name()))
             // a frozen stream is also a run of refused samples on the pad
             .filter(|((_, k, _), _)| !(kind == "freeze" && k == "implausible"))
-            .map(|(_, n)| n)
+            .map(|(key, n)| {
+                if key.1 == "gap" {
+                    r.det.samples.get(key).copied().unwrap_or(0)
+                } else {
+                    *n
+                }
+            })
             .sum();
         let nav_counts = r.det.service_counts.get("navigation");
         let lost = nav_counts.map_or(0, |m| {

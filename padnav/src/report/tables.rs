@@ -195,22 +195,9 @@ pub(super) fn accounting(p: &mut Page, x: &Extract, summary: &Value) {
 }
 
 fn event_name(kind: u32) -> String {
-    use EventKind::*;
-    [
-        CoarseStart,
-        FineStart,
-        LiftoffCommanded,
-        LiftoffDetected,
-        Stage1Cutoff,
-        KickIgnition,
-        KickBurnout,
-        SatelliteSeparation,
-        EndOfRun,
-    ]
-    .into_iter()
-    .find(|k| *k as u32 == kind)
-    .map(|k| format!("{k:?}"))
-    .unwrap_or_else(|| format!("kind {kind}"))
+    EventKind::from_u32(kind)
+        .map(|k| format!("{k:?}"))
+        .unwrap_or_else(|| format!("kind {kind}"))
 }
 
 /// The sequence events of the recording.

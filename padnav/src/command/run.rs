@@ -248,13 +248,18 @@ pub fn print_outcome(s: &Summary, o: &Outcome, run: &ChainRun) {
         println!("detections: none (every message of every topic in order, intact and plausible)");
     } else {
         println!("detections: {} in all", s.detections_total);
+        println!(
+            "  {:<10} {:<15} {:<17} {:>8} {:>8}",
+            "receiver", "kind", "topic", "events", "samples"
+        );
         for d in &s.detections {
             println!(
-                "  {:<10} {:<15} {:<17} {}",
+                "  {:<10} {:<15} {:<17} {:>8} {:>8}",
                 d["service"].as_str().unwrap_or(""),
                 d["kind"].as_str().unwrap_or(""),
                 d["topic"].as_str().unwrap_or(""),
-                d["count"]
+                d["count"].as_u64().unwrap_or(0),
+                d["samples"].as_u64().unwrap_or(0)
             );
         }
     }

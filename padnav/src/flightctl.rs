@@ -82,6 +82,25 @@ pub struct SeenDetections {
     pub events: u64,
 }
 
+impl SeenDetections {
+    /// Take one `sequence/events` message: a detection (intact or not) is counted, and an
+    /// intact one raises its (source, kind, topic) count. Returns whether it was a detection.
+    pub fn tally(&mut self, m: &SequenceEvent) -> bool {
+        if m.kind < EventKind::FIRST_DETECTION {
+            return false;
+        }
+        self.events += 1;
+        if padnav_messages::Message::crc_ok(m) {
+            let c = self
+                .reported
+                .entry((m.source, m.kind, m.topic))
+                .or_insert(0);
+            *c = (*c).max(m.count);
+        }
+        true
+    }
+}
+
 pub fn sequence<B: Bus>(
     bus: &B,
     sc: &Scenario,
@@ -189,15 +208,7 @@ pub fn sequence<B: Bus>(
         }
         while let Some(e) = evs.receive()? {
             let m = e.msg;
-            if m.kind >= EventKind::FIRST_DETECTION {
-                seen_det.events += 1;
-                if padnav_messages::Message::crc_ok(&m) {
-                    let c = seen_det
-                        .reported
-                        .entry((m.source, m.kind, m.topic))
-                        .or_insert(0);
-                    *c = (*c).max(m.count);
-                }
+            if seen_det.tally(&m) {
                 tracing::debug!(
                     kind = EventKind::from_u32(m.kind).map_or("?", |k| k.name()),
                     source = m.source,
@@ -337,15 +348,7 @@ pub fn sequence<B: Bus>(
             timings.shutdown_s = t_stop.elapsed().as_secs_f64();
             // the last detection events of the producers, sent before they stopped
             while let Some(e) = evs.receive()? {
-                let m = e.msg;
-                if m.kind >= EventKind::FIRST_DETECTION && padnav_messages::Message::crc_ok(&m) {
-                    seen_det.events += 1;
-                    let c = seen_det
-                        .reported
-                        .entry((m.source, m.kind, m.topic))
-                        .or_insert(0);
-                    *c = (*c).max(m.count);
-                }
+                seen_det.tally(&e.msg);
             }
             timings.detections = Some(seen_det);
             return Ok(timings);

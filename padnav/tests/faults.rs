@@ -149,16 +149,10 @@ fn drops_and_bursts_are_counted_and_lose_no_integrated_motion() {
 #[test]
 fn corrupted_messages_on_every_topic_are_all_caught_by_their_crc_and_none_is_used() {
     // every topic a fault may target (control/command is refused: see faults::prepare)
-    let topics = [
-        Topic::ImuSamples,
-        Topic::OpticalAzimuth,
-        Topic::SimTruth,
-        Topic::AlignState,
-        Topic::AlignHandoff,
-        Topic::NavState,
-        Topic::HealthHeartbeat,
-        Topic::SequenceEvents,
-    ];
+    let topics: Vec<Topic> = Topic::ALL
+        .into_iter()
+        .filter(|t| *t != Topic::ControlCommand)
+        .collect();
     // 1 % on each; a fast run beats only a dozen times (start, 10 Hz, end), so 50 % there
     let specs: Vec<String> = topics
         .iter()

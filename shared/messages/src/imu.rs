@@ -68,6 +68,13 @@ pub const MAX_CONSECUTIVE_IMPLAUSIBLE: u32 = 10;
 /// 100 Hz do not happen with a live IMU, on the pad or in flight.
 pub const FROZEN_SAMPLES: u64 = 50;
 
+/// Whether both pulse weights of a sample are finite and positive (a NaN, an infinity or a
+/// zero weight makes every increment meaningless).
+pub fn pulse_weights_ok(s: &ImuSample) -> bool {
+    let ok = |q: f64| q.is_finite() && q > 0.0;
+    ok(s.gyro_quantum_rad) && ok(s.accel_quantum_mps)
+}
+
 /// Stateful decoder of cumulative counts.
 #[derive(Debug, Clone, Default)]
 pub struct ImuDecoder {
@@ -114,8 +121,7 @@ impl ImuDecoder {
             self.counters.corrupt += 1;
             return ImuIntake::Corrupt;
         }
-        let weight_ok = |q: f64| q.is_finite() && q > 0.0;
-        if !weight_ok(s.gyro_quantum_rad) || !weight_ok(s.accel_quantum_mps) {
+        if !pulse_weights_ok(s) {
             self.counters.nonfinite += 1;
             return ImuIntake::NonFinite;
         }

@@ -224,8 +224,7 @@ impl ImuWatch {
         let v = self.topic.observe(s, det, emit);
         if let SeqVerdict::New { .. } = v {
             let (k, t) = (s.header.seq, s.header.t_sample_ns);
-            let weight_ok = |q: f64| q.is_finite() && q > 0.0;
-            if !weight_ok(s.gyro_quantum_rad) || !weight_ok(s.accel_quantum_mps) {
+            if !padnav_messages::imu::pulse_weights_ok(s) {
                 emit(det.note(
                     EventKind::NonFinite,
                     Some(Topic::ImuSamples),

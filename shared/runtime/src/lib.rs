@@ -118,15 +118,6 @@ pub fn sub(n: usize) -> SubConfig {
     }
 }
 
-/// Consume the pending wake-ups of subscriptions a node drains on a period
-/// ([`limits::PASSIVE_DRAIN_PERIOD`]) rather than sleeps on.
-pub fn clear_wakes(srcs: &[&dyn padnav_bus::WakeSource]) -> Result<(), BusError> {
-    for s in srcs {
-        s.clear_wake()?;
-    }
-    Ok(())
-}
-
 /// Errors of a node.
 #[derive(Debug, thiserror::Error)]
 pub enum NodeError {

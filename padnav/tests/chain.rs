@@ -8,6 +8,9 @@ use padnav_config::{Scenario, SwayKind};
 use padnav_messages::{NavState, Topic};
 use padnav_runtime::Mode;
 
+mod common;
+use common::Scratch;
+
 /// A shortened mission: 20 s coarse + 80 s fine on the pad, 100 s of flight (20,001 samples).
 fn short_mission() -> Scenario {
     let mut sc = Scenario::default();
@@ -17,12 +20,6 @@ fn short_mission() -> Scenario {
     sc.pad.sway.kind = SwayKind::Translation;
     sc.run.seed = 7;
     sc
-}
-
-fn out_root() -> std::path::PathBuf {
-    let d = std::env::temp_dir().join("padnav-chain-tests");
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 /// The state of a NavState without the transport's stamps (t_pub_ns, t_in_ns, crc).
@@ -36,10 +33,11 @@ fn state_bytes(n: &NavState) -> Vec<u8> {
 
 #[test]
 fn processes_threads_and_plain_loop_are_byte_identical() {
+    let scratch = Scratch::new("chain");
     let sc = short_mission();
     let plain = run_mission(&sc, HandoffSource::Alignment, false).expect("plain loop");
     let threads = decode(&run_threads(&sc, Mode::Fast).expect("in-process crossbeam run"));
-    let procs = run_processes(&sc, Mode::Fast, &out_root(), false).expect("multi-process run");
+    let procs = run_processes(&sc, Mode::Fast, scratch.path(), false).expect("multi-process run");
     assert!(
         procs.recording.truncation.is_none(),
         "{:?}",
@@ -93,8 +91,9 @@ fn processes_threads_and_plain_loop_are_byte_identical() {
 
 #[test]
 fn handoff_integrity_and_no_sample_skipped() {
+    let scratch = Scratch::new("chain");
     let sc = short_mission();
-    let run = run_processes(&sc, Mode::Fast, &out_root(), false).expect("multi-process run");
+    let run = run_processes(&sc, Mode::Fast, scratch.path(), false).expect("multi-process run");
     let o = decode(&run.recording);
     let h = o.handoff.expect("a handoff was recorded");
     assert!(
@@ -132,11 +131,12 @@ fn handoff_integrity_and_no_sample_skipped() {
 
 #[test]
 fn realtime_run_completes_in_order() {
+    let scratch = Scratch::new("chain");
     let mut sc = Scenario::default();
     sc.run.coarse_duration_s = 5.0;
     sc.run.pad_duration_s = 10.0;
     sc.run.flight_duration_s = 10.0;
-    let run = run_processes(&sc, Mode::Realtime, &out_root(), false).expect("real-time run");
+    let run = run_processes(&sc, Mode::Realtime, scratch.path(), false).expect("real-time run");
     let o = decode(&run.recording);
     let imu = o.accounting.get(Topic::ImuSamples).expect("imu recorded");
     assert_eq!(
@@ -152,8 +152,9 @@ fn realtime_run_completes_in_order() {
 
 #[test]
 fn a_sigkilled_tree_leaves_nothing_that_blocks_the_next_run() {
+    let scratch = Scratch::new("chain");
     let exe = env!("CARGO_BIN_EXE_padnav");
-    let dir = out_root().join("killed");
+    let dir = scratch.join("killed");
     let mut child = std::process::Command::new(exe)
         .args(["run", "--out"])
         .arg(&dir)
@@ -169,7 +170,7 @@ fn a_sigkilled_tree_leaves_nothing_that_blocks_the_next_run() {
     std::thread::sleep(std::time::Duration::from_millis(300));
     let mut sc = short_mission();
     sc.run.flight_duration_s = 20.0;
-    let run = run_processes(&sc, Mode::Fast, &out_root(), false)
+    let run = run_processes(&sc, Mode::Fast, scratch.path(), false)
         .expect("a new run after the SIGKILLed one");
     let o = decode(&run.recording);
     assert_eq!(o.nav.len() as u64, sc.flight_samples());
@@ -222,7 +223,8 @@ fn wait_for_child(parent: u32, bin: &str) -> u32 {
 
 #[test]
 fn a_dead_service_is_reported_by_name_and_fails_the_run() {
-    let run = spawn_run(&out_root().join("dead-child"));
+    let scratch = Scratch::new("chain");
+    let run = spawn_run(&scratch.join("dead-child"));
     let nav = wait_for_child(run.id(), "padnav-nav");
     // let it attach, then kill it hard
     std::thread::sleep(std::time::Duration::from_millis(300));
@@ -240,7 +242,8 @@ fn a_dead_service_is_reported_by_name_and_fails_the_run() {
 /// names the service and its signal.
 #[test]
 fn a_service_dead_before_it_attached_is_named() {
-    let run = spawn_run(&out_root().join("dead-before-attach"));
+    let scratch = Scratch::new("chain");
+    let run = spawn_run(&scratch.join("dead-before-attach"));
     let nav = wait_for_child(run.id(), "padnav-nav");
     unsafe { libc::kill(nav as i32, libc::SIGKILL) };
     let out = run.wait_with_output().unwrap();
@@ -254,7 +257,8 @@ fn a_service_dead_before_it_attached_is_named() {
 
 #[test]
 fn sigterm_stops_every_child() {
-    let run = spawn_run(&out_root().join("sigterm"));
+    let scratch = Scratch::new("chain");
+    let run = spawn_run(&scratch.join("sigterm"));
     let pid = run.id();
     let kids: Vec<u32> = [
         "padnav-sensor",
@@ -284,6 +288,7 @@ fn sigterm_stops_every_child() {
 
 #[test]
 fn udp_downlink_matches_the_recording_with_continuous_counts() {
+    let scratch = Scratch::new("chain");
     use padnav_telemetry::ccsds;
     // a real socket on loopback, the ground station's side
     let sock = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
@@ -308,7 +313,7 @@ fn udp_downlink_matches_the_recording_with_continuous_counts() {
         got
     });
     // real time: 100 Hz, the downlink's intended rate
-    let run = run_processes(&sc, Mode::Realtime, &out_root(), false).expect("real-time run");
+    let run = run_processes(&sc, Mode::Realtime, scratch.path(), false).expect("real-time run");
     std::thread::sleep(std::time::Duration::from_millis(300));
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     let datagrams = ground.join().unwrap();
@@ -376,8 +381,8 @@ fn ten_second_mission() -> Scenario {
 }
 
 /// Write a scenario where a `padnav run` child process can read it.
-fn scenario_file(sc: &Scenario, name: &str) -> std::path::PathBuf {
-    let p = out_root().join(format!("{name}-{}.toml", std::process::id()));
+fn scenario_file(scratch: &Scratch, sc: &Scenario, name: &str) -> std::path::PathBuf {
+    let p = scratch.join(format!("{name}.toml"));
     std::fs::write(&p, toml::to_string(sc).unwrap()).unwrap();
     p
 }
@@ -400,12 +405,13 @@ fn run_dir(dir: &std::path::Path) -> std::path::PathBuf {
 /// complete record — an unbroken prefix of every topic — and reports the truncation.
 #[test]
 fn killing_telemetry_mid_run_leaves_the_chain_unaffected() {
+    let scratch = Scratch::new("chain");
     let sc = ten_second_mission();
-    let dir = out_root().join(format!("kill-telemetry-{}", std::process::id()));
+    let dir = scratch.join(format!("kill-telemetry-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let run = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
         .args(["run", "--realtime", "--scenario"])
-        .arg(scenario_file(&sc, "kill-telemetry"))
+        .arg(scenario_file(&scratch, &sc, "kill-telemetry"))
         .arg("--out")
         .arg(&dir)
         .stdout(std::process::Stdio::piped())
@@ -477,13 +483,14 @@ fn killing_telemetry_mid_run_leaves_the_chain_unaffected() {
 /// the issue with data, and its summary table shows exactly the JSON's numbers.
 #[test]
 fn padnav_run_writes_a_report_that_matches_its_summary() {
+    let scratch = Scratch::new("chain");
     // real time, so the latency and jitter figures hold measurements, not queueing
     let sc = ten_second_mission();
-    let dir = out_root().join(format!("report-{}", std::process::id()));
+    let dir = scratch.join(format!("report-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
         .args(["run", "--realtime", "--scenario"])
-        .arg(scenario_file(&sc, "report"))
+        .arg(scenario_file(&scratch, &sc, "report"))
         .arg("--out")
         .arg(&dir)
         .output()

@@ -9,6 +9,8 @@
 //! navigation's own response to a fault is the difference between a run with the fault on
 //! both consumers and a run with it on the alignment only — the same handoff, bit for bit.
 
+mod common;
+use common::Scratch;
 use nalgebra::{Matrix3, Vector3};
 use padnav::command::run::{decode, run_processes, ChainRun, Outcome};
 use padnav::faults::{gather, prepare, recording_detections, RunDetections};
@@ -32,22 +34,27 @@ struct Run {
     run: ChainRun,
     out: Outcome,
     det: RunDetections,
+    _scratch: Scratch,
 }
 
 fn run_with(faults: &[&str]) -> Run {
     let mut sc = short_mission();
     let specs: Vec<String> = faults.iter().map(|s| s.to_string()).collect();
     prepare(&mut sc, "test", &specs).expect("faults check");
-    let root = std::env::temp_dir().join("padnav-fault-tests");
-    std::fs::create_dir_all(&root).unwrap();
-    let run = run_processes(&sc, Mode::Fast, &root, false).expect("chain run");
+    let scratch = Scratch::new("faults");
+    let run = run_processes(&sc, Mode::Fast, scratch.path(), false).expect("chain run");
     let out = decode(&run.recording);
     let det = gather(
         &run.dir,
         run.timings.detections.as_ref(),
         &recording_detections(&run.recording),
     );
-    Run { run, out, det }
+    Run {
+        run,
+        out,
+        det,
+        _scratch: scratch,
+    }
 }
 
 fn handoff(r: &Run) -> AlignHandoff {
@@ -420,7 +427,8 @@ fn a_frozen_imu_stream_is_detected_within_a_second_and_flagged() {
 #[test]
 fn a_bad_fault_entry_is_named_before_anything_starts() {
     let exe = env!("CARGO_BIN_EXE_padnav");
-    let out = std::env::temp_dir().join(format!("padnav-bad-fault-{}", std::process::id()));
+    let scratch = Scratch::new("bad-fault");
+    let out = scratch.join("out");
     for (spec, expect) in [
         ("imu/samplez:drop:p=0.1", "imu/samplez"),
         ("imu/samples:explode:p=0.1", "explode"),
@@ -446,8 +454,8 @@ fn a_bad_fault_entry_is_named_before_anything_starts() {
 
 #[test]
 fn the_fault_matrix_detects_every_standard_fault_without_false_alarms() {
-    let dir = std::env::temp_dir().join(format!("padnav-matrix-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = Scratch::new("matrix");
+    let dir = scratch.path();
     let scen = dir.join("short.toml");
     std::fs::write(&scen, toml::to_string(&short_mission()).unwrap()).unwrap();
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))

@@ -2,6 +2,8 @@
 //! physics (cross-range velocity and inclination from the azimuth error), and the replay
 //! path reproducing `fly`.
 
+mod common;
+use common::Scratch;
 use nalgebra::{Matrix3, Vector3};
 use padnav::command::fly::{budget, separation_error, synthetic_handoff};
 use padnav::command::replay::replay_rows;
@@ -151,8 +153,8 @@ fn yaw_error_gives_cross_range_velocity_and_inclination_error() {
 fn replay_of_the_simulated_imu_reproduces_fly() {
     let sc = mission();
     let out = run_mission(&sc, HandoffSource::Alignment, false).unwrap();
-    let dir = std::env::temp_dir().join(format!("padnav-replay-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = Scratch::new("replay");
+    let dir = scratch.path();
     let imu = dir.join("imu.csv");
     let t0 = out.liftoff_sample as f64 * out.dt_s;
     let mut text = String::from(padnav_sensor::replay::IMU_HEADER);
@@ -222,8 +224,8 @@ fn replay_of_the_simulated_imu_reproduces_fly() {
 
 #[test]
 fn malformed_replay_file_names_the_line() {
-    let dir = std::env::temp_dir().join(format!("padnav-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let scratch = Scratch::new("bad-replay");
+    let dir = scratch.path();
     let imu = dir.join("bad.csv");
     std::fs::write(
         &imu,

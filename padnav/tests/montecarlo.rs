@@ -1,13 +1,14 @@
 //! Monte Carlo: thread-count independence (bitwise), the liftoff alignment statistics
 //! against theory, the command's files, and clear errors for a bad `[montecarlo]` section.
 
+mod common;
+use common::Scratch;
 use padnav::command::montecarlo::{run as run_command, MonteCarloArgs, RUNS_HEADER};
 use padnav::montecarlo::{run_campaign, theory_sigma_arcsec, Campaign, CampaignOptions};
 use padnav::scenario::DEFAULT_PAD;
 use padnav_align::AlignParams;
 use padnav_config::{Scenario, SwayKind};
 use padnav_frames::units::{ARCSEC, UG};
-use std::path::PathBuf;
 
 fn campaign(sc: &Scenario, runs: u64, threads: usize, seed: u64) -> Campaign {
     let opts = CampaignOptions {
@@ -18,12 +19,6 @@ fn campaign(sc: &Scenario, runs: u64, threads: usize, seed: u64) -> Campaign {
         scenario_name: "test".into(),
     };
     run_campaign(sc, &opts, &|| {}).expect("campaign runs")
-}
-
-fn temp_dir(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("padnav-mc-{tag}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
 }
 
 /// A short mission that exercises every draw: sway on, sensor noise on (its realization
@@ -145,7 +140,8 @@ fn liftoff_alignment_statistics_agree_with_theory() {
 
 #[test]
 fn the_command_writes_runs_stats_and_report() {
-    let dir = temp_dir("cmd");
+    let scratch = Scratch::new("mc-cmd");
+    let dir = scratch.path();
     let scen = dir.join("short.toml");
     std::fs::write(
         &scen,
@@ -181,7 +177,6 @@ fn the_command_writes_runs_stats_and_report() {
     let html = std::fs::read_to_string(out.join("montecarlo.html")).expect("report");
     // three error histograms and three residual histograms
     assert_eq!(html.matches("<svg").count(), 6);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 fn padnav(args: &[&str]) -> std::process::Output {
@@ -193,7 +188,8 @@ fn padnav(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn bad_montecarlo_sections_are_errors_naming_the_key() {
-    let dir = temp_dir("bad");
+    let scratch = Scratch::new("mc-bad");
+    let dir = scratch.path();
     for (text, key) in [
         (
             "[montecarlo]\ngyro_sigma_degph = [1, 1, 1]\n",
@@ -227,5 +223,4 @@ fn bad_montecarlo_sections_are_errors_naming_the_key() {
     let o = padnav(&["montecarlo", "--runs", "0", "--out", "/nonexistent/x"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--runs"));
-    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -462,7 +462,7 @@ fn the_fault_matrix_detects_every_standard_fault_without_false_alarms() {
         .args(["faults", "matrix", "--scenario"])
         .arg(&scen)
         .arg("--out")
-        .arg(&dir)
+        .arg(dir)
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

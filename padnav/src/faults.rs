@@ -146,6 +146,7 @@ pub fn detection_of(kind: &str) -> Option<EventKind> {
         "freeze" => EventKind::Frozen,
         "saturation" => EventKind::Saturated,
         "kill" => EventKind::DeadNode,
+        "stuck" => EventKind::StuckAxis,
         _ => return None,
     })
 }
@@ -290,6 +291,10 @@ fn receivers(spec: &FaultSpec) -> Vec<String> {
     };
     if let Some(s) = sub {
         return vec![s.to_string()];
+    }
+    if spec.kind == "stuck" {
+        // only the pad alignment has a reference (the Earth rate) to find a stuck gyro by
+        return vec!["alignment".into()];
     }
     if spec.target == "imu" {
         return vec!["alignment".into(), "navigation".into()];

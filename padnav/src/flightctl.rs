@@ -23,6 +23,9 @@ pub const READY_TIMEOUT: Duration = Duration::from_secs(60);
 /// fast mode a node beats between batches, and a loaded 2-core CI machine can hold one off
 /// the CPU for seconds without anything being wrong.
 pub const HEARTBEAT_LOSS: Duration = Duration::from_secs(5);
+/// Longest wait for a service to finish the samples sent before a kill: the sensor is held,
+/// so this is only its backlog (one fast-mode batch).
+pub const DRAIN_TIMEOUT: Duration = Duration::from_secs(5);
 /// Grace for a service to exit after Stop before it is killed.
 pub const STOP_GRACE: Duration = Duration::from_secs(10);
 
@@ -34,6 +37,10 @@ pub trait Children {
     fn wait_exit(&mut self, service: ServiceId, timeout: Duration) -> Result<bool>;
     /// Stop every service hard (after a failure or a signal).
     fn kill_all(&mut self);
+    /// SIGKILL one service and reap it (a process fault).
+    fn kill(&mut self, service: ServiceId) -> Result<()>;
+    /// Start a killed service again, resuming from its checkpoint.
+    fn restart(&mut self, service: ServiceId) -> Result<()>;
 }
 
 /// Progress callback: (phase text, last sample seen by the sensor).
@@ -65,6 +72,8 @@ pub struct Timings {
     pub mission_s: f64,
     /// From DONE to every service stopped.
     pub shutdown_s: f64,
+    /// The process faults carried out, in order ("alignment killed at sample 5000 (fault 0)").
+    pub process_faults: Vec<String>,
     /// What flightctl detected itself (heartbeats, dead nodes) and, per (source, kind,
     /// topic), the highest count the services' detection events reported.
     #[serde(skip)]
@@ -140,6 +149,7 @@ pub fn sequence<B: Bus>(
     // optional services (telemetry) that ended during the run
     let mut lost = [false; 4];
     let mut seen = [Instant::now(); 4];
+    let mut hb_last_sample = [0u64; 4];
     let mut last_sample = 0u64;
     let idx = |s: u32| services.iter().position(|x| *x as u32 == s);
     let t_ready = Instant::now();
@@ -156,6 +166,27 @@ pub fn sequence<B: Bus>(
     let mut hb_lost = [false; 4];
     let mut hb_unmatched = 0u64;
     let mut end_announced = false;
+    // process faults: kills and restarts at mission times, carried out while the sensor
+    // holds its clock (fast mode) so that they land at the same sample every run
+    let mut plan = padnav_faults::process::ProcessFaults::new(&sc.faults)
+        .context("the scenario's process faults")?;
+    if !plan.is_empty() && mode != Mode::Fast {
+        bail!("process faults (kill) need fast mode: the sensor holds its clock while flightctl kills and restarts a service");
+    }
+    let hold_samples: Vec<u64> = {
+        let mut v: Vec<u64> = plan
+            .plan()
+            .iter()
+            // the first sample at or after the fault time (1e-9: 50 s / 0.01 s is 5000, not 5001)
+            .map(|(t, _)| ((t / sc.dt_s() - 1e-9).ceil() as u64).max(1))
+            .collect();
+        v.dedup();
+        v
+    };
+    // services killed and not (yet) restarted
+    let mut down = [false; 4];
+    let mut held_at: Option<u64> = None;
+    let mut restarts = [0u32; 4];
     loop {
         {
             let srcs: [&dyn WakeSource; 2] = [&hbs, &evs];
@@ -201,6 +232,7 @@ pub fn sequence<B: Bus>(
                 }
                 state[i] = h.msg.state;
                 seen[i] = Instant::now();
+                hb_last_sample[i] = h.msg.last_sample_seq;
                 if services[i] == ServiceId::Sensor {
                     last_sample = h.msg.last_sample_seq;
                 }
@@ -208,6 +240,13 @@ pub fn sequence<B: Bus>(
         }
         while let Some(e) = evs.receive()? {
             let m = e.msg;
+            if m.kind == EventKind::Held as u32
+                && m.source == ServiceId::Sensor as u32
+                && padnav_messages::Message::crc_ok(&m)
+            {
+                held_at = Some(m.header.sample_seq);
+                continue;
+            }
             if seen_det.tally(&m) {
                 tracing::debug!(
                     kind = EventKind::from_u32(m.kind).map_or("?", |k| k.name()),
@@ -264,6 +303,9 @@ pub fn sequence<B: Bus>(
                     ServiceId::All,
                     sc.pad_samples(),
                 ))?;
+                for k in &hold_samples {
+                    cmd.publish(&mut command(CommandKind::Hold, ServiceId::Sensor, *k))?;
+                }
                 cmd.publish(&mut command(CommandKind::Start, ServiceId::All, 0))?;
                 cmd.flush()?;
                 started = true;
@@ -285,7 +327,115 @@ pub fn sequence<B: Bus>(
             }
             continue;
         }
+        if let Some(k) = held_at.take() {
+            let t_s = k as f64 * sc.dt_s();
+            while let Some(a) = plan.next_due(t_s) {
+                let Some(svc) = topology::service_named(a.service()) else {
+                    bail!("process fault on unknown service {}", a.service());
+                };
+                let Some(i) = idx(svc as u32) else {
+                    bail!(
+                        "process fault on {}, which flightctl does not run",
+                        a.service()
+                    );
+                };
+                match a {
+                    padnav_faults::process::ProcessAction::Kill { index, .. } => {
+                        // let it finish what it was sent (the same kill point every run)
+                        let t_drain = Instant::now();
+                        while state[i] < hb::DONE
+                            && hb_last_sample[i] + 1 < k
+                            && t_drain.elapsed() < DRAIN_TIMEOUT
+                        {
+                            hbs.wait(limits::LOOP_TIMEOUT)?;
+                            while let Some(h) = hbs.receive()? {
+                                if padnav_messages::Message::crc_ok(&h.msg)
+                                    && h.msg.service == svc as u32
+                                {
+                                    hb_last_sample[i] = h.msg.last_sample_seq;
+                                    state[i] = h.msg.state;
+                                }
+                            }
+                        }
+                        tracing::warn!(
+                            service = a.service(),
+                            fault = index,
+                            sample = k,
+                            "process fault: SIGKILL"
+                        );
+                        children.kill(svc)?;
+                        down[i] = true;
+                        let mut e =
+                            seen_det
+                                .own
+                                .note(EventKind::DeadNode, None, k, 0, svc as u32 as f64);
+                        let _ = ev.publish(&mut e);
+                        timings.process_faults.push(format!(
+                            "{} killed at sample {k} (fault {index})",
+                            a.service()
+                        ));
+                    }
+                    padnav_faults::process::ProcessAction::Restart { index, .. } => {
+                        restarts[i] += 1;
+                        state[i] = hb::STARTING;
+                        children.restart(svc)?;
+                        let t_up = Instant::now();
+                        while state[i] < hb::READY {
+                            if t_up.elapsed() > READY_TIMEOUT {
+                                children.kill_all();
+                                bail!(
+                                    "{} not ready within {READY_TIMEOUT:?} after its restart",
+                                    a.service()
+                                );
+                            }
+                            if let Some((s2, name, how, _)) = children.poll_exit() {
+                                if s2 == svc {
+                                    children.kill_all();
+                                    bail!("{name} {how} right after its restart");
+                                }
+                            }
+                            hbs.wait(limits::LOOP_TIMEOUT)?;
+                            while let Some(h) = hbs.receive()? {
+                                if padnav_messages::Message::crc_ok(&h.msg)
+                                    && h.msg.service == svc as u32
+                                {
+                                    state[i] = h.msg.state;
+                                    seen[i] = Instant::now();
+                                }
+                            }
+                        }
+                        down[i] = false;
+                        hb_lost[i] = false;
+                        // the replacement's beats start a new sequence
+                        hb_watch[i] = TopicWatch::joining(Topic::HealthHeartbeat);
+                        let mut e =
+                            seen_det
+                                .own
+                                .note(EventKind::Restarted, None, k, 0, restarts[i] as f64);
+                        let _ = ev.publish(&mut e);
+                        tracing::warn!(
+                            service = a.service(),
+                            fault = index,
+                            sample = k,
+                            attempt = restarts[i],
+                            "process fault: restarted"
+                        );
+                        timings.process_faults.push(format!(
+                            "{} restarted at sample {k} (fault {index}, attempt {})",
+                            a.service(),
+                            restarts[i]
+                        ));
+                    }
+                }
+            }
+            let _ = ev.flush();
+            cmd.publish(&mut command(CommandKind::Resume, ServiceId::Sensor, k))?;
+            cmd.flush()?;
+        }
         for i in 0..4 {
+            if down[i] {
+                continue;
+            }
             if !lost[i] && !hb_lost[i] && seen[i].elapsed() > HEARTBEAT_LOSS && state[i] < hb::DONE
             {
                 hb_lost[i] = true;
@@ -324,12 +474,12 @@ pub fn sequence<B: Bus>(
             },
             last_sample.min(total),
         );
-        let producers_done = state[..3].iter().all(|&s| s >= hb::DONE);
+        let producers_done = (0..3).all(|i| down[i] || state[i] >= hb::DONE);
         if producers_done {
             timings.mission_s = t_start.elapsed().as_secs_f64();
             let t_stop = Instant::now();
             // telemetry first: it drains everything while the producers still hold their data
-            if !lost[3] {
+            if !lost[3] && !down[3] {
                 cmd.publish(&mut command(CommandKind::Stop, ServiceId::Telemetry, 0))?;
                 cmd.flush()?;
                 if !children.wait_exit(ServiceId::Telemetry, STOP_GRACE)? {
@@ -339,7 +489,10 @@ pub fn sequence<B: Bus>(
             }
             cmd.publish(&mut command(CommandKind::Stop, ServiceId::All, 0))?;
             cmd.flush()?;
-            for s in &services[..3] {
+            for (i, s) in services[..3].iter().enumerate() {
+                if down[i] {
+                    continue;
+                }
                 if !children.wait_exit(*s, STOP_GRACE)? {
                     children.kill_all();
                     bail!("service {} did not stop cleanly", topology::name(*s));
@@ -364,6 +517,56 @@ pub struct Processes {
         std::process::Child,
         Option<std::process::ExitStatus>,
     )>,
+    /// How the services were started (a restart starts one again the same way).
+    launch: Launch,
+}
+
+#[derive(Debug, Clone)]
+struct Launch {
+    run_id: String,
+    scenario: std::path::PathBuf,
+    mode: Mode,
+    out: std::path::PathBuf,
+    dirs: [std::path::PathBuf; 2],
+    exe: std::path::PathBuf,
+}
+
+impl Launch {
+    /// Start one service binary; `resume` for a restart after a kill.
+    fn start(&self, bin: &str, resume: bool) -> Result<std::process::Child> {
+        use std::os::unix::process::CommandExt;
+        let path = self.dirs.iter().map(|d| d.join(bin)).find(|p| p.exists()).with_context(|| format!("service binary {bin} not found next to {} (build it: cargo build --release --workspace)", self.exe.display()))?;
+        let mut c = std::process::Command::new(&path);
+        c.args(["--run-id", &self.run_id, "--mode", self.mode.name()])
+            .arg("--scenario")
+            .arg(&self.scenario)
+            .arg("--out")
+            .arg(&self.out);
+        if resume {
+            c.arg("--resume");
+        }
+        c.stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::null());
+        // SAFETY: prctl in the forked child before exec; async-signal-safe.
+        unsafe {
+            c.pre_exec(|| {
+                // die with flightctl: a SIGKILLed sequencer leaves no orphan services
+                libc::prctl(
+                    libc::PR_SET_PDEATHSIG,
+                    libc::SIGKILL as libc::c_ulong,
+                    0,
+                    0,
+                    0,
+                );
+                Ok(())
+            });
+        }
+        let child = c
+            .spawn()
+            .with_context(|| format!("starting {}", path.display()))?;
+        tracing::info!(service = bin, pid = child.id(), resume, "started");
+        Ok(child)
+    }
 }
 
 fn describe(status: std::process::ExitStatus) -> (String, bool) {
@@ -407,7 +610,6 @@ impl Processes {
         mode: Mode,
         out: &std::path::Path,
     ) -> Result<Processes> {
-        use std::os::unix::process::CommandExt;
         let exe = std::env::current_exe().context("locating the padnav executable")?;
         let dir = exe
             .parent()
@@ -418,42 +620,53 @@ impl Processes {
             dir.clone(),
             dir.parent().map(|p| p.to_path_buf()).unwrap_or(dir.clone()),
         ];
+        let launch = Launch {
+            run_id: run_id.to_string(),
+            scenario: scenario.to_path_buf(),
+            mode,
+            out: out.to_path_buf(),
+            dirs,
+            exe,
+        };
         let mut children = Vec::new();
         for (svc, bin) in topology::SERVICES {
-            let path = dirs.iter().map(|d| d.join(bin)).find(|p| p.exists()).with_context(|| format!("service binary {bin} not found next to {} (build it: cargo build --release --workspace)", exe.display()))?;
-            let mut c = std::process::Command::new(&path);
-            c.args(["--run-id", run_id, "--mode", mode.name()])
-                .arg("--scenario")
-                .arg(scenario)
-                .arg("--out")
-                .arg(out);
-            c.stdin(std::process::Stdio::null())
-                .stdout(std::process::Stdio::null());
-            // SAFETY: prctl in the forked child before exec; async-signal-safe.
-            unsafe {
-                c.pre_exec(|| {
-                    // die with flightctl: a SIGKILLed sequencer leaves no orphan services
-                    libc::prctl(
-                        libc::PR_SET_PDEATHSIG,
-                        libc::SIGKILL as libc::c_ulong,
-                        0,
-                        0,
-                        0,
-                    );
-                    Ok(())
-                });
-            }
-            let child = c
-                .spawn()
-                .with_context(|| format!("starting {}", path.display()))?;
-            tracing::info!(service = bin, pid = child.id(), "started");
+            let child = launch.start(bin, false)?;
             children.push((svc, bin.to_string(), child, None));
         }
-        Ok(Processes { children })
+        Ok(Processes { children, launch })
     }
 }
 
 impl Children for Processes {
+    fn kill(&mut self, service: ServiceId) -> Result<()> {
+        for (svc, name, child, status) in self.children.iter_mut() {
+            if *svc == service && status.is_none() {
+                child
+                    .kill()
+                    .with_context(|| format!("sending SIGKILL to {name}"))?;
+                *status = Some(child.wait().with_context(|| format!("reaping {name}"))?);
+                tracing::warn!(service = %name, "killed (process fault)");
+                match padnav_bus::ipc::cleanup_dead_nodes() {
+                    Ok(r) => tracing::info!(?r, "cleaned the dead node of {name}"),
+                    Err(e) => tracing::warn!("cleaning the dead node of {name}: {e}"),
+                }
+            }
+        }
+        Ok(())
+    }
+    fn restart(&mut self, service: ServiceId) -> Result<()> {
+        let launch = self.launch.clone();
+        for (svc, name, child, status) in self.children.iter_mut() {
+            if *svc == service {
+                if status.is_none() {
+                    bail!("{name} is still running; it cannot be restarted");
+                }
+                *child = launch.start(name, true)?;
+                *status = None;
+            }
+        }
+        Ok(())
+    }
     fn poll_exit(&mut self) -> Option<(ServiceId, String, String, bool)> {
         for (svc, name, child, status) in self.children.iter_mut() {
             if status.is_none() {
@@ -582,5 +795,14 @@ impl Children for Threads {
     }
     fn kill_all(&mut self) {
         // threads cannot be killed: they see the Stop command or the closed bus and end
+    }
+    fn kill(&mut self, service: ServiceId) -> Result<()> {
+        bail!(
+            "process faults need the services as processes (`padnav run`); {} runs as a thread",
+            topology::name(service)
+        )
+    }
+    fn restart(&mut self, service: ServiceId) -> Result<()> {
+        self.kill(service)
     }
 }

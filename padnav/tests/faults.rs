@@ -495,3 +495,194 @@ fn the_fault_matrix_detects_every_standard_fault_without_false_alarms() {
     }
     assert!(dir.join("faults-matrix/faults-matrix.html").exists());
 }
+
+/// Detections with no topic (dead node, restart, degraded) by `service`.
+fn untopical(r: &Run, service: &str, kind: EventKind) -> (u64, u64) {
+    let k = (service.to_string(), kind.name().to_string(), String::new());
+    (
+        r.det.counts.get(&k).copied().unwrap_or(0),
+        r.det.samples.get(&k).copied().unwrap_or(0),
+    )
+}
+
+/// The sample of a mission time in the short mission (100 Hz).
+fn sample_at(t_s: f64) -> u64 {
+    (t_s * 100.0).round() as u64
+}
+
+#[test]
+fn a_killed_alignment_resumes_from_its_last_state() {
+    let free = run_with(&[]);
+    // killed at T−50 s (fine alignment since 20 s) and started again at once
+    let r = run_with(&["alignment:kill:at_s=50,restart=true"]);
+    assert_eq!(untopical(&r, "flightctl", EventKind::DeadNode).0, 1);
+    assert_eq!(untopical(&r, "flightctl", EventKind::Restarted).0, 1);
+    let d = handoff_diff_arcsec(&handoff(&r), &handoff(&free));
+    assert!(d < 1.0, "handoff differs from the fault-free one by {d}″");
+    // resumed, not restarted from coarse alignment: the first state of the replacement
+    // (re-computed from its checkpoint, before the kill) is in the fine phase, flagged
+    // RESUMED, and agrees with the one the killed process had published for that sample
+    let kill = sample_at(50.0);
+    let states: Vec<AlignState> = r
+        .run
+        .recording
+        .records
+        .iter()
+        .filter_map(|x| x.decode::<AlignState>())
+        .collect();
+    let first_after = states
+        .iter()
+        .find(|a| a.header.status & status::RESUMED != 0)
+        .expect("the replacement publishes RESUMED states");
+    assert!(first_after.header.sample_seq < kill);
+    let last_before = states
+        .iter()
+        .find(|a| {
+            a.header.status & status::RESUMED == 0
+                && a.header.sample_seq == first_after.header.sample_seq
+        })
+        .expect("the killed process's state of the same sample");
+    assert_eq!(
+        first_after.phase,
+        status::AlignPhase::Fine as u32,
+        "the replacement started over"
+    );
+    let m = |a: &AlignState| Matrix3::from_fn(|i, j| a.c_b_n[i][j]);
+    let step = padnav::pipeline::euler_error_arcsec(&m(first_after), &m(last_before))
+        .iter()
+        .fold(0.0f64, |x, y| x.max(y.abs()));
+    // the same sample from the same state: within the handoff bound; a coarse restart would
+    // be off by the coarse errors (tens of arcsec)
+    assert!(step < 1.0, "estimate jumped by {step}″ across the restart");
+}
+
+#[test]
+fn a_killed_navigation_catches_up_from_the_sensor_history() {
+    let free = run_with(&[]);
+    // T+50 s, down for 1 s: inside the sensor's 5.12 s history
+    let r = run_with(&["navigation:kill:at_s=150,restart=true,restart_after_s=1"]);
+    assert_eq!(untopical(&r, "flightctl", EventKind::Restarted).0, 1);
+    assert_eq!(untopical(&r, "navigation", EventKind::Degraded).0, 0);
+    let (dp, dv) = nav_diff(&r, &free);
+    assert!(dp < NAV_POS_BOUND_M, "position differs by {dp} m");
+    assert!(dv < NAV_VEL_BOUND_MPS, "velocity differs by {dv} m/s");
+    let last = r.out.nav.last().unwrap();
+    assert_ne!(last.header.status & status::RESUMED, 0);
+    assert_eq!(last.header.status & status::DEGRADED, 0);
+}
+
+#[test]
+fn a_navigation_down_longer_than_the_history_flags_itself_degraded_with_the_gap() {
+    // T+50 s, down for 10 s: longer than the history
+    let r = run_with(&["navigation:kill:at_s=150,restart=true,restart_after_s=10"]);
+    let (kill, restart) = (sample_at(150.0), sample_at(160.0));
+    // it had integrated up to kill − 1; its last checkpoint is the last multiple of the
+    // period before; the sensor's history reaches back IMU_CATCHUP_HISTORY samples from the
+    // restart: everything in between went in as one step
+    let period = padnav_runtime::restart::CHECKPOINT_PERIOD_SAMPLES;
+    let checkpoint = (kill - 1) / period * period;
+    let first_seen = restart - padnav_bus::limits::IMU_CATCHUP_HISTORY as u64;
+    let gap = first_seen - checkpoint - 1;
+    assert_eq!(untopical(&r, "navigation", EventKind::Degraded).0, 1);
+    let ev = r
+        .out
+        .events
+        .iter()
+        .find(|e| e.kind == EventKind::Degraded as u32)
+        .expect("a degraded event");
+    assert_eq!(ev.value, gap as f64, "the degraded event's gap length");
+    assert_eq!(ev.header.sample_seq, first_seen);
+    // and the gap itself, counted on the IMU stream
+    assert_eq!(
+        r.det
+            .samples("navigation", EventKind::Gap, Topic::ImuSamples),
+        gap
+    );
+    let last = r.out.nav.last().unwrap();
+    assert_ne!(last.header.status & status::DEGRADED, 0);
+}
+
+#[test]
+fn a_killed_telemetry_is_restarted_and_the_recording_accounts_for_the_gap() {
+    let free = run_with(&[]);
+    // down for 2 s at T+50 s
+    let r = run_with(&["telemetry:kill:at_s=150,restart=true,restart_after_s=2"]);
+    let (kill, restart) = (sample_at(150.0), sample_at(152.0));
+    assert!(r.run.dir.join(padnav_telemetry::segment_file(1)).exists());
+    // the flight software never noticed: the states recorded are the fault-free ones
+    let by_sample: std::collections::HashMap<u64, &NavState> = free
+        .out
+        .nav
+        .iter()
+        .map(|n| (n.header.sample_seq, n))
+        .collect();
+    for n in &r.out.nav {
+        let f = by_sample[&n.header.sample_seq];
+        assert_eq!(n.r_e_m, f.r_e_m, "nav state {}", n.header.sample_seq);
+        assert_eq!(n.v_e_mps, f.v_e_mps);
+    }
+    assert_eq!(
+        r.out.nav.last().unwrap().header.sample_seq,
+        free.out.nav.last().unwrap().header.sample_seq
+    );
+    let acc = &r.out.accounting;
+    // the IMU gap is refilled from the sensor's history (2 s < 5.12 s)
+    assert!(acc.get(Topic::ImuSamples).unwrap().gaps.is_empty());
+    // sim/truth: exactly the samples published while the recorder was down
+    let truth = acc.get(Topic::SimTruth).unwrap();
+    assert_eq!(truth.gaps, vec![(kill, restart - 1)]);
+    // nav/state: its own sequence numbers; the states missing are those of the same samples
+    let nav = acc.get(Topic::NavState).unwrap();
+    assert_eq!(nav.missing, restart - kill);
+    let recorded: std::collections::HashSet<u64> =
+        r.out.nav.iter().map(|n| n.header.sample_seq).collect();
+    for k in kill..restart {
+        assert!(
+            !recorded.contains(&k),
+            "state of sample {k} recorded while down"
+        );
+    }
+    assert_eq!(
+        recorded.len() as u64 + nav.missing,
+        free.out.nav.len() as u64,
+        "recorded + missing = published"
+    );
+}
+
+#[test]
+fn a_stuck_gyro_axis_is_detected_within_a_second_and_flagged() {
+    // the north gyro (y_S: the largest Earth-rate component) stuck at 0 at T−40 s
+    let r = run_with(&["imu:stuck:axis=y,sensor=gyro,gyro_degps=0,start_s=60,end_s=63"]);
+    let start = sample_at(60.0);
+    let ev = r
+        .out
+        .events
+        .iter()
+        .find(|e| e.kind == EventKind::StuckAxis as u32)
+        .expect("a stuck-axis detection event");
+    assert!(
+        ev.header.sample_seq >= start && ev.header.sample_seq - start <= 100,
+        "detected at sample {}",
+        ev.header.sample_seq
+    );
+    assert_eq!(ev.value, 1.0, "the event names the y axis of S");
+    let flagged = r
+        .run
+        .recording
+        .records
+        .iter()
+        .filter_map(|x| x.decode::<AlignState>())
+        .filter(|a| a.header.status & status::IMU_FAULT != 0)
+        .count();
+    assert!(flagged > 0, "no alignment state carried IMU_FAULT");
+    assert_eq!(
+        r.det
+            .get("alignment", EventKind::StuckAxis, Topic::ImuSamples),
+        1
+    );
+    // a frozen stream is a different detection: none here
+    assert_eq!(
+        r.det.get("alignment", EventKind::Frozen, Topic::ImuSamples),
+        0
+    );
+}

@@ -164,10 +164,8 @@ pub fn run_processes(
     };
     let wall_s = t0.elapsed().as_secs_f64();
     let _ = bus.remove_run_resources();
-    let path = dir.join(padnav_telemetry::RECORDING_FILE);
-    let f = std::fs::File::open(&path).with_context(|| format!("opening {}", path.display()))?;
-    let recording = read_recording(std::io::BufReader::new(f))
-        .with_context(|| format!("reading {}", path.display()))?;
+    // every segment: a recorder restarted after a kill wrote the next one
+    let recording = padnav_telemetry::read_run_recording(&dir).map_err(anyhow::Error::msg)?;
     Ok(ChainRun {
         dir,
         wall_s,

@@ -5,7 +5,7 @@
 //! |---|---|
 //! | subscribes | `imu/samples` ([`ImuSample`], 100 Hz, cumulative counts in S), `optical/azimuth` ([`OpticalAzimuth`]) |
 //! | publishes | `align/state` ([`AlignState`], every accepted IMU sample), `align/handoff` ([`AlignHandoff`], once at liftoff) |
-//! | counts | accepted / missing / gaps / duplicate / out-of-order / corrupt IMU samples (the shared [`ImuDecoder`]), implausible increments, optical accepted / rejected |
+//! | counts | accepted / missing / gaps / duplicate / out-of-order / corrupt IMU samples (the shared [`ImuDecoder`]), implausible increments, optical accepted / rejected, stuck gyro axes found ([`stuck`]) |
 //! | reports | [`CoarseReport`] with [`CoarsePrediction`]; [`observability::analyze`]; [`gains::design`] / [`gains::analyze`] |
 //!
 //! Layers: [`Aligner`] is the pure estimator on increments in B (coarse → fine, PI or KF);
@@ -16,6 +16,7 @@
 //! attitude error vector `e` with `C_ref ≈ (I + [e×]) Ĉ`.
 
 pub mod aligner;
+pub mod checkpoint;
 pub mod coarse;
 pub mod gains;
 mod kf;
@@ -23,6 +24,7 @@ pub mod node;
 pub mod observability;
 pub mod params;
 mod reference;
+pub mod stuck;
 
 pub use aligner::{
     AlignSnapshot, Aligner, Phase, Quality, RestoreError, MAX_STEP_S, PAD_MAX_RATE_RADPS,
@@ -33,6 +35,7 @@ pub use coarse::{
 };
 pub use kf::KF_STATES;
 pub use params::{AlignParams, FilterKind, KfParams};
+pub use stuck::{StuckAxis, StuckAxisMonitor, StuckBudget, StuckThreshold};
 
 use nalgebra::{Matrix3, Vector3};
 use padnav_config::Scenario;
@@ -52,6 +55,8 @@ pub struct ServiceCounters {
     pub optical_rejected: u64,
     /// `align/state` messages produced.
     pub states_published: u64,
+    /// Onsets of a stuck gyro axis found in fine alignment ([`stuck`]).
+    pub stuck_detections: u64,
 }
 
 /// The alignment service's message-level logic (what the process shell and in-process
@@ -70,12 +75,24 @@ pub struct AlignmentService {
     optical_rejected: u64,
     resumed: bool,
     imu_fault: bool,
+    /// Stuck gyro axis monitor (fine alignment); a flagged axis sets IMU_FAULT.
+    stuck: StuckAxisMonitor,
+    /// Bias (S, rad/s) the expected rate uses while an axis is (or was just) flagged: the
+    /// loop's integrator would otherwise absorb the stuck axis's missing rate at K2 and the
+    /// flag drop by itself. Released once the live bias is back within the budget of it.
+    stuck_bias_hold_s: Option<Vector3<f64>>,
+    stuck_bias_bound_radps: f64,
+    stuck_settle_intervals: u64,
 }
 
 impl AlignmentService {
     pub fn new(scenario: &Scenario) -> AlignmentService {
         let params = AlignParams::from_scenario(scenario);
         AlignmentService {
+            stuck: StuckAxisMonitor::from_scenario(scenario),
+            stuck_bias_hold_s: None,
+            stuck_bias_bound_radps: StuckBudget::from_scenario(scenario).bias_bound_radps,
+            stuck_settle_intervals: stuck::bias_settle_intervals(params.k1, params.dt_s),
             aligner: Aligner::new(&params),
             c_s_b: params.c_s_b,
             params,
@@ -130,9 +147,14 @@ impl AlignmentService {
             } => {
                 let dtheta_b = self.c_s_b * Vector3::from(dtheta_s_rad);
                 let dv_b = self.c_s_b * Vector3::from(dv_s_mps);
+                // with the estimate at the start of the interval; fine alignment only
+                let expected = self.expected_dtheta_s(intervals);
                 if !self.aligner.step(&dtheta_b, &dv_b, intervals) {
                     self.implausible += 1;
                     return None;
+                }
+                if let Some((expected_s, bias_s)) = expected {
+                    self.watch_stuck(dtheta_s_rad, expected_s, bias_s, intervals);
                 }
             }
             // while the input is flagged faulty, a refused sample still publishes the held
@@ -147,6 +169,64 @@ impl AlignmentService {
         self.last_sample_seq = s.header.seq;
         self.last_t_sample_ns = s.header.t_sample_ns;
         Some(self.state())
+    }
+
+    /// The gyro increment in S expected over `intervals` on a still pad,
+    /// `C_S^Bᵀ (Ĉ_B^Nᵀ w_ie^N + b̂_g^B) n T`, and the bias (S) in it; `None` outside fine
+    /// alignment (during coarse alignment `Ĉ_B^N` is not known yet). The bias is the loop's
+    /// estimate once it has settled, zero before (the budget's bias term covers the bias),
+    /// or the one held since an axis was flagged.
+    fn expected_dtheta_s(&mut self, intervals: u64) -> Option<([f64; 3], Vector3<f64>)> {
+        if self.aligner.phase() != Phase::Fine {
+            return None;
+        }
+        let snap = self.aligner.snapshot();
+        let live_s = if snap.fine_intervals >= self.stuck_settle_intervals {
+            self.c_s_b.tr_mul(&snap.bias_gyro_b_radps)
+        } else {
+            Vector3::zeros()
+        };
+        let bias_s = match self.stuck_bias_hold_s {
+            Some(h)
+                if self.stuck.flagged().is_some()
+                    || (live_s - h).amax() > self.stuck_bias_bound_radps =>
+            {
+                h
+            }
+            _ => {
+                self.stuck_bias_hold_s = None;
+                live_s
+            }
+        };
+        let w_b = snap.c_b_n.tr_mul(&self.params.w_ie_n_radps);
+        let w_s = self.c_s_b.tr_mul(&w_b) + bias_s;
+        let span_s = intervals.max(1) as f64 * self.params.dt_s;
+        Some(((w_s * span_s).into(), bias_s))
+    }
+
+    fn watch_stuck(
+        &mut self,
+        measured_s: [f64; 3],
+        expected_s: [f64; 3],
+        bias_s: Vector3<f64>,
+        intervals: u64,
+    ) {
+        if self.stuck.push(measured_s, expected_s, intervals).is_some()
+            && self.stuck_bias_hold_s.is_none()
+        {
+            self.stuck_bias_hold_s = Some(bias_s);
+        }
+    }
+
+    /// The gyro axis found stuck now (S axis and window residual), if any; while one is,
+    /// the states carry [`status::IMU_FAULT`].
+    pub fn stuck_axis(&self) -> Option<StuckAxis> {
+        self.stuck.flagged()
+    }
+
+    /// The stuck-axis monitor (window, threshold, current residuals).
+    pub fn stuck_monitor(&self) -> &StuckAxisMonitor {
+        &self.stuck
     }
 
     fn rejected(&self) -> u64 {
@@ -165,7 +245,7 @@ impl AlignmentService {
         if self.resumed {
             st |= status::RESUMED;
         }
-        if self.imu_fault {
+        if self.imu_fault || self.stuck.flagged().is_some() {
             st |= status::IMU_FAULT;
         }
         st
@@ -242,8 +322,36 @@ impl AlignmentService {
     /// Resume from a saved state (restart); later states carry the RESUMED bit.
     pub fn restore(&mut self, s: &AlignSnapshot) -> Result<(), RestoreError> {
         self.aligner.restore(s)?;
+        self.stuck.reset();
+        self.stuck_bias_hold_s = None;
         self.resumed = true;
         Ok(())
+    }
+
+    /// Resume a restarted service: the estimator from `snap`, the count reference from
+    /// `last` (the sample `snap` is valid at), the next state's sequence number `next_seq`.
+    pub fn resume(
+        &mut self,
+        snap: &AlignSnapshot,
+        last: &ImuSample,
+        next_seq: u64,
+    ) -> Result<(), RestoreError> {
+        self.restore(snap)?;
+        self.decoder = ImuDecoder::starting_at(last);
+        self.last_sample_seq = last.header.seq;
+        self.last_t_sample_ns = last.header.t_sample_ns;
+        self.seq = next_seq;
+        Ok(())
+    }
+
+    /// The last IMU sample integrated (the count reference), once there is one.
+    pub fn last_imu(&self) -> Option<&ImuSample> {
+        self.decoder.last()
+    }
+
+    /// `header.seq` of the next `align/state`.
+    pub fn next_state_seq(&self) -> u64 {
+        self.seq
     }
 
     pub fn counters(&self) -> ServiceCounters {
@@ -253,6 +361,7 @@ impl AlignmentService {
             optical_accepted: self.optical_accepted,
             optical_rejected: self.optical_rejected,
             states_published: self.seq,
+            stuck_detections: self.stuck.detections(),
         }
     }
 }

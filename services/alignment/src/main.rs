@@ -11,7 +11,13 @@ fn main() {
 fn run(args: &shell::Args) -> Result<()> {
     let bus =
         IpcBus::new(RunId::new(&args.run_id)?, "align").context("creating the iceoryx2 node")?;
-    let r = padnav_align::node::run(&bus, &args.scenario, args.mode)?;
+    let ckpts = padnav_runtime::restart::Checkpoints::for_service(
+        &args.scenario,
+        padnav_messages::status::ServiceId::Alignment,
+        args.out.as_deref(),
+        args.resume,
+    );
+    let r = padnav_align::node::run_with(&bus, &args.scenario, args.mode, &ckpts)?;
     tracing::info!(last = r.last_sample, detected = ?r.liftoff_detected_sample, "alignment done");
     if let Some(dir) = &args.out {
         r.faults

@@ -6,8 +6,9 @@
 //! Liftoff goes by sample number (the sequencer arms it before the start), never by
 //! arrival time; the accelerometers confirm it and the event records which came first.
 
+use crate::checkpoint::AlignCheckpoint;
 use crate::AlignmentService;
-use padnav_bus::{wait_any, Bus, Publish, Receive, WakeSource};
+use padnav_bus::{wait_any, Bus, PubConfig, Publish, Receive, WakeSource};
 use padnav_config::Scenario;
 use padnav_messages::imu::LiftoffDetector;
 use padnav_messages::seq::SeqVerdict;
@@ -16,6 +17,7 @@ use padnav_messages::{AlignHandoff, AlignState, ImuSample, OpticalAzimuth, Seque
 use padnav_runtime::detect::{
     decoder_detections, faulty_pub, faulty_sub, Detections, FaultAccount, ImuWatch, TopicWatch,
 };
+use padnav_runtime::restart::{catchup_sub, Checkpoints};
 use padnav_runtime::{
     data_pub, event, event_pub, handshake_timeout, hb, limits, sub, topology, Mode, NodeCtx,
     NodeError,
@@ -36,18 +38,51 @@ pub struct AlignReport {
 
 /// Run the alignment node to the end of the scenario.
 pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, NodeError> {
+    run_with(bus, sc, mode, &Checkpoints::off())
+}
+
+/// [`run`] with checkpoints (a scenario that restarts the alignment), or resuming from one
+/// (the restarted process).
+pub fn run_with<B: Bus>(
+    bus: &B,
+    sc: &Scenario,
+    mode: Mode,
+    ckpts: &Checkpoints,
+) -> Result<AlignReport, NodeError> {
     let mut svc = AlignmentService::new(sc);
+    let resumed: Option<AlignCheckpoint> = ckpts.load()?;
+    // the last sample the checkpoint integrated: the replacement takes over after it
+    let mut resume_after: Option<u64> = None;
+    if let Some(c) = &resumed {
+        let bad = |e: String| NodeError::Logic(format!("alignment checkpoint: {e}"));
+        let (snap, last) = c.snapshot().map_err(|e| bad(e.to_string()))?;
+        svc.resume(&snap, &last, c.next_state_seq)
+            .map_err(|e| bad(e.to_string()))?;
+        resume_after = Some(last.header.seq);
+        tracing::info!(
+            sample = last.header.seq,
+            "alignment: resuming from its checkpoint"
+        );
+    }
     let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc)?;
     let n_state = topology::subscribers(Topic::AlignState);
     let n_handoff = topology::subscribers(Topic::AlignHandoff);
     let n_ev = topology::subscribers(Topic::SequenceEvents);
     let me = ServiceId::Alignment;
-    let mut state_pub = faulty_pub::<B, AlignState>(bus, &data_pub(mode, Topic::AlignState), sc)?;
+    let state_cfg = PubConfig {
+        first_seq: svc.next_state_seq(),
+        ..data_pub(mode, Topic::AlignState)
+    };
+    let mut state_pub = faulty_pub::<B, AlignState>(bus, &state_cfg, sc)?;
     let mut handoff_pub =
         faulty_pub::<B, AlignHandoff>(bus, &event_pub(mode, Topic::AlignHandoff), sc)?;
     let mut ev = faulty_pub::<B, SequenceEvent>(bus, &event_pub(mode, Topic::SequenceEvents), sc)?;
-    let mut imu =
-        faulty_sub::<B, ImuSample>(bus, &sub(topology::publishers(Topic::ImuSamples)), sc, me)?;
+    let imu_cfg = match resume_after {
+        // catch up from the sensor's history
+        Some(_) => catchup_sub(),
+        None => sub(topology::publishers(Topic::ImuSamples)),
+    };
+    let mut imu = faulty_sub::<B, ImuSample>(bus, &imu_cfg, sc, me)?;
     let mut opt = faulty_sub::<B, OpticalAzimuth>(
         bus,
         &sub(topology::publishers(Topic::OpticalAzimuth)),
@@ -56,13 +91,22 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
     )?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Alignment, mode, hbp)?;
     let t = handshake_timeout();
-    state_pub.wait_for_subscribers(n_state, t)?;
-    handoff_pub.wait_for_subscribers(n_handoff, t)?;
-    ev.wait_for_subscribers(n_ev, t)?;
+    if resumed.is_none() {
+        // a replacement's subscribers announced themselves to the first process long ago
+        // (padnav-bus: a restarted publisher skips the handshake); they are all there
+        state_pub.wait_for_subscribers(n_state, t)?;
+        handoff_pub.wait_for_subscribers(n_handoff, t)?;
+        ev.wait_for_subscribers(n_ev, t)?;
+    }
     ctx.set_state(hb::READY)?;
-    ctx.wait_for_start()?;
     // the countdown's T0 as armed by the sequencer; the scenario's schedule otherwise
-    let mut liftoff = sc.pad_samples();
+    let mut liftoff = resumed
+        .as_ref()
+        .map_or(sc.pad_samples(), |c| c.liftoff_sample);
+    if resumed.is_none() {
+        // a replacement joins a running mission: the start was long ago
+        ctx.wait_for_start()?;
+    }
     for c in ctx.take_commands() {
         if c.kind == CommandKind::Liftoff as u32 {
             liftoff = c.arg;
@@ -73,6 +117,11 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
     let dt = sc.dt_s();
     let mut det = Detections::new(me);
     let mut imu_watch = ImuWatch::default();
+    if let Some(r0) = resume_after {
+        imu_watch.topic.seq = padnav_messages::seq::SeqMonitor::new(r0 + 1);
+    }
+    // history samples the checkpoint already holds: re-deliveries, not faults
+    let mut replayed = 0u64;
     let mut opt_watch = TopicWatch::new(Topic::OpticalAzimuth);
     let mut report = AlignReport {
         handoff: None,
@@ -108,6 +157,10 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
         // samples first: the receive stamp is the hop's end, heartbeats and commands can wait
         while let Some(r) = imu.receive()? {
             let s = r.msg;
+            if resume_after.is_some_and(|r0| s.header.seq <= r0) {
+                replayed += 1;
+                continue;
+            }
             let mut emit = |mut e: SequenceEvent| {
                 if let Err(err) = ev.publish(&mut e) {
                     pub_err.get_or_insert(err);
@@ -141,12 +194,35 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
             }
             if report.handoff.is_none() {
                 svc.set_imu_fault(imu_watch.freeze.frozen());
-                let before = svc.counters().imu;
+                let before = svc.counters();
                 let st = svc.on_imu(&s);
-                decoder_detections(&before, &svc.counters().imu, &s, &mut det, &mut emit);
+                let after = svc.counters();
+                decoder_detections(&before.imu, &after.imu, &s, &mut det, &mut emit);
+                if after.stuck_detections > before.stuck_detections {
+                    // value: the S axis (0 = x, 1 = y, 2 = z)
+                    let axis = svc.stuck_axis().map_or(-1.0, |a| a.axis as f64);
+                    tracing::warn!(sample = k, axis, "alignment: a gyro axis is stuck");
+                    emit(det.note(
+                        EventKind::StuckAxis,
+                        Some(Topic::ImuSamples),
+                        k,
+                        s.header.t_sample_ns,
+                        axis,
+                    ));
+                }
                 if let Some(mut st) = st {
                     st.header.t_in_ns = r.t_recv_ns;
                     state_pub.publish(&mut st)?;
+                    if ckpts.due(k) && k < liftoff {
+                        if let Some(last) = svc.last_imu() {
+                            ckpts.save(&AlignCheckpoint::new(
+                                &svc.snapshot(),
+                                last,
+                                svc.next_state_seq(),
+                                liftoff,
+                            ))?;
+                        }
+                    }
                 }
                 // by sample number; a lost liftoff sample hands off at the first one after
                 if k >= liftoff {
@@ -256,6 +332,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, No
         ("optical_accepted", c.optical_accepted),
         ("optical_rejected", c.optical_rejected),
         ("states_published", c.states_published),
+        ("imu_replayed_after_restart", replayed),
     ];
     report.faults = faults;
     ctx.wait_for_stop()?;

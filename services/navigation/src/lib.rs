@@ -20,6 +20,7 @@
 //! state into orbital elements. The mechanization shares only constants and frame
 //! conversions (`padnav-frames`) with the truth generator, never dynamics code.
 
+pub mod checkpoint;
 pub mod mechanization;
 pub mod node;
 pub mod orbit;

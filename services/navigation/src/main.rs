@@ -11,7 +11,13 @@ fn main() {
 fn run(args: &shell::Args) -> Result<()> {
     let bus =
         IpcBus::new(RunId::new(&args.run_id)?, "nav").context("creating the iceoryx2 node")?;
-    let r = padnav_nav::node::run(&bus, &args.scenario, args.mode)?;
+    let ckpts = padnav_runtime::restart::Checkpoints::for_service(
+        &args.scenario,
+        padnav_messages::status::ServiceId::Navigation,
+        args.out.as_deref(),
+        args.resume,
+    );
+    let r = padnav_nav::node::run_with(&bus, &args.scenario, args.mode, &ckpts)?;
     tracing::info!(first = ?r.first_integrated, last = r.last_integrated, "navigation done");
     if let (Some(dir), Some(f)) = (&args.out, &r.faults) {
         f.write(dir)

@@ -5,8 +5,9 @@
 //! for every integrated sample and the liftoff-detected event. Samples published before
 //! the handoff arrives wait in the service's history ring, so the handoff may arrive late.
 
+use crate::checkpoint::NavCheckpoint;
 use crate::{NavPhase, NavigationService};
-use padnav_bus::{wait_any, Bus, BusError, Publish, Receive, WakeSource};
+use padnav_bus::{wait_any, Bus, BusError, PubConfig, Publish, Receive, WakeSource};
 use padnav_config::Scenario;
 use padnav_messages::imu::LiftoffDetector;
 use padnav_messages::status::{EventKind, ServiceId};
@@ -14,6 +15,7 @@ use padnav_messages::{AlignHandoff, ImuSample, NavState, SequenceEvent, Topic};
 use padnav_runtime::detect::{
     faulty_pub, faulty_sub, Detections, FaultAccount, ImuWatch, TopicWatch,
 };
+use padnav_runtime::restart::{catchup_sub, Checkpoints};
 use padnav_runtime::{
     data_pub, event, event_pub, handshake_timeout, hb, limits, sub, topology, Mode, NodeCtx,
     NodeError,
@@ -33,15 +35,50 @@ pub struct NavReport {
 
 /// Run the navigation node to the end of the scenario.
 pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, NodeError> {
+    run_with(bus, sc, mode, &Checkpoints::off())
+}
+
+/// [`run`] with checkpoints (a scenario that restarts the navigation), or resuming from one
+/// (the restarted process): it catches up from the sensor's `imu/samples` history; a gap
+/// longer than that history is bridged by the cumulative counts in one step and flagged
+/// DEGRADED with its length.
+pub fn run_with<B: Bus>(
+    bus: &B,
+    sc: &Scenario,
+    mode: Mode,
+    ckpts: &Checkpoints,
+) -> Result<NavReport, NodeError> {
     let mut svc = NavigationService::new(sc);
+    let resumed: Option<NavCheckpoint> = ckpts.load()?;
+    // the last sample the checkpoint integrated: the replacement takes over after it
+    let mut resume_after: Option<u64> = None;
+    if let Some(c) = &resumed {
+        let snap = c
+            .snapshot()
+            .map_err(|e| NodeError::Logic(format!("navigation checkpoint: {e}")))?;
+        svc.resume(&snap);
+        resume_after = Some(snap.last_sample.header.seq);
+        tracing::info!(
+            sample = snap.last_sample.header.seq,
+            "navigation: resuming from its checkpoint"
+        );
+    }
     let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc)?;
     let n_nav = topology::subscribers(Topic::NavState);
     let n_ev = topology::subscribers(Topic::SequenceEvents);
     let me = ServiceId::Navigation;
-    let mut nav_pub = faulty_pub::<B, NavState>(bus, &data_pub(mode, Topic::NavState), sc)?;
+    let nav_cfg = PubConfig {
+        first_seq: resumed.as_ref().map_or(0, |c| c.next_out_seq),
+        ..data_pub(mode, Topic::NavState)
+    };
+    let mut nav_pub = faulty_pub::<B, NavState>(bus, &nav_cfg, sc)?;
     let mut ev = faulty_pub::<B, SequenceEvent>(bus, &event_pub(mode, Topic::SequenceEvents), sc)?;
-    let mut imu =
-        faulty_sub::<B, ImuSample>(bus, &sub(topology::publishers(Topic::ImuSamples)), sc, me)?;
+    let imu_cfg = match resume_after {
+        // catch up from the sensor's history
+        Some(_) => catchup_sub(),
+        None => sub(topology::publishers(Topic::ImuSamples)),
+    };
+    let mut imu = faulty_sub::<B, ImuSample>(bus, &imu_cfg, sc, me)?;
     let mut handoff = faulty_sub::<B, AlignHandoff>(
         bus,
         &sub(topology::publishers(Topic::AlignHandoff)),
@@ -50,10 +87,16 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
     )?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Navigation, mode, hbp)?;
     let t = handshake_timeout();
-    nav_pub.wait_for_subscribers(n_nav, t)?;
-    ev.wait_for_subscribers(n_ev, t)?;
+    if resumed.is_none() {
+        // a replacement's subscribers announced themselves to the first process long ago
+        nav_pub.wait_for_subscribers(n_nav, t)?;
+        ev.wait_for_subscribers(n_ev, t)?;
+    }
     ctx.set_state(hb::READY)?;
-    ctx.wait_for_start()?;
+    if resumed.is_none() {
+        // a replacement joins a running mission: the start was long ago
+        ctx.wait_for_start()?;
+    }
     ctx.set_state(hb::RUNNING)?;
     let last = sc.pad_samples() + sc.flight_samples();
     let dt = sc.dt_s();
@@ -63,6 +106,13 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
     let mut last_state: Option<NavState> = None;
     let mut det = Detections::new(me);
     let mut imu_watch = ImuWatch::default();
+    if let Some(r0) = resume_after {
+        imu_watch.topic.seq = padnav_messages::seq::SeqMonitor::new(r0 + 1);
+    }
+    // history samples the checkpoint already holds: re-deliveries, not faults
+    let mut replayed = 0u64;
+    // after a restart: the first sample not from before the checkpoint decides the gap
+    let mut catching_up = resume_after;
     let mut handoff_watch = TopicWatch::new(Topic::AlignHandoff);
     let mut done = false;
     let mut ending = false;
@@ -111,11 +161,37 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
         }
         while let Some(r) = imu.receive()? {
             let s = r.msg;
+            if resume_after.is_some_and(|r0| s.header.seq <= r0) {
+                replayed += 1;
+                continue;
+            }
             let mut emit = |mut e: SequenceEvent| {
                 if let Err(err) = ev.publish(&mut e) {
                     pub_err.get_or_insert(err);
                 }
             };
+            if let Some(r0) = catching_up.take() {
+                let gap = s.header.seq.saturating_sub(r0 + 1);
+                if gap > 0 {
+                    // the sensor's history did not reach back to the checkpoint: the motion
+                    // of `gap` intervals goes in as one step (no angle or velocity lost,
+                    // its time resolution is)
+                    svc.flag_degraded();
+                    degraded = true;
+                    tracing::warn!(
+                        sample = s.header.seq,
+                        gap,
+                        "navigation DEGRADED: restart gap longer than the sensor's history"
+                    );
+                    emit(det.note(
+                        EventKind::Degraded,
+                        None,
+                        s.header.seq,
+                        s.header.t_sample_ns,
+                        gap as f64,
+                    ));
+                }
+            }
             if !imu_watch.observe(&s, &mut det, &mut emit) {
                 continue;
             }
@@ -164,6 +240,11 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
                 ev.publish(&mut e)?;
             }
             ctx.last_sample_seq = s.header.seq;
+            if ckpts.due(s.header.seq) {
+                if let Some(snap) = svc.snapshot() {
+                    ckpts.save(&NavCheckpoint::new(&snap))?;
+                }
+            }
             if s.header.seq >= last {
                 done = true;
                 break;
@@ -231,6 +312,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
         ("lost_at_handoff", c.lost_at_handoff),
         ("handoffs_rejected", c.handoffs_rejected),
         ("degraded", u64::from(svc.degraded())),
+        ("imu_replayed_after_restart", replayed),
     ];
     ctx.wait_for_stop()?;
     // after the last beat

@@ -38,7 +38,7 @@ pub enum NavPhase {
 }
 
 /// Counters of the service (all monotonic).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct NavCounters {
     /// Every sample passed to `on_imu`.
     pub received: u64,
@@ -172,6 +172,12 @@ impl NavigationService {
         self.navigator.as_ref()
     }
     /// Whether the output is flagged DEGRADED.
+    /// Flag the solution degraded from now on (a restart found a gap longer than the
+    /// sensor's history: the motion in it was integrated as one step).
+    pub fn flag_degraded(&mut self) {
+        self.degraded = true;
+    }
+
     pub fn degraded(&self) -> bool {
         self.degraded
     }

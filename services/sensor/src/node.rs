@@ -87,6 +87,24 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
         let mut s = out.imu;
         // everything computed before the deadline: after it, only publishing
         let mut tr = truth_message(&out.truth, k, s.header.t_sample_ns);
+        if ctx.hold_due(k) {
+            // a process fault is due: everything before k is out, nothing of k yet
+            opt.flush()?;
+            imu.flush()?;
+            truth.flush()?;
+            ctx.last_sample_seq = k.saturating_sub(1);
+            let mut e = event(
+                EventKind::Held,
+                ServiceId::Sensor,
+                k,
+                s.header.t_sample_ns,
+                k as f64,
+            );
+            ev.publish(&mut e)?;
+            ev.flush()?;
+            tracing::info!(sample = k, "sensor: holding for flightctl");
+            ctx.hold()?;
+        }
         if mode == Mode::Realtime {
             let deadline = t0 + k * dt_ns;
             pacing::sleep_until_ns(deadline)?;

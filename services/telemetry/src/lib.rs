@@ -36,6 +36,41 @@ pub const XTCE_FILE: &str = "padnav.xtce.xml";
 
 /// File name of the recording in a run's output folder.
 pub const RECORDING_FILE: &str = "recording.pnr";
+
+/// File of segment `n` of a run's recording: a recorder restarted after a kill writes the
+/// next segment, `recording.1.pnr`, `recording.2.pnr`, … (segment 0 is [`RECORDING_FILE`]).
+pub fn segment_file(n: usize) -> String {
+    if n == 0 {
+        RECORDING_FILE.to_string()
+    } else {
+        format!("recording.{n}.pnr")
+    }
+}
+
+/// The first segment number of `dir` with no file yet.
+pub fn next_segment(dir: &std::path::Path) -> usize {
+    (0..)
+        .find(|n| !dir.join(segment_file(*n)).exists())
+        .unwrap_or(0)
+}
+
+/// A run's whole recording: every segment in `dir`, in order, as one (see
+/// [`record::merge_segments`]).
+pub fn read_run_recording(dir: &std::path::Path) -> Result<record::Recording, String> {
+    let mut segments = Vec::new();
+    for n in 0..next_segment(dir) {
+        let path = dir.join(segment_file(n));
+        let f =
+            std::fs::File::open(&path).map_err(|e| format!("opening {}: {e}", path.display()))?;
+        let r = record::read_recording(std::io::BufReader::new(f))
+            .map_err(|e| format!("reading {}: {e}", path.display()))?;
+        segments.push(r);
+    }
+    if segments.is_empty() {
+        return Err(format!("no {} in {}", RECORDING_FILE, dir.display()));
+    }
+    Ok(record::merge_segments(segments))
+}
 /// The latency and jitter summary beside the recording (JSON, [`latency::LatencySummary`]).
 pub const LATENCY_FILE: &str = "latency.json";
 /// The telemetry service's own counters and CPU cost (JSON, [`TelemetryCost`]).

@@ -15,7 +15,13 @@ fn run(args: &shell::Args) -> Result<()> {
         .clone()
         .unwrap_or_else(|| std::path::PathBuf::from("."));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let path = dir.join(padnav_telemetry::RECORDING_FILE);
+    // a restart (after a kill) writes the next segment beside the first one's file
+    let segment = if args.resume {
+        padnav_telemetry::next_segment(&dir)
+    } else {
+        0
+    };
+    let path = dir.join(padnav_telemetry::segment_file(segment));
     let file =
         std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
     std::fs::write(
@@ -31,12 +37,13 @@ fn run(args: &shell::Args) -> Result<()> {
     };
     let bus = IpcBus::new(RunId::new(&args.run_id)?, "telemetry")
         .context("creating the iceoryx2 node")?;
-    let (report, mut w) = padnav_telemetry::node::run(
+    let (report, mut w) = padnav_telemetry::node::run_with(
         &bus,
         args.mode,
         (args.scenario.dt_s() * 1e9).round() as u64,
         std::io::BufWriter::with_capacity(1 << 20, file),
         downlink,
+        args.resume,
     )?;
     use std::io::Write;
     w.flush()

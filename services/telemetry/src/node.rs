@@ -60,7 +60,20 @@ pub fn run<B: Bus, W: Write>(
     mode: Mode,
     period_ns: u64,
     sink: W,
+    downlink: Option<Downlink>,
+) -> Result<(TelemetryReport, W), NodeError> {
+    run_with(bus, mode, period_ns, sink, downlink, false)
+}
+
+/// [`run`]; `joining` for a recorder restarted after a kill: it does not wait for the
+/// start (the mission runs) and takes the sensor's IMU history.
+pub fn run_with<B: Bus, W: Write>(
+    bus: &B,
+    mode: Mode,
+    period_ns: u64,
+    sink: W,
     mut downlink: Option<Downlink>,
+    joining: bool,
 ) -> Result<(TelemetryReport, W), NodeError> {
     let hbp = NodeCtx::<B>::publishers(bus)?;
     // real time: every data topic is drained on a period (below), never slept on, so its
@@ -70,7 +83,17 @@ pub fn run<B: Bus, W: Write>(
         listen: mode != Mode::Realtime,
         ..sub(topology::publishers(t))
     };
-    let mut imu = bus.subscriber::<ImuSample>(&p(Topic::ImuSamples))?;
+    let imu_cfg = if joining {
+        // a restarted recorder takes the sensor's IMU history: the gap it left is refilled
+        // as far as the history reaches
+        SubConfig {
+            listen: mode != Mode::Realtime,
+            ..padnav_runtime::restart::catchup_sub()
+        }
+    } else {
+        p(Topic::ImuSamples)
+    };
+    let mut imu = bus.subscriber::<ImuSample>(&imu_cfg)?;
     let mut opt = bus.subscriber::<OpticalAzimuth>(&p(Topic::OpticalAzimuth))?;
     let mut truth = bus.subscriber::<Truth>(&p(Topic::SimTruth))?;
     let mut ast = bus.subscriber::<AlignState>(&p(Topic::AlignState))?;
@@ -79,11 +102,14 @@ pub fn run<B: Bus, W: Write>(
     let mut hbs = bus.subscriber::<Heartbeat>(&p(Topic::HealthHeartbeat))?;
     let mut evs = bus.subscriber::<SequenceEvent>(&p(Topic::SequenceEvents))?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Telemetry, mode, hbp)?;
+    // the record holds every command, to any service (holds and resumes of the sensor too)
+    ctx.keep_all_commands();
     let mut rec = Recorder::new(sink).map_err(rec_err)?;
     let mut acc = Accounting::new();
     let mut lat = LatencyStats::new(period_ns, mode == Mode::Realtime);
     ctx.set_state(hb::READY)?;
-    let mut running = false;
+    // a restarted recorder joins a mission that started long ago
+    let mut running = joining;
     loop {
         if mode == Mode::Realtime {
             // real time: drain on a period instead of on every sample's wake-up, so the
@@ -108,7 +134,9 @@ pub fn run<B: Bus, W: Write>(
         }
         ctx.tick()?;
         let stop = ctx.stop_requested;
-        for c in ctx.take_commands() {
+        // the ones for telemetry itself are among all of them
+        ctx.take_commands().for_each(drop);
+        for c in ctx.take_all_commands() {
             rec.write(&c, padnav_bus::clock::monotonic_ns())
                 .map_err(rec_err)?;
             if let Some(d) = downlink.as_mut() {

@@ -310,6 +310,41 @@ pub fn read_recording<R: Read>(mut r: R) -> Result<Recording, RecordError> {
     })
 }
 
+/// Segments of one run (a recorder killed and restarted) as one recording: the records of
+/// each in order. A segment that ends without its end record is the kill: that is said in
+/// `truncation` with the segment's number; the gap it left is in the sequence accounting of
+/// the merged records, exactly (the restarted recorder took the sensor's IMU history, so
+/// part of it is filled again and shows as duplicates). `segments` of one: unchanged.
+pub fn merge_segments(mut segments: Vec<Recording>) -> Recording {
+    if segments.len() == 1 {
+        return segments.remove(0);
+    }
+    let n = segments.len();
+    let mut out = Recording {
+        topics: segments[0].topics.clone(),
+        records: Vec::with_capacity(segments.iter().map(|s| s.records.len()).sum()),
+        trailing_bytes: 0,
+        truncation: None,
+    };
+    let mut notes = Vec::new();
+    for (i, s) in segments.into_iter().enumerate() {
+        out.records.extend(s.records);
+        out.trailing_bytes += s.trailing_bytes;
+        if let Some(t) = s.truncation {
+            if i + 1 < n {
+                notes.push(format!(
+                    "segment {i} ends early (its recorder was killed; segment {} follows): {t}",
+                    i + 1
+                ));
+            } else {
+                notes.push(format!("segment {i}: {t}"));
+            }
+        }
+    }
+    out.truncation = (!notes.is_empty()).then(|| notes.join("; "));
+    out
+}
+
 /// The topic of an id.
 pub fn topic_of(id: u16) -> Option<Topic> {
     Topic::ALL.into_iter().find(|t| t.id() == id)

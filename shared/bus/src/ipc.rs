@@ -228,7 +228,7 @@ impl IpcBus {
                 .publish_subscribe::<M>()
                 .enable_safe_overflow(false)
                 .subscriber_max_buffer_size(q.subscriber_max_buffer_size)
-                .history_size(q.history_size)
+                .history_size(q.history_for(M::TOPIC))
                 .max_publishers(q.max_publishers)
                 .max_subscribers(q.max_subscribers)
                 .max_nodes(q.max_nodes)
@@ -315,6 +315,10 @@ impl Bus for IpcBus {
     type Pub<M: Message> = IpcPub<M>;
     type Sub<M: Message> = IpcSub<M>;
 
+    fn cleanup_dead_nodes(&self) -> usize {
+        IpcBus::cleanup_dead_nodes(self).cleaned as usize
+    }
+
     fn run_id(&self) -> &RunId {
         &self.run
     }
@@ -374,7 +378,7 @@ impl Bus for IpcBus {
     }
 
     fn subscriber<M: Message>(&self, cfg: &SubConfig) -> Result<IpcSub<M>, BusError> {
-        cfg.validate(&self.qos)?;
+        cfg.validate(&self.qos, M::TOPIC)?;
         let name = self.run.service_name(M::TOPIC);
         let q = self.qos;
         let service = self.open_pubsub::<M>(&name)?;

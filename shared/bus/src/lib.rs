@@ -59,6 +59,10 @@ pub mod limits {
     /// Default subscriber buffer: two maximal batches in flight, so a fast-mode producer
     /// rarely waits on its consumer's wake-up latency; ~5 s of 100 Hz data in real time.
     pub const DEFAULT_SUBSCRIBER_BUFFER: usize = 2 * MAX_NOTIFY_EVERY;
+    /// `imu/samples` history for a restarted consumer: 5.12 s at 100 Hz, one default
+    /// subscriber buffer (a catching-up subscriber takes a buffer of twice that, the most a
+    /// service allows, so the history and the live samples behind it both fit).
+    pub const IMU_CATCHUP_HISTORY: usize = DEFAULT_SUBSCRIBER_BUFFER;
     /// Samples per wake-up in fast mode: batches of ~100 measured ~5,700x real time through
     /// a five-process chain, against ~1,000x with one wake-up per sample (issue 4).
     pub const FAST_NOTIFY_EVERY: usize = 100;
@@ -217,7 +221,7 @@ impl SubConfig {
         }
     }
 
-    pub(crate) fn validate(&self, qos: &ServiceQos) -> Result<(), BusError> {
+    pub(crate) fn validate(&self, qos: &ServiceQos, topic: Topic) -> Result<(), BusError> {
         if self.buffer_size < limits::MAX_NOTIFY_EVERY
             || self.buffer_size > qos.subscriber_max_buffer_size
         {
@@ -228,10 +232,12 @@ impl SubConfig {
                 qos.subscriber_max_buffer_size
             )));
         }
-        if self.history > qos.history_size {
+        if self.history > qos.history_for(topic) {
             return Err(BusError::Config(format!(
-                "history request {} exceeds the service history {}",
-                self.history, qos.history_size
+                "history request {} exceeds the history {} of {}",
+                self.history,
+                qos.history_for(topic),
+                topic.name()
             )));
         }
         if self.expected_publishers > qos.max_publishers {
@@ -263,8 +269,12 @@ pub struct ServiceQos {
     pub max_subscribers: usize,
     /// Processes (nodes) per topic.
     pub max_nodes: usize,
-    /// Samples of history a publisher keeps for late subscribers.
+    /// Samples of history a publisher keeps for late subscribers, on every topic.
     pub history_size: usize,
+    /// Topics whose publishers keep a deeper history, [`ServiceQos::catchup_history_size`]:
+    /// the ones a restarted service catches up from.
+    pub catchup_topics: &'static [Topic],
+    pub catchup_history_size: usize,
 }
 
 impl ServiceQos {
@@ -280,7 +290,21 @@ impl ServiceQos {
         max_nodes: 16,
         // handoff and commands are awaited by seq after the handshake, never by history
         history_size: 0,
+        // a restarted alignment or navigation re-integrates the IMU samples it missed from
+        // the sensor's history (cumulative counts need only the last one; the history keeps
+        // every interval's own increment, so nothing is coarsened)
+        catchup_topics: &[Topic::ImuSamples],
+        catchup_history_size: limits::IMU_CATCHUP_HISTORY,
     };
+
+    /// History kept by the publishers of `topic`.
+    pub fn history_for(&self, topic: Topic) -> usize {
+        if self.catchup_topics.contains(&topic) {
+            self.history_size.max(self.catchup_history_size)
+        } else {
+            self.history_size
+        }
+    }
 }
 
 impl Default for ServiceQos {
@@ -369,6 +393,12 @@ pub trait Bus {
     fn publisher<M: Message>(&self, cfg: &PubConfig) -> Result<Self::Pub<M>, BusError>;
     /// A subscriber of `M::TOPIC`, attached (and announced) before it is returned.
     fn subscriber<M: Message>(&self, cfg: &SubConfig) -> Result<Self::Sub<M>, BusError>;
+    /// Remove what dead processes left on the bus (their ports), so that publishers stop
+    /// waiting on a killed subscriber; returns how many dead nodes were removed. In-process
+    /// transports have none.
+    fn cleanup_dead_nodes(&self) -> usize {
+        0
+    }
 }
 
 /// Stamp a payload's header for publishing: seq, monotonic publish time, CRC.
@@ -431,15 +461,15 @@ mod tests {
         let q = ServiceQos::PADNAV;
         PubConfig::fast(3).validate(&q).unwrap();
         PubConfig::realtime(3).validate(&q).unwrap();
-        SubConfig::new(1).validate(&q).unwrap();
+        SubConfig::new(1).validate(&q, Topic::ImuSamples).unwrap();
         assert!(SubConfig::new(1).listen && SubConfig::default().listen);
         let mut p = PubConfig::fast(1);
         p.notify_every = limits::MAX_NOTIFY_EVERY + 1;
         assert!(p.validate(&q).is_err());
         let mut s = SubConfig::new(1);
         s.buffer_size = limits::MAX_NOTIFY_EVERY - 1;
-        assert!(s.validate(&q).is_err());
+        assert!(s.validate(&q, Topic::ImuSamples).is_err());
         s.buffer_size = q.subscriber_max_buffer_size + 1;
-        assert!(s.validate(&q).is_err());
+        assert!(s.validate(&q, Topic::ImuSamples).is_err());
     }
 }

@@ -69,7 +69,7 @@ impl LocalBus {
             .map_err(|_| BusError::Config("in-process bus registry poisoned".into()))?;
         let any = hubs
             .entry(M::TOPIC)
-            .or_insert_with(|| Arc::new(Hub::<M>::new(self.inner.qos.history_size)))
+            .or_insert_with(|| Arc::new(Hub::<M>::new(self.inner.qos.history_for(M::TOPIC))))
             .clone();
         any.downcast::<Hub<M>>()
             .map_err(|_| BusError::TopicTypeClash { topic: M::TOPIC })
@@ -176,7 +176,7 @@ impl Bus for LocalBus {
     }
 
     fn subscriber<M: Message>(&self, cfg: &SubConfig) -> Result<LocalSub<M>, BusError> {
-        cfg.validate(&self.inner.qos)?;
+        cfg.validate(&self.inner.qos, M::TOPIC)?;
         let hub = self.hub::<M>()?;
         let timeout = capped(cfg.attach_timeout);
         let start = Instant::now();

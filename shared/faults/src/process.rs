@@ -59,6 +59,32 @@ impl ProcessFaults {
         Ok(ProcessFaults { plan, next: 0 })
     }
 
+    /// The services any kill targets (with or without a restart), each once.
+    pub fn services(&self) -> Vec<&'static str> {
+        let mut v: Vec<&'static str> = self.plan.iter().map(|(_, a)| a.service()).collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    }
+
+    /// The services a kill targets that are restarted later.
+    pub fn restarted(&self) -> Vec<&'static str> {
+        let mut v: Vec<&'static str> = self
+            .plan
+            .iter()
+            .filter(|(_, a)| matches!(a, ProcessAction::Restart { .. }))
+            .map(|(_, a)| a.service())
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    }
+
+    /// Every action, in time order: (mission time s, action).
+    pub fn plan(&self) -> &[(f64, ProcessAction)] {
+        &self.plan
+    }
+
     /// No process fault.
     pub fn is_empty(&self) -> bool {
         self.plan.is_empty()

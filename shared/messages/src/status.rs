@@ -48,6 +48,9 @@ pub enum EventKind {
     KickBurnout = 7,
     SatelliteSeparation = 8,
     EndOfRun = 9,
+    /// The sensor holds its clock before sample `value` (fast mode, at a process fault's
+    /// time) until flightctl resumes it.
+    Held = 10,
     // ---- detections (a receiver saw something wrong; `SequenceEvent::topic` says where)
     /// Samples missing in the sequence numbers (`value` = the gap's length).
     Gap = 20,
@@ -77,6 +80,9 @@ pub enum EventKind {
     Degraded = 32,
     /// A fault injection was switched on or off by command (`value` = fault index).
     FaultCommand = 33,
+    /// A gyro axis departs from the Earth rate + bias a still pad must show (the
+    /// alignment's stuck-axis monitor; `value` = the S axis, 0..=2).
+    StuckAxis = 34,
 }
 
 /// Severity of an event (`SequenceEvent::severity`).
@@ -98,7 +104,7 @@ impl EventKind {
     pub const FIRST_DETECTION: u32 = 20;
 
     /// Every detection kind, in id order.
-    pub const DETECTIONS: [EventKind; 14] = [
+    pub const DETECTIONS: [EventKind; 15] = [
         EventKind::Gap,
         EventKind::Duplicate,
         EventKind::OutOfOrder,
@@ -113,6 +119,7 @@ impl EventKind {
         EventKind::Restarted,
         EventKind::Degraded,
         EventKind::FaultCommand,
+        EventKind::StuckAxis,
     ];
 
     /// The kind with this id.
@@ -128,6 +135,7 @@ impl EventKind {
             KickBurnout,
             SatelliteSeparation,
             EndOfRun,
+            Held,
         ]
         .into_iter()
         .chain(Self::DETECTIONS)
@@ -152,6 +160,7 @@ impl EventKind {
             KickBurnout => "kick_burnout",
             SatelliteSeparation => "satellite_separation",
             EndOfRun => "end_of_run",
+            Held => "held",
             Gap => "gap",
             Duplicate => "duplicate",
             OutOfOrder => "out_of_order",
@@ -166,6 +175,7 @@ impl EventKind {
             Restarted => "restarted",
             Degraded => "degraded",
             FaultCommand => "fault_command",
+            StuckAxis => "stuck_axis",
         }
     }
 
@@ -177,7 +187,7 @@ impl EventKind {
             Gap | Crc | Stale | Implausible | NonFinite | Saturated | HeartbeatLoss | Restarted => {
                 Severity::Warning
             }
-            Frozen | DeadNode => Severity::Error,
+            Frozen | StuckAxis | DeadNode => Severity::Error,
             Degraded => Severity::Critical,
             _ => Severity::Info,
         }
@@ -200,4 +210,9 @@ pub enum CommandKind {
     FaultOn = 5,
     /// Switch fault `arg` off.
     FaultOff = 6,
+    /// Sensor, fast mode: hold the clock before publishing sample `arg` (a process fault is
+    /// due then) and announce it with an [`EventKind::Held`] event.
+    Hold = 7,
+    /// Sensor: resume after a hold.
+    Resume = 8,
 }

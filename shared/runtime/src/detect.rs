@@ -300,7 +300,15 @@ pub fn faulty_pub<B: Bus, M: Message>(
 ) -> Result<FaultyPub<B, M>, NodeError> {
     let inj = BusInjector::<M>::for_publisher(&sc.faults, sc.run.seed)
         .map_err(|e| NodeError::Logic(e.to_string()))?;
-    Ok(FaultyPublisher::new(bus.publisher::<M>(cfg)?, inj))
+    // a subscriber that a kill fault takes away must not fail the publisher
+    let cfg = PubConfig {
+        optional_subscribers: cfg
+            .optional_subscribers
+            .max(crate::restart::survivable_subscribers(sc, M::TOPIC))
+            .min(cfg.expected_subscribers),
+        ..*cfg
+    };
+    Ok(FaultyPublisher::new(bus.publisher::<M>(&cfg)?, inj))
 }
 
 /// Create a subscriber wrapped in the scenario's faults directed at `me` on its topic.

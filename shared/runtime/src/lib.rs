@@ -13,6 +13,7 @@
 
 pub mod detect;
 pub mod pacing;
+pub mod restart;
 pub mod shell;
 pub mod topology;
 
@@ -146,6 +147,12 @@ pub struct NodeCtx<B: Bus> {
     pub end_of_stream: Option<u64>,
     /// Fault switches commanded and not yet applied: (fault index, on).
     toggles: Vec<(usize, bool)>,
+    /// Sensor: samples to hold the clock before (`Hold` commands), ascending.
+    holds: Vec<u64>,
+    /// A `Resume` arrived and was not yet taken.
+    resume: bool,
+    /// Every intact command whatever its target (a recorder's view), when enabled.
+    all: Option<Vec<ControlCommand>>,
 }
 
 impl<B: Bus> NodeCtx<B> {
@@ -194,6 +201,9 @@ impl<B: Bus> NodeCtx<B> {
             stop_requested: false,
             end_of_stream: None,
             toggles: Vec::with_capacity(16),
+            holds: Vec::with_capacity(16),
+            resume: false,
+            all: None,
         })
     }
 
@@ -237,6 +247,9 @@ impl<B: Bus> NodeCtx<B> {
                 tracing::warn!(service = ?self.service, seq = c.header.seq, "control/command with a bad CRC rejected");
                 continue;
             }
+            if let Some(all) = self.all.as_mut() {
+                all.push(c);
+            }
             if c.target != ServiceId::All as u32 && c.target != self.service as u32 {
                 continue;
             }
@@ -245,6 +258,17 @@ impl<B: Bus> NodeCtx<B> {
             }
             if c.kind == CommandKind::EndOfStream as u32 {
                 self.end_of_stream = Some(c.arg);
+            }
+            if c.kind == CommandKind::Hold as u32 {
+                let at = self.holds.partition_point(|&h| h < c.arg);
+                if self.holds.get(at) != Some(&c.arg) {
+                    self.holds.insert(at, c.arg);
+                }
+                continue;
+            }
+            if c.kind == CommandKind::Resume as u32 {
+                self.resume = true;
+                continue;
             }
             if c.kind == CommandKind::FaultOn as u32 || c.kind == CommandKind::FaultOff as u32 {
                 let on = c.kind == CommandKind::FaultOn as u32;
@@ -257,9 +281,46 @@ impl<B: Bus> NodeCtx<B> {
         Ok(())
     }
 
+    /// Whether a hold was commanded before sample `k` (taken: each hold happens once).
+    pub fn hold_due(&mut self, k: u64) -> bool {
+        if self.holds.first().is_some_and(|&h| h <= k) {
+            self.holds.remove(0);
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Hold: beat (state unchanged) and take commands until `Resume` (or Stop: an error).
+    pub fn hold(&mut self) -> Result<(), NodeError> {
+        self.beat()?;
+        loop {
+            self.tick()?;
+            if self.stop_requested {
+                return Err(NodeError::Stopped);
+            }
+            if std::mem::take(&mut self.resume) {
+                return Ok(());
+            }
+            self.cmd.wait(limits::LOOP_TIMEOUT)?;
+        }
+    }
+
     /// Take the fault switches commanded since the last call: (fault index, on).
     pub fn take_toggles(&mut self) -> impl Iterator<Item = (usize, bool)> + '_ {
         self.toggles.drain(..)
+    }
+
+    /// Keep every intact command, whatever its target, for [`NodeCtx::take_all_commands`]
+    /// (the recorder: commands to other services are part of the record).
+    pub fn keep_all_commands(&mut self) {
+        self.all.get_or_insert_with(|| Vec::with_capacity(16));
+    }
+
+    /// Take every intact command received since the last call (after
+    /// [`NodeCtx::keep_all_commands`]; empty otherwise).
+    pub fn take_all_commands(&mut self) -> impl Iterator<Item = ControlCommand> + '_ {
+        self.all.iter_mut().flat_map(|v| v.drain(..))
     }
 
     /// Take the commands received since the last call.

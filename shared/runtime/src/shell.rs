@@ -37,6 +37,8 @@ pub struct Args {
     pub scenario_path: PathBuf,
     pub mode: Mode,
     pub out: Option<PathBuf>,
+    /// `--resume`: a restart by flightctl; resume from the checkpoint in `out`.
+    pub resume: bool,
 }
 
 fn parse(service: &str) -> Result<Args, String> {
@@ -44,6 +46,7 @@ fn parse(service: &str) -> Result<Args, String> {
     let mut scenario = None;
     let mut mode = Mode::Fast;
     let mut out = None;
+    let mut resume = false;
     let mut it = std::env::args().skip(1);
     while let Some(a) = it.next() {
         let mut val = |name: &str| it.next().ok_or_else(|| format!("{name} needs a value"));
@@ -56,8 +59,9 @@ fn parse(service: &str) -> Result<Args, String> {
                     .ok_or_else(|| format!("--mode `{v}`: expected fast or realtime"))?;
             }
             "--out" => out = Some(PathBuf::from(val("--out")?)),
+            "--resume" => resume = true,
             "--help" | "-h" => {
-                return Err(format!("usage: padnav-{service} --run-id ID --scenario FILE [--mode fast|realtime] [--out DIR]"));
+                return Err(format!("usage: padnav-{service} --run-id ID --scenario FILE [--mode fast|realtime] [--out DIR] [--resume]"));
             }
             other => return Err(format!("unknown argument `{other}`")),
         }
@@ -71,6 +75,7 @@ fn parse(service: &str) -> Result<Args, String> {
         scenario_path: path,
         mode,
         out,
+        resume,
     })
 }
 

@@ -74,3 +74,10 @@ pub fn name(s: ServiceId) -> &'static str {
         Flightctl => "flightctl",
     }
 }
+
+/// The service with this name (`sensor`, `alignment`, …; not `all`).
+pub fn service_named(n: &str) -> Option<ServiceId> {
+    [Sensor, Alignment, Navigation, Telemetry, Flightctl]
+        .into_iter()
+        .find(|s| name(*s) == n)
+}

@@ -1,0 +1,136 @@
+//! Process faults on the node side: which services a scenario kills (their loss must not
+//! fail the publishers they subscribe to), and the checkpoint a restarted service resumes
+//! from.
+//!
+//! A service that a `kill` fault restarts writes its state to `<out>/checkpoint-<service>.json`
+//! every [`CHECKPOINT_PERIOD_SAMPLES`] samples (write to a temporary file, then rename: a
+//! kill in the middle leaves the previous checkpoint whole). flightctl starts the
+//! replacement with `--resume`; it reads the file and goes on from there, catching up from
+//! the sensor's `imu/samples` history (see [`padnav_bus::ServiceQos::history_size`]).
+//!
+//! Checkpoints are written by the node shell, off the service's pure step logic, and only in
+//! runs that restart that service: a run without process faults does no extra I/O.
+
+use crate::{topology, NodeError};
+use padnav_config::Scenario;
+use padnav_messages::status::ServiceId;
+use std::path::{Path, PathBuf};
+
+/// Checkpoint period: one second of samples at 100 Hz. The replacement re-integrates at most
+/// this many samples from the sensor's history, well inside its depth.
+pub const CHECKPOINT_PERIOD_SAMPLES: u64 = 100;
+
+/// Services that a kill fault of the scenario targets.
+pub fn killed_services(sc: &Scenario) -> Vec<ServiceId> {
+    services_of(sc, false)
+}
+
+/// Services that a kill fault of the scenario restarts.
+pub fn restarted_services(sc: &Scenario) -> Vec<ServiceId> {
+    services_of(sc, true)
+}
+
+fn services_of(sc: &Scenario, restarted: bool) -> Vec<ServiceId> {
+    // the scenario was checked before any process started; a bad entry here kills nothing
+    let Ok(p) = padnav_faults::process::ProcessFaults::new(&sc.faults) else {
+        return Vec::new();
+    };
+    let names = if restarted {
+        p.restarted()
+    } else {
+        p.services()
+    };
+    names
+        .into_iter()
+        .filter_map(topology::service_named)
+        .collect()
+}
+
+/// Subscribers of `topic` whose loss a publisher must survive in this scenario: the optional
+/// ones (telemetry) and the services a kill fault targets.
+pub fn survivable_subscribers(sc: &Scenario, topic: padnav_messages::Topic) -> usize {
+    let killed = killed_services(sc);
+    topology::subscribers_of(topic)
+        .iter()
+        .filter(|s| topology::OPTIONAL.contains(s) || killed.contains(s))
+        .count()
+}
+
+/// Where and whether a node checkpoints, and whether it resumes.
+#[derive(Debug, Clone, Default)]
+pub struct Checkpoints {
+    /// The checkpoint file; `None` = this run does not restart the service.
+    path: Option<PathBuf>,
+    /// Started by flightctl after a kill: resume from the file.
+    pub resume: bool,
+}
+
+impl Checkpoints {
+    /// No checkpoints (in-process runs, runs without a restart of this service).
+    pub fn off() -> Self {
+        Checkpoints::default()
+    }
+
+    /// Checkpoints of `service` in `out` when the scenario restarts it; `resume` from the
+    /// command line (`--resume`).
+    pub fn for_service(
+        sc: &Scenario,
+        service: ServiceId,
+        out: Option<&Path>,
+        resume: bool,
+    ) -> Self {
+        let path = out
+            .filter(|_| restarted_services(sc).contains(&service))
+            .map(|d| d.join(format!("checkpoint-{}.json", topology::name(service))));
+        Checkpoints { path, resume }
+    }
+
+    /// Whether sample `k` is a checkpoint sample.
+    pub fn due(&self, k: u64) -> bool {
+        self.path.is_some() && k.is_multiple_of(CHECKPOINT_PERIOD_SAMPLES)
+    }
+
+    /// Write `v` atomically (temporary file, then rename).
+    pub fn save<T: serde::Serialize>(&self, v: &T) -> Result<(), NodeError> {
+        let Some(path) = &self.path else {
+            return Ok(());
+        };
+        let text = serde_json::to_string(v)
+            .map_err(|e| NodeError::Logic(format!("encoding the checkpoint: {e}")))?;
+        let tmp = path.with_extension("json.tmp");
+        std::fs::write(&tmp, text)
+            .and_then(|_| std::fs::rename(&tmp, path))
+            .map_err(|e| NodeError::Logic(format!("writing {}: {e}", path.display())))
+    }
+
+    /// The checkpoint to resume from: `None` when not resuming. Resuming without a readable
+    /// checkpoint is an error naming the file.
+    pub fn load<T: serde::de::DeserializeOwned>(&self) -> Result<Option<T>, NodeError> {
+        if !self.resume {
+            return Ok(None);
+        }
+        let Some(path) = &self.path else {
+            return Err(NodeError::Logic(
+                "--resume, but this run does not restart the service (no checkpoint)".into(),
+            ));
+        };
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| NodeError::Logic(format!("reading {}: {e}", path.display())))?;
+        serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|e| NodeError::Logic(format!("{}: {e}", path.display())))
+    }
+}
+
+/// The `imu/samples` subscription of a restarted consumer: the sensor's whole history
+/// ([`padnav_bus::limits::IMU_CATCHUP_HISTORY`]) in a buffer of the usual size, which the
+/// history fills; the live samples wait behind it (back-pressure). A larger buffer would let
+/// the sensor run further ahead of the alignment than the navigation's pre-handoff ring
+/// (`navigation.history_depth`) covers.
+pub fn catchup_sub() -> padnav_bus::SubConfig {
+    padnav_bus::SubConfig {
+        buffer_size: padnav_bus::limits::DEFAULT_SUBSCRIBER_BUFFER,
+        history: padnav_bus::limits::IMU_CATCHUP_HISTORY,
+        ..crate::sub(topology::publishers(padnav_messages::Topic::ImuSamples))
+    }
+}

@@ -151,6 +151,25 @@ pub fn detection_of(kind: &str) -> Option<EventKind> {
     })
 }
 
+/// Whether a detection of kind `detection` (its name) is an expected consequence of a fault
+/// of kind `fault`, not a false alarm: a killed service's restart, the states it computes
+/// again from its checkpoint (duplicates and late ones for the recorder), the samples
+/// nobody recorded while the recorder was down (gaps), and a gap longer than the history
+/// (degraded).
+pub fn follows_from(fault: &str, detection: &str) -> bool {
+    fault == "kill"
+        && [
+            EventKind::Restarted,
+            EventKind::Duplicate,
+            EventKind::OutOfOrder,
+            EventKind::Gap,
+            EventKind::Degraded,
+            EventKind::HeartbeatLoss,
+        ]
+        .iter()
+        .any(|k| k.name() == detection)
+}
+
 /// Per-service detections of a run: the nodes' accounts (`faults-<service>.json`),
 /// flightctl's own, and the recording's.
 pub struct RunDetections {
@@ -212,6 +231,12 @@ pub fn gather(dir: &Path, seen: Option<&SeenDetections>, tlm: &Detections) -> Ru
     add_rows("telemetry", tlm);
     if let Some(s) = seen {
         add_rows("flightctl", &s.own);
+        // what flightctl injected itself: the kills of process faults
+        for (i, (target, n)) in &s.kills {
+            d.injected
+                .insert(*i, ("kill".into(), target.clone(), "flightctl".into(), *n));
+            d.injected_events.insert(*i, *n);
+        }
     }
     for svc in [
         ServiceId::Sensor,

@@ -89,6 +89,8 @@ pub struct SeenDetections {
     pub reported: std::collections::BTreeMap<(u32, u32, u32), u64>,
     /// Detection events received (every one, including those a later one superseded).
     pub events: u64,
+    /// Process faults carried out: fault index → (target service, kills).
+    pub kills: std::collections::BTreeMap<usize, (String, u64)>,
 }
 
 impl SeenDetections {
@@ -161,6 +163,7 @@ pub fn sequence<B: Bus>(
         own: Detections::new(ServiceId::Flightctl),
         reported: Default::default(),
         events: 0,
+        kills: Default::default(),
     };
     let mut hb_watch = [TopicWatch::joining(Topic::HealthHeartbeat); 4];
     let mut hb_lost = [false; 4];
@@ -369,6 +372,11 @@ pub fn sequence<B: Bus>(
                             seen_det
                                 .own
                                 .note(EventKind::DeadNode, None, k, 0, svc as u32 as f64);
+                        seen_det
+                            .kills
+                            .entry(index)
+                            .or_insert_with(|| (a.service().to_string(), 0))
+                            .1 += 1;
                         let _ = ev.publish(&mut e);
                         timings.process_faults.push(format!(
                             "{} killed at sample {k} (fault {index})",

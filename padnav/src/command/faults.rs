@@ -68,6 +68,26 @@ fn standard_set(sc: &Scenario) -> Vec<Case> {
             spec: "health/heartbeat:corrupt:p=0.2".into(),
             twin: None,
         },
+        // process faults: a kill in fine alignment, one in flight inside the sensor's
+        // history, and the recorder's
+        Case {
+            spec: format!("alignment:kill:at_s={freeze_at},restart=true"),
+            twin: None,
+        },
+        Case {
+            spec: format!(
+                "navigation:kill:at_s={},restart=true,restart_after_s=1",
+                sc.run.pad_duration_s + 0.5 * sc.run.flight_duration_s
+            ),
+            twin: None,
+        },
+        Case {
+            spec: format!(
+                "telemetry:kill:at_s={},restart=true,restart_after_s=2",
+                sc.run.pad_duration_s + 0.5 * sc.run.flight_duration_s
+            ),
+            twin: None,
+        },
     ]
 }
 
@@ -179,21 +199,25 @@ pub fn run(c: &FaultsCommand) -> Result<()> {
         let expected = detection_of(kind);
         // detections of other kinds; gaps by their net samples (a late sample takes back
         // the gap it opened)
-        let false_alarms: u64 = r
-            .det
-            .counts
-            .iter()
-            .filter(|((_, k, _), _)| Some(k.as_str()) != expected.map(|e| e.name()))
-            // a frozen stream is also a run of refused samples on the pad
-            .filter(|((_, k, _), _)| !(kind == "freeze" && k == "implausible"))
-            .map(|(key, n)| {
-                if key.1 == "gap" {
-                    r.det.samples.get(key).copied().unwrap_or(0)
-                } else {
-                    *n
-                }
-            })
-            .sum();
+        let others = |follow_on: bool| -> u64 {
+            r.det
+                .counts
+                .iter()
+                .filter(|((_, k, _), _)| Some(k.as_str()) != expected.map(|e| e.name()))
+                // a frozen stream is also a run of refused samples on the pad
+                .filter(|((_, k, _), _)| !(kind == "freeze" && k == "implausible"))
+                .filter(|((_, k, _), _)| crate::faults::follows_from(kind, k) == follow_on)
+                .map(|(key, n)| {
+                    if key.1 == "gap" {
+                        r.det.samples.get(key).copied().unwrap_or(0)
+                    } else {
+                        *n
+                    }
+                })
+                .sum()
+        };
+        let false_alarms = others(false);
+        let follow_on = others(true);
         let nav_counts = r.det.service_counts.get("navigation");
         let lost = nav_counts.map_or(0, |m| {
             m.get("lost_at_handoff").copied().unwrap_or(0)
@@ -210,6 +234,7 @@ pub fn run(c: &FaultsCommand) -> Result<()> {
             "detected_by": row["detected_by"],
             "missed": injected.saturating_sub(detected),
             "false_alarms": false_alarms,
+            "follow_on": follow_on,
             "alignment_effect_arcsec": handoff_diff_arcsec(&r.handoff, &free.handoff),
             "position_effect_m": dp,
             "velocity_effect_mps": dv,
@@ -237,12 +262,13 @@ pub fn run(c: &FaultsCommand) -> Result<()> {
     Ok(())
 }
 
-const COLS: [(&str, &str); 10] = [
+const COLS: [(&str, &str); 11] = [
     ("fault", "fault"),
     ("injected", "injected"),
     ("detected", "detected"),
     ("missed", "missed"),
     ("false_alarms", "false alarms"),
+    ("follow_on", "follow-on"),
     ("alignment_effect_arcsec", "align Δ (″)"),
     ("position_effect_m", "pos Δ (m)"),
     ("velocity_effect_mps", "vel Δ (m/s)"),

@@ -112,7 +112,8 @@ impl<M: Message> Hub<M> {
             publishers: AtomicUsize::new(0),
             next_id: AtomicU64::new(0),
             history_size,
-            history: Mutex::new(VecDeque::new()),
+            // allocated once: a full history then rotates in place
+            history: Mutex::new(VecDeque::with_capacity(history_size)),
         }
     }
 

@@ -190,6 +190,7 @@ pub fn sequence<B: Bus>(
     let mut down = [false; 4];
     let mut held_at: Option<u64> = None;
     let mut restarts = [0u32; 4];
+    let mut budget = padnav_faults::process::RestartBudget::default();
     loop {
         {
             let srcs: [&dyn WakeSource; 2] = [&hbs, &evs];
@@ -276,6 +277,53 @@ pub fn sequence<B: Bus>(
                         .note(EventKind::DeadNode, None, last_sample, 0, svc as u32 as f64);
                 let _ = ev.publish(&mut e);
                 let _ = ev.flush();
+            }
+            let i = idx(svc as u32).unwrap_or(0);
+            let may_restart = !ok
+                && started
+                && sc.run.restart_crashed
+                && padnav_runtime::restart::RESTARTABLE.contains(&svc)
+                && state[i] < hb::DONE;
+            if let Some(backoff_s) = may_restart
+                .then(|| budget.allow(i, t_ready.elapsed().as_secs_f64()))
+                .flatten()
+            {
+                tracing::warn!(
+                    "service {name} {how}; restarting it in {backoff_s} s (restart {} of at most {} in {} s)",
+                    budget.recent(i, t_ready.elapsed().as_secs_f64()),
+                    padnav_faults::process::RestartBudget::MAX_RESTARTS,
+                    padnav_faults::process::RestartBudget::WINDOW_S
+                );
+                if mode == Mode::Fast {
+                    // hold the clock at once, so the replacement catches up from the history
+                    cmd.publish(&mut command(CommandKind::Hold, ServiceId::Sensor, 0))?;
+                    cmd.flush()?;
+                }
+                std::thread::sleep(Duration::from_secs_f64(backoff_s));
+                restarts[i] += 1;
+                respawn(children, &mut hbs, svc, &mut state[i], &mut seen[i])?;
+                hb_lost[i] = false;
+                hb_watch[i] = TopicWatch::joining(Topic::HealthHeartbeat);
+                let mut e = seen_det.own.note(
+                    EventKind::Restarted,
+                    None,
+                    last_sample,
+                    0,
+                    restarts[i] as f64,
+                );
+                let _ = ev.publish(&mut e);
+                let _ = ev.flush();
+                timings
+                    .process_faults
+                    .push(format!("{name} {how}; restarted (attempt {})", restarts[i]));
+                continue;
+            }
+            if may_restart {
+                tracing::error!(
+                    "service {name} {how}: {} restarts in the last {} s, no more (a restart loop)",
+                    padnav_faults::process::RestartBudget::MAX_RESTARTS,
+                    padnav_faults::process::RestartBudget::WINDOW_S
+                );
             }
             if started && topology::OPTIONAL.contains(&svc) {
                 // the recorder is not flight software: the flight goes on without it
@@ -385,33 +433,7 @@ pub fn sequence<B: Bus>(
                     }
                     padnav_faults::process::ProcessAction::Restart { index, .. } => {
                         restarts[i] += 1;
-                        state[i] = hb::STARTING;
-                        children.restart(svc)?;
-                        let t_up = Instant::now();
-                        while state[i] < hb::READY {
-                            if t_up.elapsed() > READY_TIMEOUT {
-                                children.kill_all();
-                                bail!(
-                                    "{} not ready within {READY_TIMEOUT:?} after its restart",
-                                    a.service()
-                                );
-                            }
-                            if let Some((s2, name, how, _)) = children.poll_exit() {
-                                if s2 == svc {
-                                    children.kill_all();
-                                    bail!("{name} {how} right after its restart");
-                                }
-                            }
-                            hbs.wait(limits::LOOP_TIMEOUT)?;
-                            while let Some(h) = hbs.receive()? {
-                                if padnav_messages::Message::crc_ok(&h.msg)
-                                    && h.msg.service == svc as u32
-                                {
-                                    state[i] = h.msg.state;
-                                    seen[i] = Instant::now();
-                                }
-                            }
-                        }
+                        respawn(children, &mut hbs, svc, &mut state[i], &mut seen[i])?;
                         down[i] = false;
                         hb_lost[i] = false;
                         // the replacement's beats start a new sequence
@@ -515,6 +537,42 @@ pub fn sequence<B: Bus>(
             return Ok(timings);
         }
     }
+}
+
+/// Start a killed or crashed service again (`--resume`) and wait until it is READY.
+fn respawn<S: Receive<Heartbeat>>(
+    children: &mut dyn Children,
+    hbs: &mut S,
+    svc: ServiceId,
+    state: &mut u32,
+    seen: &mut Instant,
+) -> Result<()> {
+    *state = hb::STARTING;
+    children.restart(svc)?;
+    let t_up = Instant::now();
+    while *state < hb::READY {
+        if t_up.elapsed() > READY_TIMEOUT {
+            children.kill_all();
+            bail!(
+                "{} not ready within {READY_TIMEOUT:?} after its restart",
+                topology::name(svc)
+            );
+        }
+        if let Some((s2, name, how, _)) = children.poll_exit() {
+            if s2 == svc {
+                children.kill_all();
+                bail!("{name} {how} right after its restart");
+            }
+        }
+        hbs.wait(limits::LOOP_TIMEOUT)?;
+        while let Some(h) = hbs.receive()? {
+            if padnav_messages::Message::crc_ok(&h.msg) && h.msg.service == svc as u32 {
+                *state = h.msg.state;
+                *seen = Instant::now();
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The services as child processes.

@@ -545,3 +545,58 @@ fn padnav_run_writes_a_report_that_matches_its_summary() {
         summary["latency"]["navigation compute"]["count"].as_u64() == Some(sc.flight_samples())
     );
 }
+
+/// Navigation SIGKILLed in flight with `[run] restart_crashed` (real time): flightctl
+/// restarts it, it resumes from its checkpoint and re-integrates the samples it missed from
+/// the sensor's history, so its final state is the plain loop's bit for bit.
+#[test]
+fn a_crashed_navigation_is_restarted_and_catches_up_exactly() {
+    let scratch = Scratch::new("chain");
+    let mut sc = ten_second_mission();
+    sc.run.restart_crashed = true;
+    let dir = scratch.join("crash-navigation");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
+        .args(["run", "--realtime", "--scenario"])
+        .arg(scenario_file(&scratch, &sc, "crash-navigation"))
+        .arg("--out")
+        .arg(&dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start padnav run");
+    let nav_pid = wait_for_child(run.id(), "padnav-nav");
+    // services start within ~1 s, liftoff 5 s later: kill 7.5 s in, in flight
+    std::thread::sleep(std::time::Duration::from_millis(7500));
+    unsafe { libc::kill(nav_pid as i32, libc::SIGKILL) };
+    let out = run.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "the run goes on: {stderr}");
+    assert!(
+        stderr.contains("restarting it"),
+        "the restart is reported: {stderr}"
+    );
+    let d = run_dir(&dir);
+    let nav: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("navigation.json")).unwrap()).unwrap();
+    let plain = run_mission(&sc, HandoffSource::Alignment, false).expect("plain loop");
+    let last = plain.nav.last().unwrap();
+    let st = &nav["last_state"];
+    assert_eq!(st["sample_seq"].as_u64(), Some(last.header.sample_seq));
+    for i in 0..3 {
+        assert_eq!(st["r_e_m"][i].as_f64(), Some(last.r_e_m[i]), "r_e_m[{i}]");
+        assert_eq!(
+            st["v_e_mps"][i].as_f64(),
+            Some(last.v_e_mps[i]),
+            "v_e_mps[{i}]"
+        );
+    }
+    // the summary counts the restart
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    let restarted = summary["detections"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|r| r["kind"] == "restarted" && r["service"] == "flightctl");
+    assert!(restarted, "{}", summary["detections"]);
+}

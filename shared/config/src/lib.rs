@@ -127,6 +127,10 @@ pub struct Run {
     /// How the services wait for their next sample: `event` (sleep on an iceoryx2 event,
     /// woken by the publisher) or `poll` (spin on the subscription, yielding the CPU).
     pub wait: WaitStrategy,
+    /// Restart a service that crashes (alignment, navigation, telemetry) from its last
+    /// checkpoint, within flightctl's restart budget; off: a crash ends the run (the
+    /// recorder's: the flight goes on without it).
+    pub restart_crashed: bool,
 }
 
 /// `[run] wait`: how a service waits for its next sample.
@@ -156,6 +160,7 @@ impl Default for Run {
             pad_duration_s: 430.0,
             flight_duration_s: 540.0,
             wait: WaitStrategy::Event,
+            restart_crashed: false,
         }
     }
 }

@@ -113,8 +113,64 @@ impl ProcessFaults {
     }
 }
 
+/// flightctl's budget for restarting crashed services: at most [`RestartBudget::MAX_RESTARTS`]
+/// restarts of one service within [`RestartBudget::WINDOW_S`], each after a back-off that
+/// doubles from [`RestartBudget::FIRST_BACKOFF_S`]; a service that crashes more often is
+/// left down (no restart loop). Pure: times are given (s, any monotonic origin).
+#[derive(Debug, Clone, Default)]
+pub struct RestartBudget {
+    /// Per service index: the times of its restarts.
+    restarts: [Vec<f64>; 8],
+}
+
+impl RestartBudget {
+    /// Restarts of one service allowed within the window.
+    pub const MAX_RESTARTS: usize = 3;
+    /// The window (s): a service that crashed three times in a minute has a fault a restart
+    /// does not cure.
+    pub const WINDOW_S: f64 = 60.0;
+    /// Back-off before the first restart (s); doubles with each restart in the window.
+    pub const FIRST_BACKOFF_S: f64 = 0.1;
+
+    /// Whether service `i` may be restarted at `now_s`; if so the restart is counted and the
+    /// back-off to wait first is returned (s).
+    pub fn allow(&mut self, i: usize, now_s: f64) -> Option<f64> {
+        let r = self.restarts.get_mut(i)?;
+        r.retain(|t| now_s - t < Self::WINDOW_S);
+        if r.len() >= Self::MAX_RESTARTS {
+            return None;
+        }
+        let backoff = Self::FIRST_BACKOFF_S * (1u32 << r.len()) as f64;
+        r.push(now_s);
+        Some(backoff)
+    }
+
+    /// Restarts of service `i` in the window ending at `now_s`.
+    pub fn recent(&self, i: usize, now_s: f64) -> usize {
+        self.restarts.get(i).map_or(0, |r| {
+            r.iter().filter(|t| now_s - **t < Self::WINDOW_S).count()
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_restart_budget_backs_off_and_stops_a_restart_loop() {
+        let mut b = super::RestartBudget::default();
+        // 0.1, 0.2, 0.4 s, then refused within the minute
+        assert_eq!(b.allow(1, 0.0), Some(0.1));
+        assert_eq!(b.allow(1, 1.0), Some(0.2));
+        assert_eq!(b.allow(1, 2.0), Some(0.4));
+        assert_eq!(b.allow(1, 3.0), None);
+        assert_eq!(b.recent(1, 3.0), 3);
+        // another service has its own budget
+        assert_eq!(b.allow(2, 3.0), Some(0.1));
+        // a minute after the first restart, one slot is free again
+        assert_eq!(b.allow(1, 60.5), Some(0.4));
+        assert_eq!(b.allow(1, 60.6), None);
+    }
+
     use super::*;
 
     #[test]

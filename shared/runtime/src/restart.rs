@@ -30,7 +30,18 @@ pub fn restarted_services(sc: &Scenario) -> Vec<ServiceId> {
     services_of(sc, true)
 }
 
+/// Services flightctl may restart after a crash (`[run] restart_crashed`): every one but the
+/// sensor, the clock master, whose restart would break the mission's time.
+pub const RESTARTABLE: [ServiceId; 3] = [
+    ServiceId::Alignment,
+    ServiceId::Navigation,
+    ServiceId::Telemetry,
+];
+
 fn services_of(sc: &Scenario, restarted: bool) -> Vec<ServiceId> {
+    if sc.run.restart_crashed {
+        return RESTARTABLE.to_vec();
+    }
     // the scenario was checked before any process started; a bad entry here kills nothing
     let Ok(p) = padnav_faults::process::ProcessFaults::new(&sc.faults) else {
         return Vec::new();

@@ -38,7 +38,19 @@ struct Run {
 }
 
 fn run_with(faults: &[&str]) -> Run {
+    run_on(short_mission(), faults)
+}
+
+/// The restart cases of the issue name T−100 s and T+100 s: a pad and a flight of 150 s
+/// each (fine alignment from 20 s), so both fall inside them.
+fn restart_mission() -> Scenario {
     let mut sc = short_mission();
+    sc.run.pad_duration_s = 150.0;
+    sc.run.flight_duration_s = 150.0;
+    sc
+}
+
+fn run_on(mut sc: Scenario, faults: &[&str]) -> Run {
     let specs: Vec<String> = faults.iter().map(|s| s.to_string()).collect();
     prepare(&mut sc, "test", &specs).expect("faults check");
     let scratch = Scratch::new("faults");
@@ -512,9 +524,9 @@ fn sample_at(t_s: f64) -> u64 {
 
 #[test]
 fn a_killed_alignment_resumes_from_its_last_state() {
-    let free = run_with(&[]);
-    // killed at T−50 s (fine alignment since 20 s) and started again at once
-    let r = run_with(&["alignment:kill:at_s=50,restart=true"]);
+    let free = run_on(restart_mission(), &[]);
+    // killed at T−100 s (fine alignment since 20 s) and started again at once
+    let r = run_on(restart_mission(), &["alignment:kill:at_s=50,restart=true"]);
     assert_eq!(untopical(&r, "flightctl", EventKind::DeadNode).0, 1);
     assert_eq!(untopical(&r, "flightctl", EventKind::Restarted).0, 1);
     let d = handoff_diff_arcsec(&handoff(&r), &handoff(&free));
@@ -558,9 +570,12 @@ fn a_killed_alignment_resumes_from_its_last_state() {
 
 #[test]
 fn a_killed_navigation_catches_up_from_the_sensor_history() {
-    let free = run_with(&[]);
-    // T+50 s, down for 1 s: inside the sensor's 5.12 s history
-    let r = run_with(&["navigation:kill:at_s=150,restart=true,restart_after_s=1"]);
+    let free = run_on(restart_mission(), &[]);
+    // T+100 s, down for 1 s: inside the sensor's 5.12 s history
+    let r = run_on(
+        restart_mission(),
+        &["navigation:kill:at_s=250,restart=true,restart_after_s=1"],
+    );
     assert_eq!(untopical(&r, "flightctl", EventKind::Restarted).0, 1);
     assert_eq!(untopical(&r, "navigation", EventKind::Degraded).0, 0);
     let (dp, dv) = nav_diff(&r, &free);
@@ -573,9 +588,12 @@ fn a_killed_navigation_catches_up_from_the_sensor_history() {
 
 #[test]
 fn a_navigation_down_longer_than_the_history_flags_itself_degraded_with_the_gap() {
-    // T+50 s, down for 10 s: longer than the history
-    let r = run_with(&["navigation:kill:at_s=150,restart=true,restart_after_s=10"]);
-    let (kill, restart) = (sample_at(150.0), sample_at(160.0));
+    // T+100 s, down for 10 s: longer than the history
+    let r = run_on(
+        restart_mission(),
+        &["navigation:kill:at_s=250,restart=true,restart_after_s=10"],
+    );
+    let (kill, restart) = (sample_at(250.0), sample_at(260.0));
     // it had integrated up to kill − 1; its last checkpoint is the last multiple of the
     // period before; the sensor's history reaches back IMU_CATCHUP_HISTORY samples from the
     // restart: everything in between went in as one step

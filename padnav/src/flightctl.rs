@@ -51,6 +51,7 @@ fn command(kind: CommandKind, target: ServiceId, arg: u64) -> ControlCommand {
         kind: kind as u32,
         target: target as u32,
         arg,
+        source: ServiceId::Flightctl as u32,
         ..Default::default()
     }
 }

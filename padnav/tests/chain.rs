@@ -600,3 +600,90 @@ fn a_crashed_navigation_is_restarted_and_catches_up_exactly() {
         .any(|r| r["kind"] == "restarted" && r["service"] == "flightctl");
     assert!(restarted, "{}", summary["detections"]);
 }
+
+/// A fault switched off by an operator while the run goes on (`padnav faults switch`): the
+/// command reaches every service over `control/command`, the recording keeps it, and no
+/// sample is dropped after it.
+#[test]
+fn an_operator_switches_a_fault_off_while_the_run_goes_on() {
+    let scratch = Scratch::new("chain");
+    let sc = ten_second_mission();
+    let dir = scratch.join("switch");
+    let exe = env!("CARGO_BIN_EXE_padnav");
+    let run = std::process::Command::new(exe)
+        .args([
+            "run",
+            "--realtime",
+            "--fault",
+            "imu/samples:drop:p=0.2",
+            "--scenario",
+        ])
+        .arg(scenario_file(&scratch, &sc, "switch"))
+        .arg("--out")
+        .arg(&dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start padnav run");
+    wait_for_child(run.id(), "padnav-sensor");
+    std::thread::sleep(std::time::Duration::from_millis(3000));
+    let d = run_dir(&dir);
+    let sw = std::process::Command::new(exe)
+        .args(["faults", "switch", "--fault", "0", "--off", "--run"])
+        .arg(&d)
+        .output()
+        .unwrap();
+    assert!(
+        sw.status.success(),
+        "switch: {}",
+        String::from_utf8_lossy(&sw.stderr)
+    );
+    let out = run.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rec = padnav_telemetry::read_run_recording(&d).unwrap();
+    // the IMU samples recorded before the operator's command
+    let mut newest_before = None;
+    let mut switched = false;
+    for r in &rec.records {
+        if let Some(c) = r.decode::<padnav_messages::ControlCommand>() {
+            if c.kind == padnav_messages::status::CommandKind::FaultOff as u32 {
+                assert_eq!(
+                    c.source,
+                    padnav_messages::status::ServiceId::Operator as u32
+                );
+                switched = true;
+            }
+        }
+        if let Some(s) = r.decode::<padnav_messages::ImuSample>() {
+            if !switched {
+                newest_before = Some(s.header.seq);
+            }
+        }
+    }
+    assert!(switched, "the recording keeps the operator's command");
+    let at = newest_before.expect("samples before the switch");
+    let o = decode(&rec);
+    let imu = o.accounting.get(Topic::ImuSamples).unwrap();
+    assert!(
+        imu.missing > 0,
+        "the fault dropped samples before the switch"
+    );
+    // the sensor applies the switch at its next sample: a few samples of slack for the
+    // command's way through the recorder
+    for (a, b) in &imu.gaps {
+        assert!(
+            *b <= at + 5,
+            "samples {a}..={b} dropped after the switch at sample {at}"
+        );
+    }
+    // every control/command stream (flightctl's and the operator's) counts without a gap
+    for (t, src, acc) in &o.accounting.topics {
+        if *t == Topic::ControlCommand {
+            assert_eq!((acc.missing, acc.duplicates), (0, 0), "source {src}");
+        }
+    }
+}

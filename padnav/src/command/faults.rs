@@ -16,6 +16,90 @@ use std::path::{Path, PathBuf};
 pub enum FaultsCommand {
     /// Run the standard fault set, each against the same fault-free run, and tabulate.
     Matrix(MatrixArgs),
+    /// Switch a fault of a running `padnav run` on or off (a `control/command` to every
+    /// service; the recording keeps it).
+    Switch(SwitchArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct SwitchArgs {
+    /// The running run's folder (`<out>/run-…`, printed when the run starts).
+    #[arg(long)]
+    pub run: PathBuf,
+    /// Index of the fault in the run's `[[faults]]` list (0 = the first; `--fault`
+    /// options of `padnav run` come after the scenario's own entries).
+    #[arg(long)]
+    pub fault: usize,
+    /// Switch it on.
+    #[arg(long, conflicts_with = "off", required_unless_present = "off")]
+    pub on: bool,
+    /// Switch it off.
+    #[arg(long)]
+    pub off: bool,
+}
+
+/// Send FaultOn / FaultOff for fault `a.fault` to every service of the run in `a.run`.
+pub fn switch(a: &SwitchArgs) -> Result<()> {
+    use padnav_bus::{ipc::IpcBus, Bus, Delivery, PubConfig, Publish, RunId};
+    use padnav_messages::status::{CommandKind, ServiceId};
+    let scen = a.run.join("scenario.toml");
+    let sc = Scenario::load(&scen).with_context(|| {
+        format!(
+            "{} is not a run folder of `padnav run` (no readable scenario.toml)",
+            a.run.display()
+        )
+    })?;
+    let Some(spec) = sc.faults.get(a.fault) else {
+        anyhow::bail!(
+            "--fault {}: the run has {} fault(s) (0..={})",
+            a.fault,
+            sc.faults.len(),
+            sc.faults.len().saturating_sub(1)
+        );
+    };
+    let id = a
+        .run
+        .file_name()
+        .and_then(|n| n.to_str())
+        .context("the run folder has no name")?;
+    let bus = IpcBus::new(RunId::new(id)?, "operator")
+        .with_context(|| format!("joining run {id} (is it running?)"))?;
+    let mut p = bus.publisher::<padnav_messages::ControlCommand>(&PubConfig {
+        delivery: Delivery::Lossless {
+            deadline: std::time::Duration::from_secs(2),
+        },
+        expected_subscribers: 0,
+        optional_subscribers: 0,
+        notify_every: 1,
+        first_seq: 0,
+    })?;
+    let kind = if a.on {
+        CommandKind::FaultOn
+    } else {
+        CommandKind::FaultOff
+    };
+    let mut c = padnav_messages::ControlCommand {
+        kind: kind as u32,
+        target: ServiceId::All as u32,
+        arg: a.fault as u64,
+        source: ServiceId::Operator as u32,
+        ..Default::default()
+    };
+    let reached = p.publish(&mut c)?;
+    p.flush()?;
+    if reached == 0 {
+        anyhow::bail!("run {id}: no service received the command (has the run ended?)");
+    }
+    // the services take commands between samples: keep the sample until they have
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    println!(
+        "fault {} ({}:{}) switched {} in run {id} ({reached} services reached)",
+        a.fault,
+        spec.target,
+        spec.kind,
+        if a.on { "on" } else { "off" }
+    );
+    Ok(())
 }
 
 #[derive(Debug, clap::Args)]
@@ -135,7 +219,10 @@ fn nav_diff(a: &Option<NavState>, b: &Option<NavState>) -> Option<(f64, f64)> {
 }
 
 pub fn run(c: &FaultsCommand) -> Result<()> {
-    let FaultsCommand::Matrix(a) = c;
+    let a = match c {
+        FaultsCommand::Matrix(a) => a,
+        FaultsCommand::Switch(s) => return switch(s),
+    };
     let sc = crate::scenario::load(
         a.scenario.as_deref(),
         crate::scenario::DEFAULT_MISSION,

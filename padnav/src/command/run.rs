@@ -102,6 +102,13 @@ pub fn run_processes(
     }
     let bus =
         IpcBus::new(run_id.clone(), "flightctl").context("creating the flightctl iceoryx2 node")?;
+    if show_progress && !sc.faults.is_empty() {
+        eprintln!(
+            "run folder {} — switch a fault while it runs: padnav faults switch --run {} --fault N --off",
+            dir.display(),
+            dir.display()
+        );
+    }
     let t0 = std::time::Instant::now();
     let mut children = Processes::spawn(run_id.as_str(), &scen, mode, &dir)?;
     let total = sc.pad_samples() + sc.flight_samples();

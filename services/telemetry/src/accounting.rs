@@ -81,6 +81,12 @@ pub fn source_of(topic: Topic, payload: &[u8]) -> u32 {
         Topic::SequenceEvents if payload.len() == core::mem::size_of::<SequenceEvent>() => {
             bytemuck::pod_read_unaligned::<SequenceEvent>(payload).source
         }
+        // flightctl's sequence and an operator's commands number apart
+        Topic::ControlCommand
+            if payload.len() == core::mem::size_of::<padnav_messages::ControlCommand>() =>
+        {
+            bytemuck::pod_read_unaligned::<padnav_messages::ControlCommand>(payload).source
+        }
         _ => 0,
     }
 }

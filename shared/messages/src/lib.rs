@@ -363,7 +363,8 @@ pub struct SequenceEvent {
 }
 impl_message!(SequenceEvent, Topic::SequenceEvents);
 
-/// A command from flightctl to the services.
+/// A command to the services: from flightctl (the sequence), or from an operator's tool
+/// (`padnav faults switch`) while the run goes on.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Pod, Zeroable, ZeroCopySend)]
 #[type_name("padnav::ControlCommand")]
 #[repr(C)]
@@ -375,6 +376,10 @@ pub struct ControlCommand {
     pub target: u32,
     /// Command argument (e.g. the liftoff sample number).
     pub arg: u64,
+    /// Sender: [`status::ServiceId::Flightctl`] or [`status::ServiceId::Operator`]; each
+    /// numbers its commands in `header.seq` on its own.
+    pub source: u32,
+    pub _reserved: u32,
 }
 impl_message!(ControlCommand, Topic::ControlCommand);
 

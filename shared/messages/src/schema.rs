@@ -299,9 +299,11 @@ impl Schema for SequenceEvent {
 impl Schema for ControlCommand {
     const FIELDS: &'static [Field] = fields!(ControlCommand;
         header;
-        kind: U32, "", "command kind: 1 stop, 2 liftoff, 3 start";
+        kind: U32, "", "command kind: 1 stop, 2 liftoff, 3 start, 4 end of stream, 5/6 fault on/off, 7 hold, 8 resume";
         target: U32, "", "target service id, 0 = all";
         arg: U64, "", "command argument, e.g. the liftoff sample number";
+        source: U32, "", "sender: 5 flightctl, 6 an operator's tool";
+        _reserved: U32, "", "zero";
     );
 }
 

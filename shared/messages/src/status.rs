@@ -33,6 +33,8 @@ pub enum ServiceId {
     Navigation = 3,
     Telemetry = 4,
     Flightctl = 5,
+    /// An operator's tool on the bus (`padnav faults switch`): commands only.
+    Operator = 6,
 }
 
 /// Sequence event kinds (`SequenceEvent::kind`).

@@ -72,6 +72,7 @@ pub fn name(s: ServiceId) -> &'static str {
         Navigation => "navigation",
         Telemetry => "telemetry",
         Flightctl => "flightctl",
+        Operator => "operator",
     }
 }
 

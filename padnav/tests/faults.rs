@@ -462,6 +462,21 @@ fn a_bad_fault_entry_is_named_before_anything_starts() {
         );
         assert!(!out.exists(), "{spec}: a run folder was created");
     }
+    // a scheduled kill needs the held clock of fast mode: refused in real time, by reason
+    let o = std::process::Command::new(exe)
+        .args([
+            "run",
+            "--realtime",
+            "--fault",
+            "navigation:kill:at_s=5,restart=true",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("fast mode"), "{err}");
+    assert!(!out.exists(), "a run folder was created");
 }
 
 #[test]

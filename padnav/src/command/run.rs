@@ -86,6 +86,13 @@ pub fn run_processes(
     out_root: &Path,
     show_progress: bool,
 ) -> Result<ChainRun> {
+    let kills = padnav_faults::process::ProcessFaults::new(&sc.faults)
+        .context("the scenario's process faults")?;
+    if mode == Mode::Realtime && !kills.is_empty() {
+        anyhow::bail!(
+            "`kill` faults need fast mode (flightctl holds the sensor's clock while it kills and restarts a service; in real time the clock cannot wait); in real time use `[run] restart_crashed = true` for crashes"
+        );
+    }
     let run_id = RunId::unique("run");
     let dir = out_root.join(run_id.as_str());
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;

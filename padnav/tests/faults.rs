@@ -661,18 +661,46 @@ fn a_killed_telemetry_is_restarted_and_the_recording_accounts_for_the_gap() {
     let acc = &r.out.accounting;
     // the IMU gap is refilled from the sensor's history (2 s < 5.12 s)
     assert!(acc.get(Topic::ImuSamples).unwrap().gaps.is_empty());
-    // sim/truth: exactly the samples published while the recorder was down
+    // the other topics: every sample published while the recorder was down is missing,
+    // and so are those it had not yet drained when it was killed (at most its last pass,
+    // one fast-mode batch); the accounting names each of them
+    let batch = padnav_bus::limits::FAST_NOTIFY_EVERY as u64;
     let truth = acc.get(Topic::SimTruth).unwrap();
-    assert_eq!(truth.gaps, vec![(kill, restart - 1)]);
+    let truth_missing: Vec<u64> = truth.gaps.iter().flat_map(|&(a, b)| a..=b).collect();
+    assert_eq!(truth_missing.len() as u64, truth.missing);
+    for k in kill..restart {
+        assert!(
+            truth_missing.contains(&k),
+            "sim/truth {k} recorded while down"
+        );
+    }
+    assert!(
+        truth_missing
+            .iter()
+            .all(|k| (kill - batch..restart).contains(k)),
+        "sim/truth gaps {:?}",
+        truth.gaps
+    );
+    assert_eq!(
+        truth.received - truth.duplicates + truth.missing,
+        free.out.truth.len() as u64,
+        "sim/truth: recorded + missing = published"
+    );
     // nav/state: its own sequence numbers; the states missing are those of the same samples
     let nav = acc.get(Topic::NavState).unwrap();
-    assert_eq!(nav.missing, restart - kill);
     let recorded: std::collections::HashSet<u64> =
         r.out.nav.iter().map(|n| n.header.sample_seq).collect();
     for k in kill..restart {
         assert!(
             !recorded.contains(&k),
             "state of sample {k} recorded while down"
+        );
+    }
+    for n in &free.out.nav {
+        let k = n.header.sample_seq;
+        assert!(
+            recorded.contains(&k) || (kill - batch..restart).contains(&k),
+            "the state of sample {k} is missing outside the recorder's down time"
         );
     }
     assert_eq!(

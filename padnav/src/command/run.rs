@@ -107,8 +107,12 @@ pub fn run_processes(
         signal_hook::flag::register(sig, Arc::clone(&term))
             .context("installing the signal handler")?;
     }
-    let bus =
-        IpcBus::new(run_id.clone(), "flightctl").context("creating the flightctl iceoryx2 node")?;
+    let bus = IpcBus::with_qos(
+        run_id.clone(),
+        "flightctl",
+        padnav_runtime::restart::qos(sc),
+    )
+    .context("creating the flightctl iceoryx2 node")?;
     if show_progress && !sc.faults.is_empty() {
         eprintln!(
             "run folder {} — switch a fault while it runs: padnav faults switch --run {} --fault N --off",

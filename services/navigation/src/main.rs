@@ -9,8 +9,12 @@ fn main() {
 }
 
 fn run(args: &shell::Args) -> Result<()> {
-    let bus =
-        IpcBus::new(RunId::new(&args.run_id)?, "nav").context("creating the iceoryx2 node")?;
+    let bus = IpcBus::with_qos(
+        RunId::new(&args.run_id)?,
+        "nav",
+        padnav_runtime::restart::qos(&args.scenario),
+    )
+    .context("creating the iceoryx2 node")?;
     let ckpts = padnav_runtime::restart::Checkpoints::for_service(
         &args.scenario,
         padnav_messages::status::ServiceId::Navigation,

@@ -11,8 +11,12 @@ fn main() {
 }
 
 fn run(args: &shell::Args) -> Result<()> {
-    let bus =
-        IpcBus::new(RunId::new(&args.run_id)?, "sensor").context("creating the iceoryx2 node")?;
+    let bus = IpcBus::with_qos(
+        RunId::new(&args.run_id)?,
+        "sensor",
+        padnav_runtime::restart::qos(&args.scenario),
+    )
+    .context("creating the iceoryx2 node")?;
     let report = padnav_sensor::node::run(&bus, &args.scenario, args.mode)?;
     tracing::info!(
         samples = report.samples,

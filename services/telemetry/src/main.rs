@@ -35,8 +35,12 @@ fn run(args: &shell::Args) -> Result<()> {
     } else {
         padnav_telemetry::downlink_from(t).context("opening the downlink socket")?
     };
-    let bus = IpcBus::new(RunId::new(&args.run_id)?, "telemetry")
-        .context("creating the iceoryx2 node")?;
+    let bus = IpcBus::with_qos(
+        RunId::new(&args.run_id)?,
+        "telemetry",
+        padnav_runtime::restart::qos(&args.scenario),
+    )
+    .context("creating the iceoryx2 node")?;
     let (report, mut w) = padnav_telemetry::node::run_with(
         &bus,
         args.mode,

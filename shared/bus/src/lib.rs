@@ -294,7 +294,17 @@ impl ServiceQos {
         // the sensor's history (cumulative counts need only the last one; the history keeps
         // every interval's own increment, so nothing is coarsened)
         catchup_topics: &[Topic::ImuSamples],
+        catchup_history_size: 0,
+    };
+
+    /// [`ServiceQos::PADNAV`] with the `imu/samples` history a restarted consumer catches up
+    /// from ([`limits::IMU_CATCHUP_HISTORY`]). Only for runs that restart a service: the
+    /// history pins 512 more chunks of the topic's segment and is updated on every send.
+    /// Measured with `padnav latency --seconds 60` (idle): sensor → navigation 1.05× and
+    /// 1.12× the bare hop at p50 without it, 1.25× with it (and the checkpoints).
+    pub const PADNAV_WITH_CATCHUP: ServiceQos = ServiceQos {
         catchup_history_size: limits::IMU_CATCHUP_HISTORY,
+        ..ServiceQos::PADNAV
     };
 
     /// History kept by the publishers of `topic`.

@@ -67,6 +67,16 @@ pub fn survivable_subscribers(sc: &Scenario, topic: padnav_messages::Topic) -> u
         .count()
 }
 
+/// The bus limits of a run: every process of the run must use the same. The `imu/samples`
+/// history only when the scenario may restart a consumer.
+pub fn qos(sc: &Scenario) -> padnav_bus::ServiceQos {
+    if restarted_services(sc).is_empty() {
+        padnav_bus::ServiceQos::PADNAV
+    } else {
+        padnav_bus::ServiceQos::PADNAV_WITH_CATCHUP
+    }
+}
+
 /// Where and whether a node checkpoints, and whether it resumes.
 #[derive(Debug, Clone, Default)]
 pub struct Checkpoints {

@@ -387,6 +387,25 @@ fn scenario_file(scratch: &Scratch, sc: &Scenario, name: &str) -> std::path::Pat
     p
 }
 
+/// The navigation's own account of its last state (`navigation.json` in run folder `d`)
+/// equals the plain loop's last state bit for bit.
+fn assert_final_state_is_the_plain_loops(d: &std::path::Path, sc: &Scenario) {
+    let nav: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("navigation.json")).unwrap()).unwrap();
+    let plain = run_mission(sc, HandoffSource::Alignment, false).expect("plain loop");
+    let last = plain.nav.last().unwrap();
+    let st = &nav["last_state"];
+    assert_eq!(st["sample_seq"].as_u64(), Some(last.header.sample_seq));
+    for i in 0..3 {
+        assert_eq!(st["r_e_m"][i].as_f64(), Some(last.r_e_m[i]), "r_e_m[{i}]");
+        assert_eq!(
+            st["v_e_mps"][i].as_f64(),
+            Some(last.v_e_mps[i]),
+            "v_e_mps[{i}]"
+        );
+    }
+}
+
 /// The one run folder `padnav run --out dir` made.
 fn run_dir(dir: &std::path::Path) -> std::path::PathBuf {
     let mut runs: Vec<_> = std::fs::read_dir(dir)
@@ -432,20 +451,7 @@ fn killing_telemetry_mid_run_leaves_the_chain_unaffected() {
     );
     let d = run_dir(&dir);
     // the flight software's own account, independent of the recorder
-    let nav: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("navigation.json")).unwrap()).unwrap();
-    let plain = run_mission(&sc, HandoffSource::Alignment, false).expect("plain loop");
-    let last = plain.nav.last().unwrap();
-    let st = &nav["last_state"];
-    assert_eq!(st["sample_seq"].as_u64(), Some(last.header.sample_seq));
-    for i in 0..3 {
-        assert_eq!(st["r_e_m"][i].as_f64(), Some(last.r_e_m[i]), "r_e_m[{i}]");
-        assert_eq!(
-            st["v_e_mps"][i].as_f64(),
-            Some(last.v_e_mps[i]),
-            "v_e_mps[{i}]"
-        );
-    }
+    assert_final_state_is_the_plain_loops(&d, &sc);
     // the recording: a prefix, every record sound, the truncation reported
     let f = std::fs::File::open(d.join(padnav_telemetry::RECORDING_FILE)).unwrap();
     let rec = padnav_telemetry::record::read_recording(std::io::BufReader::new(f)).unwrap();
@@ -576,20 +582,7 @@ fn a_crashed_navigation_is_restarted_and_catches_up_exactly() {
         "the restart is reported: {stderr}"
     );
     let d = run_dir(&dir);
-    let nav: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("navigation.json")).unwrap()).unwrap();
-    let plain = run_mission(&sc, HandoffSource::Alignment, false).expect("plain loop");
-    let last = plain.nav.last().unwrap();
-    let st = &nav["last_state"];
-    assert_eq!(st["sample_seq"].as_u64(), Some(last.header.sample_seq));
-    for i in 0..3 {
-        assert_eq!(st["r_e_m"][i].as_f64(), Some(last.r_e_m[i]), "r_e_m[{i}]");
-        assert_eq!(
-            st["v_e_mps"][i].as_f64(),
-            Some(last.v_e_mps[i]),
-            "v_e_mps[{i}]"
-        );
-    }
+    assert_final_state_is_the_plain_loops(&d, &sc);
     // the summary counts the restart
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();

@@ -15,9 +15,9 @@ use padnav_messages::seq::SeqVerdict;
 use padnav_messages::status::{CommandKind, EventKind, ServiceId};
 use padnav_messages::{AlignHandoff, AlignState, ImuSample, OpticalAzimuth, SequenceEvent, Topic};
 use padnav_runtime::detect::{
-    decoder_detections, faulty_pub, faulty_sub, Detections, FaultAccount, ImuWatch, TopicWatch,
+    decoder_detections, faulty_pub, faulty_sub, Detections, FaultAccount, TopicWatch,
 };
-use padnav_runtime::restart::{catchup_sub, Checkpoints};
+use padnav_runtime::restart::{Checkpoints, Resume};
 use padnav_runtime::{
     data_pub, event, event_pub, handshake_timeout, hb, limits, sub, topology, Mode, NodeCtx,
     NodeError,
@@ -51,14 +51,13 @@ pub fn run_with<B: Bus>(
 ) -> Result<AlignReport, NodeError> {
     let mut svc = AlignmentService::new(sc);
     let resumed: Option<AlignCheckpoint> = ckpts.load()?;
-    // the last sample the checkpoint integrated: the replacement takes over after it
-    let mut resume_after: Option<u64> = None;
+    let mut resume = Resume::none();
     if let Some(c) = &resumed {
         let bad = |e: String| NodeError::Logic(format!("alignment checkpoint: {e}"));
         let (snap, last) = c.snapshot().map_err(|e| bad(e.to_string()))?;
         svc.resume(&snap, &last, c.next_state_seq)
             .map_err(|e| bad(e.to_string()))?;
-        resume_after = Some(last.header.seq);
+        resume = Resume::after(last.header.seq);
         tracing::info!(
             sample = last.header.seq,
             "alignment: resuming from its checkpoint"
@@ -77,12 +76,8 @@ pub fn run_with<B: Bus>(
     let mut handoff_pub =
         faulty_pub::<B, AlignHandoff>(bus, &event_pub(mode, Topic::AlignHandoff), sc)?;
     let mut ev = faulty_pub::<B, SequenceEvent>(bus, &event_pub(mode, Topic::SequenceEvents), sc)?;
-    let imu_cfg = match resume_after {
-        // catch up from the sensor's history
-        Some(_) => catchup_sub(),
-        None => sub(topology::publishers(Topic::ImuSamples)),
-    };
-    let mut imu = faulty_sub::<B, ImuSample>(bus, &imu_cfg, sc, me)?;
+    // a replacement catches up from the sensor's history
+    let mut imu = faulty_sub::<B, ImuSample>(bus, &resume.imu_sub(), sc, me)?;
     let mut opt = faulty_sub::<B, OpticalAzimuth>(
         bus,
         &sub(topology::publishers(Topic::OpticalAzimuth)),
@@ -116,12 +111,7 @@ pub fn run_with<B: Bus>(
     let last = sc.pad_samples() + sc.flight_samples();
     let dt = sc.dt_s();
     let mut det = Detections::new(me);
-    let mut imu_watch = ImuWatch::default();
-    if let Some(r0) = resume_after {
-        imu_watch.topic.seq = padnav_messages::seq::SeqMonitor::new(r0 + 1);
-    }
-    // history samples the checkpoint already holds: re-deliveries, not faults
-    let mut replayed = 0u64;
+    let mut imu_watch = resume.imu_watch();
     let mut opt_watch = TopicWatch::new(Topic::OpticalAzimuth);
     let mut report = AlignReport {
         handoff: None,
@@ -157,8 +147,7 @@ pub fn run_with<B: Bus>(
         // samples first: the receive stamp is the hop's end, heartbeats and commands can wait
         while let Some(r) = imu.receive()? {
             let s = r.msg;
-            if resume_after.is_some_and(|r0| s.header.seq <= r0) {
-                replayed += 1;
+            if resume.replayed(s.header.seq) {
                 continue;
             }
             let mut emit = |mut e: SequenceEvent| {
@@ -332,7 +321,7 @@ pub fn run_with<B: Bus>(
         ("optical_accepted", c.optical_accepted),
         ("optical_rejected", c.optical_rejected),
         ("states_published", c.states_published),
-        ("imu_replayed_after_restart", replayed),
+        ("imu_replayed_after_restart", resume.replayed),
     ];
     report.faults = faults;
     ctx.wait_for_stop()?;

@@ -12,10 +12,8 @@ use padnav_config::Scenario;
 use padnav_messages::imu::LiftoffDetector;
 use padnav_messages::status::{EventKind, ServiceId};
 use padnav_messages::{AlignHandoff, ImuSample, NavState, SequenceEvent, Topic};
-use padnav_runtime::detect::{
-    faulty_pub, faulty_sub, Detections, FaultAccount, ImuWatch, TopicWatch,
-};
-use padnav_runtime::restart::{catchup_sub, Checkpoints};
+use padnav_runtime::detect::{faulty_pub, faulty_sub, Detections, FaultAccount, TopicWatch};
+use padnav_runtime::restart::{Checkpoints, Resume};
 use padnav_runtime::{
     data_pub, event, event_pub, handshake_timeout, hb, limits, sub, topology, Mode, NodeCtx,
     NodeError,
@@ -50,14 +48,13 @@ pub fn run_with<B: Bus>(
 ) -> Result<NavReport, NodeError> {
     let mut svc = NavigationService::new(sc);
     let resumed: Option<NavCheckpoint> = ckpts.load()?;
-    // the last sample the checkpoint integrated: the replacement takes over after it
-    let mut resume_after: Option<u64> = None;
+    let mut resume = Resume::none();
     if let Some(c) = &resumed {
         let snap = c
             .snapshot()
             .map_err(|e| NodeError::Logic(format!("navigation checkpoint: {e}")))?;
         svc.resume(&snap);
-        resume_after = Some(snap.last_sample.header.seq);
+        resume = Resume::after(snap.last_sample.header.seq);
         tracing::info!(
             sample = snap.last_sample.header.seq,
             "navigation: resuming from its checkpoint"
@@ -73,12 +70,8 @@ pub fn run_with<B: Bus>(
     };
     let mut nav_pub = faulty_pub::<B, NavState>(bus, &nav_cfg, sc)?;
     let mut ev = faulty_pub::<B, SequenceEvent>(bus, &event_pub(mode, Topic::SequenceEvents), sc)?;
-    let imu_cfg = match resume_after {
-        // catch up from the sensor's history
-        Some(_) => catchup_sub(),
-        None => sub(topology::publishers(Topic::ImuSamples)),
-    };
-    let mut imu = faulty_sub::<B, ImuSample>(bus, &imu_cfg, sc, me)?;
+    // a replacement catches up from the sensor's history
+    let mut imu = faulty_sub::<B, ImuSample>(bus, &resume.imu_sub(), sc, me)?;
     let mut handoff = faulty_sub::<B, AlignHandoff>(
         bus,
         &sub(topology::publishers(Topic::AlignHandoff)),
@@ -105,14 +98,7 @@ pub fn run_with<B: Bus>(
     let mut pub_err: Option<BusError> = None;
     let mut last_state: Option<NavState> = None;
     let mut det = Detections::new(me);
-    let mut imu_watch = ImuWatch::default();
-    if let Some(r0) = resume_after {
-        imu_watch.topic.seq = padnav_messages::seq::SeqMonitor::new(r0 + 1);
-    }
-    // history samples the checkpoint already holds: re-deliveries, not faults
-    let mut replayed = 0u64;
-    // after a restart: the first sample not from before the checkpoint decides the gap
-    let mut catching_up = resume_after;
+    let mut imu_watch = resume.imu_watch();
     let mut handoff_watch = TopicWatch::new(Topic::AlignHandoff);
     let mut done = false;
     let mut ending = false;
@@ -161,8 +147,7 @@ pub fn run_with<B: Bus>(
         }
         while let Some(r) = imu.receive()? {
             let s = r.msg;
-            if resume_after.is_some_and(|r0| s.header.seq <= r0) {
-                replayed += 1;
+            if resume.replayed(s.header.seq) {
                 continue;
             }
             let mut emit = |mut e: SequenceEvent| {
@@ -170,8 +155,7 @@ pub fn run_with<B: Bus>(
                     pub_err.get_or_insert(err);
                 }
             };
-            if let Some(r0) = catching_up.take() {
-                let gap = s.header.seq.saturating_sub(r0 + 1);
+            if let Some(gap) = resume.first_gap(s.header.seq) {
                 if gap > 0 {
                     // the sensor's history did not reach back to the checkpoint: the motion
                     // of `gap` intervals goes in as one step (no angle or velocity lost,
@@ -312,7 +296,7 @@ pub fn run_with<B: Bus>(
         ("lost_at_handoff", c.lost_at_handoff),
         ("handoffs_rejected", c.handoffs_rejected),
         ("degraded", u64::from(svc.degraded())),
-        ("imu_replayed_after_restart", replayed),
+        ("imu_replayed_after_restart", resume.replayed),
     ];
     ctx.wait_for_stop()?;
     // after the last beat

@@ -155,3 +155,67 @@ pub fn catchup_sub() -> padnav_bus::SubConfig {
         ..crate::sub(topology::publishers(padnav_messages::Topic::ImuSamples))
     }
 }
+
+/// Where a replacement takes over: the last IMU sample its checkpoint integrated. What the
+/// alignment and navigation nodes share when resuming (a first start has none).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Resume {
+    after: Option<u64>,
+    /// History samples skipped because the checkpoint already holds them (re-deliveries,
+    /// not faults).
+    pub replayed: u64,
+    gap_checked: bool,
+}
+
+impl Resume {
+    /// A first start.
+    pub fn none() -> Self {
+        Resume::default()
+    }
+
+    /// A replacement whose checkpoint integrated up to sample `seq`.
+    pub fn after(seq: u64) -> Self {
+        Resume {
+            after: Some(seq),
+            ..Resume::default()
+        }
+    }
+
+    pub fn is_resumed(&self) -> bool {
+        self.after.is_some()
+    }
+
+    /// The `imu/samples` subscription: with the sensor's history for a replacement.
+    pub fn imu_sub(&self) -> padnav_bus::SubConfig {
+        match self.after {
+            Some(_) => catchup_sub(),
+            None => crate::sub(topology::publishers(padnav_messages::Topic::ImuSamples)),
+        }
+    }
+
+    /// The receiver's IMU watch: a replacement expects the sample after its checkpoint.
+    pub fn imu_watch(&self) -> crate::detect::ImuWatch {
+        let mut w = crate::detect::ImuWatch::default();
+        if let Some(r0) = self.after {
+            w.topic.seq = padnav_messages::seq::SeqMonitor::new(r0 + 1);
+        }
+        w
+    }
+
+    /// Whether sample `seq` is one the checkpoint already holds (counted in `replayed`).
+    pub fn replayed(&mut self, seq: u64) -> bool {
+        let old = self.after.is_some_and(|r0| seq <= r0);
+        self.replayed += u64::from(old);
+        old
+    }
+
+    /// For the first sample after the checkpoint (once): how many samples lie between the
+    /// checkpoint and it — the part of the outage the sensor's history did not reach.
+    pub fn first_gap(&mut self, seq: u64) -> Option<u64> {
+        let r0 = self.after?;
+        if std::mem::replace(&mut self.gap_checked, true) {
+            return None;
+        }
+        Some(seq.saturating_sub(r0 + 1))
+    }
+}

@@ -406,6 +406,28 @@ fn assert_final_state_is_the_plain_loops(d: &std::path::Path, sc: &Scenario) {
     }
 }
 
+/// Start `padnav run --realtime` on `sc` (written to `<name>.toml`) with `extra` options,
+/// output to `dir`, stdout and stderr captured.
+fn spawn_realtime(
+    scratch: &Scratch,
+    sc: &Scenario,
+    name: &str,
+    extra: &[&str],
+    dir: &std::path::Path,
+) -> std::process::Child {
+    std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
+        .args(["run", "--realtime"])
+        .args(extra)
+        .arg("--scenario")
+        .arg(scenario_file(scratch, sc, name))
+        .arg("--out")
+        .arg(dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start padnav run")
+}
+
 /// The one run folder `padnav run --out dir` made.
 fn run_dir(dir: &std::path::Path) -> std::path::PathBuf {
     let mut runs: Vec<_> = std::fs::read_dir(dir)
@@ -428,15 +450,7 @@ fn killing_telemetry_mid_run_leaves_the_chain_unaffected() {
     let sc = ten_second_mission();
     let dir = scratch.join(format!("kill-telemetry-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
-        .args(["run", "--realtime", "--scenario"])
-        .arg(scenario_file(&scratch, &sc, "kill-telemetry"))
-        .arg("--out")
-        .arg(&dir)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("start padnav run");
+    let run = spawn_realtime(&scratch, &sc, "kill-telemetry", &[], &dir);
     let tlm = wait_for_child(run.id(), "padnav-telemetry");
     // services start within ~1 s; the 10 s mission then runs; kill 4 s in
     std::thread::sleep(std::time::Duration::from_millis(4000));
@@ -561,15 +575,7 @@ fn a_crashed_navigation_is_restarted_and_catches_up_exactly() {
     let mut sc = ten_second_mission();
     sc.run.restart_crashed = true;
     let dir = scratch.join("crash-navigation");
-    let run = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
-        .args(["run", "--realtime", "--scenario"])
-        .arg(scenario_file(&scratch, &sc, "crash-navigation"))
-        .arg("--out")
-        .arg(&dir)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("start padnav run");
+    let run = spawn_realtime(&scratch, &sc, "crash-navigation", &[], &dir);
     let nav_pid = wait_for_child(run.id(), "padnav-nav");
     // services start within ~1 s, liftoff 5 s later: kill 7.5 s in, in flight
     std::thread::sleep(std::time::Duration::from_millis(7500));
@@ -603,21 +609,13 @@ fn an_operator_switches_a_fault_off_while_the_run_goes_on() {
     let sc = ten_second_mission();
     let dir = scratch.join("switch");
     let exe = env!("CARGO_BIN_EXE_padnav");
-    let run = std::process::Command::new(exe)
-        .args([
-            "run",
-            "--realtime",
-            "--fault",
-            "imu/samples:drop:p=0.2",
-            "--scenario",
-        ])
-        .arg(scenario_file(&scratch, &sc, "switch"))
-        .arg("--out")
-        .arg(&dir)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("start padnav run");
+    let run = spawn_realtime(
+        &scratch,
+        &sc,
+        "switch",
+        &["--fault", "imu/samples:drop:p=0.2"],
+        &dir,
+    );
     wait_for_child(run.id(), "padnav-sensor");
     std::thread::sleep(std::time::Duration::from_millis(3000));
     let d = run_dir(&dir);

@@ -1,7 +1,6 @@
 //! `padnav-align` — the alignment process: a thin shell over [`padnav_align::node`].
 
 use anyhow::{Context, Result};
-use padnav_bus::{ipc::IpcBus, RunId};
 use padnav_runtime::shell;
 
 fn main() {
@@ -9,18 +8,8 @@ fn main() {
 }
 
 fn run(args: &shell::Args) -> Result<()> {
-    let bus = IpcBus::with_qos(
-        RunId::new(&args.run_id)?,
-        "align",
-        padnav_runtime::restart::qos(&args.scenario),
-    )
-    .context("creating the iceoryx2 node")?;
-    let ckpts = padnav_runtime::restart::Checkpoints::for_service(
-        &args.scenario,
-        padnav_messages::status::ServiceId::Alignment,
-        args.out.as_deref(),
-        args.resume,
-    );
+    let bus = args.bus("align").context("creating the iceoryx2 node")?;
+    let ckpts = args.checkpoints(padnav_messages::status::ServiceId::Alignment);
     let r = padnav_align::node::run_with(&bus, &args.scenario, args.mode, &ckpts)?;
     tracing::info!(last = r.last_sample, detected = ?r.liftoff_detected_sample, "alignment done");
     if let Some(dir) = &args.out {

@@ -1,7 +1,6 @@
 //! `padnav-nav` — the navigation process: a thin shell over [`padnav_nav::node`].
 
 use anyhow::{Context, Result};
-use padnav_bus::{ipc::IpcBus, RunId};
 use padnav_runtime::shell;
 
 fn main() {
@@ -9,18 +8,8 @@ fn main() {
 }
 
 fn run(args: &shell::Args) -> Result<()> {
-    let bus = IpcBus::with_qos(
-        RunId::new(&args.run_id)?,
-        "nav",
-        padnav_runtime::restart::qos(&args.scenario),
-    )
-    .context("creating the iceoryx2 node")?;
-    let ckpts = padnav_runtime::restart::Checkpoints::for_service(
-        &args.scenario,
-        padnav_messages::status::ServiceId::Navigation,
-        args.out.as_deref(),
-        args.resume,
-    );
+    let bus = args.bus("nav").context("creating the iceoryx2 node")?;
+    let ckpts = args.checkpoints(padnav_messages::status::ServiceId::Navigation);
     let r = padnav_nav::node::run_with(&bus, &args.scenario, args.mode, &ckpts)?;
     tracing::info!(first = ?r.first_integrated, last = r.last_integrated, "navigation done");
     if let (Some(dir), Some(f)) = (&args.out, &r.faults) {

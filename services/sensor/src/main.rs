@@ -1,7 +1,6 @@
 //! `padnav-sensor` — the sensor process: a thin shell over [`padnav_sensor::node`].
 
 use anyhow::{Context, Result};
-use padnav_bus::{ipc::IpcBus, RunId};
 use padnav_messages::status::ServiceId;
 use padnav_runtime::detect::{Detections, FaultAccount};
 use padnav_runtime::shell;
@@ -11,12 +10,7 @@ fn main() {
 }
 
 fn run(args: &shell::Args) -> Result<()> {
-    let bus = IpcBus::with_qos(
-        RunId::new(&args.run_id)?,
-        "sensor",
-        padnav_runtime::restart::qos(&args.scenario),
-    )
-    .context("creating the iceoryx2 node")?;
+    let bus = args.bus("sensor").context("creating the iceoryx2 node")?;
     let report = padnav_sensor::node::run(&bus, &args.scenario, args.mode)?;
     tracing::info!(
         samples = report.samples,

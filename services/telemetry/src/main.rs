@@ -1,7 +1,6 @@
 //! `padnav-telemetry` — the telemetry process: records every topic to `<out>/recording.pnr`.
 
 use anyhow::{Context, Result};
-use padnav_bus::{ipc::IpcBus, RunId};
 use padnav_runtime::shell;
 
 fn main() {
@@ -35,12 +34,9 @@ fn run(args: &shell::Args) -> Result<()> {
     } else {
         padnav_telemetry::downlink_from(t).context("opening the downlink socket")?
     };
-    let bus = IpcBus::with_qos(
-        RunId::new(&args.run_id)?,
-        "telemetry",
-        padnav_runtime::restart::qos(&args.scenario),
-    )
-    .context("creating the iceoryx2 node")?;
+    let bus = args
+        .bus("telemetry")
+        .context("creating the iceoryx2 node")?;
     let (report, mut w) = padnav_telemetry::node::run_with(
         &bus,
         args.mode,

@@ -41,6 +41,31 @@ pub struct Args {
     pub resume: bool,
 }
 
+impl Args {
+    /// The process's iceoryx2 node for its run, with the run's bus limits (every process of
+    /// a run derives them from the same scenario: [`crate::restart::qos`]).
+    pub fn bus(&self, role: &str) -> Result<padnav_bus::ipc::IpcBus, padnav_bus::BusError> {
+        padnav_bus::ipc::IpcBus::with_qos(
+            padnav_bus::RunId::new(&self.run_id)?,
+            role,
+            crate::restart::qos(&self.scenario),
+        )
+    }
+
+    /// Where `service` checkpoints and whether it resumes ([`crate::restart::Checkpoints`]).
+    pub fn checkpoints(
+        &self,
+        service: padnav_messages::status::ServiceId,
+    ) -> crate::restart::Checkpoints {
+        crate::restart::Checkpoints::for_service(
+            &self.scenario,
+            service,
+            self.out.as_deref(),
+            self.resume,
+        )
+    }
+}
+
 fn parse(service: &str) -> Result<Args, String> {
     let mut run_id = None;
     let mut scenario = None;

@@ -186,7 +186,13 @@ fn bare_hop(wait: WaitArg, stop: Arc<AtomicBool>) -> Result<Percentiles> {
     }
     // as the sensor: 1 ns timer slack, absolute deadlines
     pacing::reduce_timer_slack();
-    let t0 = pacing::monotonic_ns() + 50_000_000;
+    // half a period off the sensor's instants (pacing's phase plan): the two measurements
+    // share the run, not the instant
+    let t0 = pacing::next_on_grid_ns(
+        pacing::monotonic_ns() + 50_000_000,
+        Duration::from_nanos(PERIOD_NS),
+        pacing::BARE_HOP_PHASE,
+    );
     let mut k = 0u64;
     let send = |seq: u64| -> Result<()> {
         let mut m = ImuSample::default();

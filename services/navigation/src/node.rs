@@ -32,6 +32,10 @@ pub struct NavReport {
 }
 
 /// Run the navigation node to the end of the scenario.
+/// Real time: the IMU listener is created this many samples (1 s) before the scheduled
+/// liftoff, well over the 19 ms its creation took at worst (measured).
+const LISTEN_LEAD_SAMPLES: u64 = 100;
+
 pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, NodeError> {
     run_with(bus, sc, mode, &Checkpoints::off())
 }
@@ -113,9 +117,23 @@ pub fn run_with<B: Bus>(
             // on the pad the samples only fill the history ring: drain them on a period and
             // leave the sample instant to the alignment; the handoff still wakes at once
             let srcs: [&dyn WakeSource; 2] = [&handoff, ctx.commands()];
-            wait_any(&srcs, limits::PASSIVE_DRAIN_PERIOD)?;
-            // not signalled for every pad sample (its listener is dropped until liftoff)
-            imu.stop_listening();
+            wait_any(
+                &srcs,
+                padnav_runtime::pacing::until_on_grid(
+                    limits::PASSIVE_DRAIN_PERIOD,
+                    padnav_runtime::pacing::SERVICE_DRAIN_PHASE,
+                ),
+            )?;
+            // not signalled for every pad sample (no listener) until shortly before the
+            // liftoff: creating the listener takes 1–19 ms (measured at the first flight
+            // sample: sensor → navigation up to 42 ms, three deadline misses), so it is made
+            // while the samples only fill the ring, and its wake-ups are consumed here
+            if ctx.last_sample_seq + LISTEN_LEAD_SAMPLES >= sc.pad_samples() {
+                imu.start_listening()?;
+                imu.clear_wake()?;
+            } else {
+                imu.stop_listening();
+            }
         } else {
             // in flight each sample wakes the navigation at once (samples that came while
             // not listening are seen by has_data before any sleep)

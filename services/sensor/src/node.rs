@@ -77,13 +77,31 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
             tracing::warn!("could not reduce the timer slack; wake-ups will be up to 50 µs late");
         }
         report.lateness_ns.reserve(sim.last_sample() as usize + 1);
-        monotonic_ns() + REALTIME_LEAD_NS
+        // on the run's grid (pacing): the sample instants are the multiples of the period
+        pacing::next_on_grid_ns(
+            monotonic_ns() + REALTIME_LEAD_NS,
+            core::time::Duration::from_nanos(dt_ns),
+            core::time::Duration::ZERO,
+        )
     } else {
         0
     };
     let mut last = 0;
-    while let Some(out) = sim.next_sample() {
+    let mut next_k = 0u64;
+    loop {
+        if mode == Mode::Realtime {
+            // compute each sample just before its instant, not right after publishing the
+            // last one: a flight step (~30 µs at 1 kHz truth) started at the instant would
+            // hold the core the woken navigation is often placed on (sensor → navigation
+            // measured 80 µs at p50 against 26 µs for the pad's 0.5 µs step)
+            let wake = (t0 + next_k * dt_ns).saturating_sub(pacing::SENSOR_COMPUTE_LEAD_NS);
+            pacing::sleep_until_ns(wake)?;
+        }
+        let Some(out) = sim.next_sample() else {
+            break;
+        };
         let k = out.imu.header.seq;
+        next_k = k + 1;
         let mut s = out.imu;
         // everything computed before the deadline: after it, only publishing
         let mut tr = truth_message(&out.truth, k, s.header.t_sample_ns);

@@ -117,7 +117,13 @@ pub fn run_with<B: Bus, W: Write>(
             // sample instant (the buffers hold 5 s); commands still wake it at once. The data
             // subscriptions do not listen: no wake-ups to clear
             let srcs: [&dyn WakeSource; 1] = [ctx.commands()];
-            wait_any(&srcs, limits::PASSIVE_DRAIN_PERIOD)?;
+            wait_any(
+                &srcs,
+                padnav_runtime::pacing::until_on_grid(
+                    limits::PASSIVE_DRAIN_PERIOD,
+                    padnav_runtime::pacing::TELEMETRY_DRAIN_PHASE,
+                ),
+            )?;
         } else {
             let srcs: [&dyn WakeSource; 9] = [
                 &imu,

@@ -4,9 +4,17 @@
 //!
 //! | service | pattern | who |
 //! |---|---|---|
-//! | `padnav/<run>/<topic>` | publish-subscribe of `M`, safe overflow **off** | publishers send, subscribers receive |
+//! | `padnav/<run>/<topic>` | publish-subscribe of `[M]`, safe overflow **off** | publishers send, subscribers receive |
 //! | `padnav/<run>/<topic>` | event | publishers notify (wake-ups), each listening subscriber has a listener (`SubConfig::listen`) |
 //! | `padnav/<run>/<topic>/ready` | event | each subscriber notifies once attached, each publisher listens (handshake) |
+//!
+//! **Chunks.** A chunk carries a slice of samples: one in real time, up to
+//! [`ServiceQos::samples_per_chunk`] on the topics a fast run batches
+//! ([`ServiceQos::batched_topics`]). A batching publisher stages samples in a buffer it
+//! allocated at creation and sends them as one chunk when it is full or on
+//! [`Publish::flush`]; the subscriber hands them out one at a time, each stamped with its
+//! own receive time. Subscriber buffers are sized in chunks: [`SubConfig::buffer_size`]
+//! samples of full chunks.
 //!
 //! **Lossless.** Publishers use `RetryUntilDelivered` with a back-pressure handler that gives
 //! up after [`Delivery::Lossless`]'s deadline (`DiscardDataAndFail`): a dead or stuck
@@ -48,6 +56,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::port::{BackpressureAction, BackpressureInfo, SendError};
 use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
 use iceoryx2::service::builder::event::{
     EventOpenError as EvOpenError, EventOpenOrCreateError as EvOpenOrCreateError,
 };
@@ -77,6 +86,12 @@ const EVENT_ID_MAX: usize = 7;
 /// (`IsMarkedForDestruction`, `SystemInFlux`); each waits one `HANDSHAKE_POLL` (0.2 s in all,
 /// far above a teardown's duration).
 const OPEN_RETRIES: u32 = 200;
+/// A blocked publisher retries without sleeping for this long: a consumer in its drain loop
+/// frees a slot within a few microseconds (one receive, ~1 µs hot).
+const BACKPRESSURE_SPIN: Duration = Duration::from_micros(20);
+/// Then it sleeps this long between retries: a fraction of a fast-mode batch's processing
+/// (100 samples, ~100 µs and more), so the producer resumes soon after room appears.
+const BACKPRESSURE_NAP: Duration = Duration::from_micros(20);
 
 /// Dead nodes removed by a cleanup.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -115,6 +130,7 @@ impl IpcBus {
 
     /// As [`IpcBus::new`] with other service limits (every process of the run must agree).
     pub fn with_qos(run: RunId, role: &str, qos: ServiceQos) -> Result<Self, BusError> {
+        qos.validate()?;
         let config = crate::config::iceoryx2_config()?;
         let mut name = format!("padnav-{}-{}", run.as_str(), role);
         name.truncate(120);
@@ -219,15 +235,15 @@ impl IpcBus {
     fn open_pubsub<M: Message>(
         &self,
         name: &str,
-    ) -> Result<ps_factory::PortFactory<Svc, M, ()>, BusError> {
+    ) -> Result<ps_factory::PortFactory<Svc, [M], ()>, BusError> {
         let sn = self.service_name(name)?;
         let q = self.qos;
         retry_open(name, "open publish-subscribe", pubsub_transient, || {
             self.node
                 .service_builder(&sn)
-                .publish_subscribe::<M>()
+                .publish_subscribe::<[M]>()
                 .enable_safe_overflow(false)
-                .subscriber_max_buffer_size(q.subscriber_max_buffer_size)
+                .subscriber_max_buffer_size(q.chunks_for(M::TOPIC, q.subscriber_max_buffer_size))
                 .history_size(q.history_for(M::TOPIC))
                 .max_publishers(q.max_publishers)
                 .max_subscribers(q.max_subscribers)
@@ -342,7 +358,11 @@ impl Bus for IpcBus {
             .default_event_id(EventId::new(WAKE_EVENT))
             .create()
             .map_err(|e| BusError::iox(&name, "notifier creation", e))?;
-        let builder = service.publisher_builder().max_loaned_samples(2);
+        let chunk_len = q.chunk_len(M::TOPIC);
+        let builder = service
+            .publisher_builder()
+            .initial_max_slice_len(chunk_len)
+            .max_loaned_samples(2);
         let builder = match cfg.delivery {
             Delivery::Lossless { deadline } => builder
                 .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
@@ -350,6 +370,12 @@ impl Bus for IpcBus {
                     if info.elapsed_time >= deadline {
                         BackpressureAction::DiscardDataAndFail
                     } else {
+                        // yield at first (a consumer that is draining makes room within
+                        // microseconds), then sleep: on two cores a spinning producer takes
+                        // the CPU its consumers need to make the room
+                        if info.elapsed_time >= BACKPRESSURE_SPIN {
+                            std::thread::sleep(BACKPRESSURE_NAP);
+                        }
                         BackpressureAction::Retry
                     }
                 }),
@@ -364,6 +390,10 @@ impl Bus for IpcBus {
             name,
             cfg: *cfg,
             seq: cfg.first_seq,
+            chunk_len,
+            // allocated once here: staging never grows past one chunk
+            staged: Vec::with_capacity(chunk_len),
+            last_reached: 0,
             unnotified: 0,
             short_deliveries: 0,
             ready_count: 0,
@@ -393,11 +423,11 @@ impl Bus for IpcBus {
         };
         let subscriber = service
             .subscriber_builder()
-            .buffer_size(cfg.buffer_size)
+            .buffer_size(q.chunks_for(M::TOPIC, cfg.buffer_size))
             .history_request(cfg.history)
             .create()
             .map_err(|e| BusError::iox(&name, "subscriber creation", e))?;
-        let attach = |s: &Subscriber<Svc, M, ()>| {
+        let attach = |s: &Subscriber<Svc, [M], ()>| {
             s.update_connections()
                 .map_err(|e| BusError::iox(&name, "update_connections", e))
         };
@@ -434,6 +464,8 @@ impl Bus for IpcBus {
         Ok(IpcSub {
             name,
             subscriber,
+            current: None,
+            next: 0,
             listener,
             service,
             _ready_notifier: ready_notifier,
@@ -458,16 +490,23 @@ pub struct IpcPub<M: Message> {
     name: String,
     cfg: PubConfig,
     seq: u64,
+    /// Samples per chunk on this topic (1 = each publish sends).
+    chunk_len: usize,
+    /// Samples published but not yet sent (a batched topic), at most `chunk_len`.
+    staged: Vec<M>,
+    /// Subscribers the last chunk sent reached.
+    last_reached: usize,
+    /// Samples sent since the last notification.
     unnotified: usize,
     /// Publishes that reached fewer than expected but every required subscriber.
     short_deliveries: u64,
     ready_count: usize,
     /// Listeners the last notification signalled.
     last_notified: usize,
-    publisher: Publisher<Svc, M, ()>,
+    publisher: Publisher<Svc, [M], ()>,
     notifier: Notifier<Svc>,
     ready_listener: Listener<Svc>,
-    service: ps_factory::PortFactory<Svc, M, ()>,
+    service: ps_factory::PortFactory<Svc, [M], ()>,
     _wake: ev_factory::PortFactory<Svc>,
     _ready: ev_factory::PortFactory<Svc>,
 }
@@ -500,28 +539,45 @@ impl<M: Message> IpcPub<M> {
     pub fn last_notified(&self) -> usize {
         self.last_notified
     }
-}
 
-impl<M: Message> Publish<M> for IpcPub<M> {
-    fn service_name(&self) -> &str {
-        &self.name
+    /// Samples published and not yet sent (staged for the next chunk of a batched topic).
+    pub fn staged(&self) -> usize {
+        self.staged.len()
     }
 
-    fn publish(&mut self, msg: &mut M) -> Result<usize, BusError> {
-        stamp(msg, self.seq);
-        self.seq += 1;
-        self.publish_raw(msg)
+    /// Send the staged samples as one chunk (nothing when none are staged).
+    fn send_staged(&mut self) -> Result<usize, BusError> {
+        if self.staged.is_empty() {
+            return Ok(self.last_reached);
+        }
+        // moved out and back so the chunk can borrow it beside `self`; no allocation
+        let staged = core::mem::take(&mut self.staged);
+        let r = self.send_chunk(&staged);
+        self.staged = staged;
+        self.staged.clear();
+        r
     }
 
-    fn publish_raw(&mut self, msg: &M) -> Result<usize, BusError> {
-        let seq = msg.header().seq;
+    /// Send `items` (1..=chunk_len samples) as one chunk, notify when a batch is complete,
+    /// and check the delivery; errors name the chunk's last sample.
+    fn send_chunk(&mut self, items: &[M]) -> Result<usize, BusError> {
+        let Some(last) = items.last() else {
+            return Ok(self.last_reached);
+        };
+        let seq = last.header().seq;
         let sample = self
             .publisher
-            .loan_uninit()
+            .loan_slice_uninit(items.len())
             .map_err(|e| BusError::iox(&self.name, "loan", e))?;
-        let sent = sample.write_payload(*msg).send();
-        self.unnotified += 1;
-        if self.cfg.notify_every > 0 && self.unnotified >= self.cfg.notify_every {
+        let sent = sample.write_from_slice(items).send();
+        self.unnotified += items.len();
+        // a full chunk of a batched topic is a whole batch: wake its consumers
+        let every = if self.chunk_len > 1 {
+            self.cfg.notify_every.min(self.chunk_len)
+        } else {
+            self.cfg.notify_every
+        };
+        if every > 0 && self.unnotified >= every {
             self.notify_now()?;
         }
         let reached = match sent {
@@ -541,14 +597,41 @@ impl<M: Message> Publish<M> for IpcPub<M> {
             }
             Err(e) => return Err(BusError::iox(&self.name, "send", e)),
         };
+        self.last_reached = reached;
         check_reached::<M>(&self.cfg, seq, reached, &mut self.short_deliveries)
+    }
+}
+
+impl<M: Message> Publish<M> for IpcPub<M> {
+    fn service_name(&self) -> &str {
+        &self.name
+    }
+
+    fn publish(&mut self, msg: &mut M) -> Result<usize, BusError> {
+        stamp(msg, self.seq);
+        self.seq += 1;
+        self.publish_raw(msg)
+    }
+
+    fn publish_raw(&mut self, msg: &M) -> Result<usize, BusError> {
+        if self.chunk_len == 1 {
+            return self.send_chunk(core::slice::from_ref(msg));
+        }
+        // a batched topic: staged until the chunk is full or the next flush
+        self.staged.push(*msg);
+        if self.staged.len() >= self.chunk_len {
+            self.send_staged()
+        } else {
+            Ok(self.last_reached)
+        }
     }
 
     fn flush(&mut self) -> Result<(), BusError> {
+        let sent = self.send_staged();
         if self.unnotified > 0 {
             self.notify_now()?;
         }
-        Ok(())
+        sent.map(|_| ())
     }
 
     fn wait_for_subscribers(&mut self, n: usize, timeout: Duration) -> Result<usize, BusError> {
@@ -596,6 +679,9 @@ impl<M: Message> Publish<M> for IpcPub<M> {
 impl<M: Message> Drop for IpcPub<M> {
     fn drop(&mut self) {
         // consumers must see the last partial batch
+        if let Err(e) = self.send_staged() {
+            tracing::error!(target: "padnav_bus", "{}: last chunk at drop: {e}", self.name);
+        }
         if self.unnotified > 0 {
             let _ = self.notifier.notify();
         }
@@ -605,9 +691,12 @@ impl<M: Message> Drop for IpcPub<M> {
 /// An iceoryx2 subscriber with its wake-up listener (none when it does not listen).
 pub struct IpcSub<M: Message> {
     name: String,
-    subscriber: Subscriber<Svc, M, ()>,
+    subscriber: Subscriber<Svc, [M], ()>,
+    /// The chunk being handed out, and the index of its next sample.
+    current: Option<Sample<Svc, [M], ()>>,
+    next: usize,
     listener: Option<Listener<Svc>>,
-    service: ps_factory::PortFactory<Svc, M, ()>,
+    service: ps_factory::PortFactory<Svc, [M], ()>,
     _ready_notifier: Option<Notifier<Svc>>,
     wake: ev_factory::PortFactory<Svc>,
     _ready: ev_factory::PortFactory<Svc>,
@@ -635,6 +724,13 @@ impl<M: Message> WakeSource for IpcSub<M> {
     }
 
     fn has_data(&self) -> Result<bool, BusError> {
+        if self
+            .current
+            .as_ref()
+            .is_some_and(|c| self.next < c.payload().len())
+        {
+            return Ok(true);
+        }
         self.subscriber
             .has_samples()
             .map_err(|e| BusError::iox(&self.name, "has_samples", e))
@@ -657,13 +753,26 @@ impl<M: Message> Receive<M> for IpcSub<M> {
     }
 
     fn receive(&mut self) -> Result<Option<Received<M>>, BusError> {
-        match self.subscriber.receive() {
-            Ok(Some(sample)) => Ok(Some(Received {
-                msg: *sample.payload(),
-                t_recv_ns: crate::clock::monotonic_ns(),
-            })),
-            Ok(None) => Ok(None),
-            Err(e) => Err(BusError::iox(&self.name, "receive", e)),
+        loop {
+            if let Some(chunk) = self.current.as_ref() {
+                if let Some(msg) = chunk.payload().get(self.next) {
+                    self.next += 1;
+                    return Ok(Some(Received {
+                        msg: *msg,
+                        t_recv_ns: crate::clock::monotonic_ns(),
+                    }));
+                }
+            }
+            // the chunk is handed out: release it before taking the next one
+            self.current = None;
+            match self.subscriber.receive() {
+                Ok(Some(sample)) => {
+                    self.current = Some(sample);
+                    self.next = 0;
+                }
+                Ok(None) => return Ok(None),
+                Err(e) => return Err(BusError::iox(&self.name, "receive", e)),
+            }
         }
     }
 

@@ -275,6 +275,13 @@ pub struct ServiceQos {
     /// the ones a restarted service catches up from.
     pub catchup_topics: &'static [Topic],
     pub catchup_history_size: usize,
+    /// Topics whose samples travel [`ServiceQos::samples_per_chunk`] to one iceoryx2 chunk
+    /// (fast mode): a publisher stages them and sends one chunk when it is full or on
+    /// [`Publish::flush`]; a subscriber hands them out one by one. Subscriber buffers and
+    /// histories stay counted in samples in [`SubConfig`] and here; the transport converts.
+    pub batched_topics: &'static [Topic],
+    /// Most samples in one chunk of a batched topic (1 = one sample per chunk everywhere).
+    pub samples_per_chunk: usize,
 }
 
 impl ServiceQos {
@@ -295,6 +302,26 @@ impl ServiceQos {
         // every interval's own increment, so nothing is coarsened)
         catchup_topics: &[Topic::ImuSamples],
         catchup_history_size: 0,
+        // one sample per chunk: a real-time sample leaves at once
+        batched_topics: &[],
+        samples_per_chunk: 1,
+    };
+
+    /// [`ServiceQos::PADNAV`] for fast-mode runs that restart nothing: the four 100 Hz
+    /// topics travel a notification batch ([`limits::FAST_NOTIFY_EVERY`]) per chunk, so a
+    /// sample costs a copy instead of an iceoryx2 loan, send, receive and release (those
+    /// were a quarter of a fast run's CPU, measured with `perf`). Not for runs that restart
+    /// a service: the catch-up history counts samples, and a killed publisher would take
+    /// its staged samples with it.
+    pub const PADNAV_FAST: ServiceQos = ServiceQos {
+        batched_topics: &[
+            Topic::ImuSamples,
+            Topic::SimTruth,
+            Topic::AlignState,
+            Topic::NavState,
+        ],
+        samples_per_chunk: limits::FAST_NOTIFY_EVERY,
+        ..ServiceQos::PADNAV
     };
 
     /// [`ServiceQos::PADNAV`] with the `imu/samples` history a restarted consumer catches up
@@ -306,6 +333,42 @@ impl ServiceQos {
         catchup_history_size: limits::IMU_CATCHUP_HISTORY,
         ..ServiceQos::PADNAV
     };
+
+    /// Samples per chunk on `topic` (1 unless it is batched).
+    pub fn chunk_len(&self, topic: Topic) -> usize {
+        if self.batched_topics.contains(&topic) {
+            self.samples_per_chunk.max(1)
+        } else {
+            1
+        }
+    }
+
+    /// Chunks that hold `samples` samples of `topic` when every chunk is full (rounded up).
+    pub fn chunks_for(&self, topic: Topic, samples: usize) -> usize {
+        samples.div_ceil(self.chunk_len(topic))
+    }
+
+    /// Reject combinations the transports cannot honour: a batched topic with a history
+    /// (a history counts samples, a batched publisher keeps chunks).
+    pub fn validate(&self) -> Result<(), BusError> {
+        if self.samples_per_chunk == 0 || self.samples_per_chunk > limits::MAX_NOTIFY_EVERY {
+            return Err(BusError::Config(format!(
+                "samples_per_chunk {} outside 1..={}",
+                self.samples_per_chunk,
+                limits::MAX_NOTIFY_EVERY
+            )));
+        }
+        for t in self.batched_topics {
+            if self.chunk_len(*t) > 1 && self.history_for(*t) > 0 {
+                return Err(BusError::Config(format!(
+                    "{} is batched and keeps a history of {}: a history counts samples",
+                    t.name(),
+                    self.history_for(*t)
+                )));
+            }
+        }
+        Ok(())
+    }
 
     /// History kept by the publishers of `topic`.
     pub fn history_for(&self, topic: Topic) -> usize {
@@ -476,6 +539,24 @@ mod tests {
         let mut p = PubConfig::fast(1);
         p.notify_every = limits::MAX_NOTIFY_EVERY + 1;
         assert!(p.validate(&q).is_err());
+        for q in [
+            ServiceQos::PADNAV,
+            ServiceQos::PADNAV_WITH_CATCHUP,
+            ServiceQos::PADNAV_FAST,
+        ] {
+            q.validate().unwrap();
+        }
+        let bad = ServiceQos {
+            catchup_history_size: 8,
+            ..ServiceQos::PADNAV_FAST
+        };
+        assert!(bad.validate().is_err());
+        let f = ServiceQos::PADNAV_FAST;
+        assert_eq!(f.chunk_len(Topic::NavState), limits::FAST_NOTIFY_EVERY);
+        assert_eq!(f.chunk_len(Topic::ControlCommand), 1);
+        // a default buffer of 512 samples is 6 chunks of 100
+        assert_eq!(f.chunks_for(Topic::ImuSamples, 512), 6);
+        assert_eq!(q.chunks_for(Topic::ImuSamples, 512), 512);
         let mut s = SubConfig::new(1);
         s.buffer_size = limits::MAX_NOTIFY_EVERY - 1;
         assert!(s.validate(&q, Topic::ImuSamples).is_err());

@@ -145,16 +145,23 @@ fn poll_fds(sources: &[&dyn WakeSource], timeout: Duration) -> Result<bool, BusE
             WakeHandle::Bell(_) => return Err(mixed()),
         }
     }
-    let ms = timeout.as_millis().min(i32::MAX as u128) as i32;
-    // round up so a sub-millisecond timeout still sleeps
-    let ms = if Duration::from_millis(ms as u64) < timeout {
-        ms.saturating_add(1)
-    } else {
-        ms
+    // ppoll: a nanosecond timeout (poll's milliseconds would put a phased wake-up up to
+    // 1 ms late, onto another process's instant)
+    let ts = libc::timespec {
+        tv_sec: timeout.as_secs().min(i32::MAX as u64) as libc::time_t,
+        tv_nsec: timeout.subsec_nanos() as libc::c_long,
     };
     // SAFETY: `fds` holds `sources.len()` initialised pollfd entries whose descriptors are
-    // borrowed from listeners that outlive this call (or are -1); poll writes only `revents`.
-    let rc = unsafe { libc::poll(fds.as_mut_ptr(), sources.len() as libc::nfds_t, ms) };
+    // borrowed from listeners that outlive this call (or are -1); ppoll writes only
+    // `revents`; `ts` outlives the call; a null sigmask leaves the signal mask alone.
+    let rc = unsafe {
+        libc::ppoll(
+            fds.as_mut_ptr(),
+            sources.len() as libc::nfds_t,
+            &ts,
+            core::ptr::null(),
+        )
+    };
     if rc < 0 {
         let err = std::io::Error::last_os_error();
         if err.kind() != std::io::ErrorKind::Interrupted {

@@ -522,3 +522,100 @@ fn a_subscriber_can_stop_and_resume_listening_ipc() {
 fn a_subscriber_can_stop_and_resume_listening_local() {
     a_subscriber_can_stop_and_resume_listening(local("c-stoplisten"));
 }
+
+// ---- batched chunks (ServiceQos::PADNAV_FAST, iceoryx2 only: the in-process hub has no
+// chunks, every publish is visible at once, which meets the same "at the latest on flush")
+
+const CHUNK: usize = padnav_bus::limits::FAST_NOTIFY_EVERY;
+
+/// Samples of a batched topic are staged until a chunk is full or the publisher flushes,
+/// then reach the subscriber one by one, in order, each with its own receive stamp.
+#[test]
+fn a_batched_topic_delivers_every_sample_in_order_at_the_latest_on_flush_ipc() {
+    let bus = ipc_qos("c-batch", ServiceQos::PADNAV_FAST);
+    let mut p: IpcPub<ImuSample> = bus.publisher(&PubConfig::fast(1)).unwrap();
+    let mut s = bus.subscriber::<ImuSample>(&SubConfig::new(1)).unwrap();
+    p.wait_for_subscribers(1, Duration::from_secs(5)).unwrap();
+    let n = 1050u64;
+    let mut next_rx = 0;
+    let mut last_t = 0;
+    // what the publisher holds back: a full chunk leaves by itself, a flush sends the rest
+    let mut staged = 0;
+    for i in 0..n {
+        p.publish(&mut imu_sample(i, 3)).unwrap();
+        staged = (staged + 1) % CHUNK;
+        assert_eq!(p.staged(), staged, "after {i}");
+        if i % 250 == 249 || i + 1 == n {
+            // staged samples are not on the bus before the flush
+            let on_bus = i + 1 - staged as u64;
+            while let Some(r) = s.receive().unwrap() {
+                check_sample(&r, next_rx, 3).unwrap();
+                next_rx += 1;
+            }
+            assert_eq!(next_rx, on_bus, "before the flush after {i}");
+            p.flush().unwrap();
+            staged = 0;
+            assert_eq!(p.staged(), 0);
+            assert!(s.has_data().unwrap() || next_rx == i + 1);
+            while let Some(r) = s.receive().unwrap() {
+                check_sample(&r, next_rx, 3).unwrap();
+                assert!(r.t_recv_ns >= last_t, "receive stamps go forward");
+                last_t = r.t_recv_ns;
+                next_rx += 1;
+            }
+            assert_eq!(next_rx, i + 1, "after the flush after {i}");
+        }
+    }
+    assert_eq!(p.next_seq(), n);
+}
+
+/// A batched subscriber's buffer holds `buffer_size` samples in full chunks (512 → 6 chunks of
+/// 100 = 600 samples): the chunk after that blocks and fails with `Backpressure` naming its
+/// last sample.
+#[test]
+fn a_batched_buffer_counts_full_chunks_and_then_back_pressures_ipc() {
+    let bus = ipc_qos("c-batch-bp", ServiceQos::PADNAV_FAST);
+    let deadline = Duration::from_millis(50);
+    let cfg = PubConfig {
+        delivery: Delivery::Lossless { deadline },
+        ..PubConfig::fast(1)
+    };
+    let mut p: IpcPub<ImuSample> = bus.publisher(&cfg).unwrap();
+    let sc = SubConfig::new(1);
+    let _s = bus.subscriber::<ImuSample>(&sc).unwrap();
+    let fit = sc.buffer_size.div_ceil(CHUNK) * CHUNK;
+    assert_eq!(fit, 600);
+    for i in 0..fit as u64 {
+        assert!(p.publish(&mut imu_sample(i, 0)).is_ok(), "sample {i}");
+    }
+    for i in fit as u64..(fit + CHUNK - 1) as u64 {
+        p.publish(&mut imu_sample(i, 0)).unwrap();
+    }
+    let seq = (fit + CHUNK - 1) as u64;
+    assert_eq!(
+        p.publish(&mut imu_sample(seq, 0)).unwrap_err(),
+        BusError::Backpressure {
+            topic: Topic::ImuSamples,
+            seq,
+            deadline
+        }
+    );
+}
+
+/// In the same run, a topic that is not batched (commands) still sends on every publish.
+#[test]
+fn an_unbatched_topic_of_a_batched_run_sends_on_every_publish_ipc() {
+    use padnav_messages::ControlCommand;
+    let bus = ipc_qos("c-batch-cmd", ServiceQos::PADNAV_FAST);
+    let mut p: IpcPub<ControlCommand> = bus.publisher(&PubConfig::fast(1)).unwrap();
+    let mut s = bus
+        .subscriber::<ControlCommand>(&SubConfig::new(1))
+        .unwrap();
+    p.wait_for_subscribers(1, Duration::from_secs(5)).unwrap();
+    for i in 0..3u64 {
+        assert_eq!(p.publish(&mut ControlCommand::default()).unwrap(), 1);
+        assert_eq!(p.staged(), 0);
+        let r = s.receive().unwrap().expect("sent at once");
+        assert_eq!(r.msg.header.seq, i);
+    }
+}

@@ -68,12 +68,16 @@ pub fn survivable_subscribers(sc: &Scenario, topic: padnav_messages::Topic) -> u
 }
 
 /// The bus limits of a run: every process of the run must use the same. The `imu/samples`
-/// history only when the scenario may restart a consumer.
-pub fn qos(sc: &Scenario) -> padnav_bus::ServiceQos {
-    if restarted_services(sc).is_empty() {
-        padnav_bus::ServiceQos::PADNAV
-    } else {
+/// history only when the scenario may restart a consumer; batched chunks only in fast runs
+/// that kill and restart nothing (a killed publisher would take its staged samples along,
+/// and the catch-up history counts samples).
+pub fn qos(sc: &Scenario, mode: crate::Mode) -> padnav_bus::ServiceQos {
+    if !restarted_services(sc).is_empty() {
         padnav_bus::ServiceQos::PADNAV_WITH_CATCHUP
+    } else if mode == crate::Mode::Fast && killed_services(sc).is_empty() {
+        padnav_bus::ServiceQos::PADNAV_FAST
+    } else {
+        padnav_bus::ServiceQos::PADNAV
     }
 }
 

@@ -48,7 +48,7 @@ impl Args {
         padnav_bus::ipc::IpcBus::with_qos(
             padnav_bus::RunId::new(&self.run_id)?,
             role,
-            crate::restart::qos(&self.scenario),
+            crate::restart::qos(&self.scenario, self.mode),
         )
     }
 

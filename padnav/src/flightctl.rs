@@ -43,8 +43,18 @@ pub trait Children {
     fn restart(&mut self, service: ServiceId) -> Result<()>;
 }
 
-/// Progress callback: (phase text, last sample seen by the sensor).
-pub type Progress<'a> = &'a mut dyn FnMut(&str, u64);
+/// What the services' heartbeats last said of their outputs ([`Heartbeat::status`]), for
+/// the live display; `None` until a running service's beat carried one.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LiveStatus {
+    /// Alignment: horizontal filtered attitude error `|e_f|` (rad), vertical velocity (m/s).
+    pub align: Option<[f64; 2]>,
+    /// Navigation: height above the ellipsoid (m), speed relative to the Earth (m/s).
+    pub nav: Option<[f64; 2]>,
+}
+
+/// Progress callback: (phase text, last sample seen by the sensor, the services' status).
+pub type Progress<'a> = &'a mut dyn FnMut(&str, u64, &LiveStatus);
 
 fn command(kind: CommandKind, target: ServiceId, arg: u64) -> ControlCommand {
     ControlCommand {
@@ -170,6 +180,7 @@ pub fn sequence<B: Bus>(
     let mut hb_lost = [false; 4];
     let mut hb_unmatched = 0u64;
     let mut end_announced = false;
+    let mut live = LiveStatus::default();
     // process faults: kills and restarts at mission times, carried out while the sensor
     // holds its clock (fast mode) so that they land at the same sample every run
     let mut plan = padnav_faults::process::ProcessFaults::new(&sc.faults)
@@ -238,8 +249,12 @@ pub fn sequence<B: Bus>(
                 state[i] = h.msg.state;
                 seen[i] = Instant::now();
                 hb_last_sample[i] = h.msg.last_sample_seq;
-                if services[i] == ServiceId::Sensor {
-                    last_sample = h.msg.last_sample_seq;
+                let has_status = h.msg.state == hb::RUNNING && h.msg.status != [0.0; 2];
+                match services[i] {
+                    ServiceId::Sensor => last_sample = h.msg.last_sample_seq,
+                    ServiceId::Alignment if has_status => live.align = Some(h.msg.status),
+                    ServiceId::Navigation if has_status => live.nav = Some(h.msg.status),
+                    _ => {}
                 }
             }
         }
@@ -363,7 +378,7 @@ pub fn sequence<B: Bus>(
                 started = true;
                 t_start = Instant::now();
                 timings.startup_s = t_ready.elapsed().as_secs_f64();
-                progress("started", 0);
+                progress("started", 0, &live);
             } else if t_ready.elapsed() > READY_TIMEOUT {
                 children.kill_all();
                 let missing: Vec<&str> = services
@@ -504,6 +519,7 @@ pub fn sequence<B: Bus>(
                 "flight"
             },
             last_sample.min(total),
+            &live,
         );
         let producers_done = (0..3).all(|i| down[i] || state[i] >= hb::DONE);
         if producers_done {

@@ -148,6 +148,55 @@ fn realtime_run_completes_in_order() {
         .nav
         .windows(2)
         .all(|w| w[1].header.sample_seq == w[0].header.sample_seq + 1));
+    // the live status the heartbeats carry is the service's output at the sample the beat
+    // names: the alignment's |e_f| (horizontal) and V̂z on the pad, the navigation's height
+    // and speed in flight
+    use padnav_messages::status::ServiceId;
+    use padnav_messages::{AlignState, Heartbeat};
+    let align: std::collections::HashMap<u64, AlignState> = run
+        .recording
+        .records
+        .iter()
+        .filter_map(|r| r.decode::<AlignState>())
+        .map(|a| (a.header.sample_seq, a))
+        .collect();
+    let nav: std::collections::HashMap<u64, &NavState> =
+        o.nav.iter().map(|n| (n.header.sample_seq, n)).collect();
+    let (mut align_beats, mut nav_beats) = (0, 0);
+    for h in run
+        .recording
+        .records
+        .iter()
+        .filter_map(|r| r.decode::<Heartbeat>())
+    {
+        let k = h.last_sample_seq;
+        if h.service == ServiceId::Alignment as u32 && k > 0 && k < sc.pad_samples() {
+            let a = align
+                .get(&k)
+                .expect("an alignment state for every pad sample");
+            let e = a.err_filtered_rad;
+            assert_eq!(
+                h.status,
+                [e[0].hypot(e[1]), a.vz_mps],
+                "alignment beat at {k}"
+            );
+            align_beats += 1;
+        }
+        if h.service == ServiceId::Navigation as u32 && k > sc.pad_samples() {
+            let n = nav
+                .get(&k)
+                .expect("a navigation state for every flight sample");
+            let v = n.v_ned_mps;
+            let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            assert_eq!(h.status, [n.h_m, speed], "navigation beat at {k}");
+            nav_beats += 1;
+        }
+    }
+    // 10 Hz beats over ~10 s of each phase
+    assert!(
+        align_beats >= 50 && nav_beats >= 50,
+        "{align_beats} / {nav_beats} beats"
+    );
 }
 
 #[test]

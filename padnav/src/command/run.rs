@@ -136,7 +136,7 @@ pub fn run_processes(
         );
         b
     });
-    let mut progress = |phase: &str, k: u64| {
+    let mut progress = |phase: &str, k: u64, live: &crate::flightctl::LiveStatus| {
         let Some(b) = &bar else { return };
         let t = k as f64 * sc.dt_s() - sc.run.pad_duration_s;
         let tt = if t < 0.0 {
@@ -148,7 +148,10 @@ pub fn run_processes(
         b.set_position(k);
         b.set_message(match mode {
             Mode::Fast => format!("{phase:<6} {tt:>9} {rate:>9.0} samples/s"),
-            Mode::Realtime => format!("{phase:<6} {tt:>9}  sample {k}/{total}"),
+            Mode::Realtime => format!(
+                "{phase:<6} {tt:>9}  {}  sample {k}/{total}",
+                live_text(live)
+            ),
         });
     };
     let res = sequence(
@@ -190,6 +193,21 @@ pub fn run_processes(
         timings,
         recording,
     })
+}
+
+/// The live part of the real-time status line: the alignment's residuals on the pad, the
+/// navigation's height and speed in flight (from the heartbeats, 10 Hz).
+fn live_text(live: &crate::flightctl::LiveStatus) -> String {
+    match (live.nav, live.align) {
+        (Some([h_m, v_mps]), _) if h_m.abs() < 10e3 => format!("h {h_m:.0} m  v {v_mps:.1} m/s"),
+        (Some([h_m, v_mps]), _) => format!("h {:.2} km  v {v_mps:.1} m/s", h_m / 1e3),
+        (None, Some([e_rad, vz_mps])) => format!(
+            "|e_f| {:.2}″  V̂z {:+.2} mm/s",
+            e_rad / padnav_frames::units::ARCSEC,
+            vz_mps * 1e3
+        ),
+        (None, None) => String::new(),
+    }
 }
 
 /// Run the chain as threads of this process on the crossbeam transport (same nodes).
@@ -245,7 +263,7 @@ pub fn run_threads(sc: &Scenario, mode: Mode) -> Result<Recording> {
         ));
     }
     let mut children = Threads { handles };
-    sequence(&bus, sc, mode, &mut children, &|| false, &mut |_, _| {})?;
+    sequence(&bus, sc, mode, &mut children, &|| false, &mut |_, _, _| {})?;
     let bytes = rx.recv().context("telemetry thread gave no recording")?;
     Ok(read_recording(&bytes[..])?)
 }

@@ -207,6 +207,11 @@ pub fn run_with<B: Bus>(
                 }
                 if let Some(mut st) = st {
                     st.header.t_in_ns = r.t_recv_ns;
+                    // the live status the heartbeats carry (`Heartbeat::status`)
+                    ctx.status = [
+                        st.err_filtered_rad[0].hypot(st.err_filtered_rad[1]),
+                        st.vz_mps,
+                    ];
                     state_pub.publish(&mut st)?;
                     if ckpts.due(k) && k < liftoff {
                         if let Some(last) = svc.last_imu() {

@@ -242,6 +242,11 @@ pub fn run_with<B: Bus>(
                 ev.publish(&mut e)?;
             }
             ctx.last_sample_seq = s.header.seq;
+            if let Some(m) = last_state.as_ref() {
+                // the live status the heartbeats carry (`Heartbeat::status`)
+                let v = m.v_ned_mps;
+                ctx.status = [m.h_m, (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()];
+            }
             if ckpts.due(s.header.seq) {
                 if let Some(snap) = svc.snapshot() {
                     ckpts.save(&NavCheckpoint::new(&snap))?;

@@ -28,7 +28,7 @@ use std::io::{Read, Write};
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"PADNAVTL";
 /// Format version.
-pub const VERSION: u16 = 3;
+pub const VERSION: u16 = 4;
 /// Topic id of the end record (no topic has id 0).
 pub const END_TOPIC: u16 = 0;
 /// Bytes of a record around the payload: len u32 + topic u16 + flags u16 + t_recv u64 + crc u32.

@@ -333,6 +333,12 @@ pub struct Heartbeat {
     pub last_sample_seq: u64,
     /// Process id.
     pub pid: u64,
+    /// What the service's last output said, for an operator's live display (flightctl's
+    /// real-time status line): alignment = [horizontal filtered attitude error `|e_f|`
+    /// (rad), vertical velocity estimate (m/s, down positive)]; navigation = [height above
+    /// the WGS-84 ellipsoid (m), speed relative to the Earth (m/s)]; 0 for the others and
+    /// before the first output.
+    pub status: [f64; 2],
 }
 impl_message!(Heartbeat, Topic::HealthHeartbeat);
 

@@ -131,7 +131,7 @@ pub trait Schema: Message {
 
 /// Builds a `&'static [Field]` for a payload type from a compact list:
 /// `header;` (the common header), `name: T, "unit", "desc";` (scalar),
-/// `name[3]: T, …;` (array of 3), `name[3][3]: T, …;` (row-major 3×3).
+/// `name[2]: T, …;` / `name[3]: T, …;` (arrays), `name[3][3]: T, …;` (row-major 3×3).
 macro_rules! fields {
     ($t:ty; $($rest:tt)*) => { fields!(@acc $t; []; $($rest)*) };
     (@acc $t:ty; [$($acc:expr,)*];) => { &[$($acc,)*] };
@@ -164,6 +164,12 @@ macro_rules! fields {
             fields!(@el $t, $n, "[2][0]", 6, $k, $u, $d),
             fields!(@el $t, $n, "[2][1]", 7, $k, $u, $d),
             fields!(@el $t, $n, "[2][2]", 8, $k, $u, $d),
+        ]; $($rest)*)
+    };
+    (@acc $t:ty; [$($acc:expr,)*]; $n:ident [2]: $k:ident, $u:literal, $d:literal; $($rest:tt)*) => {
+        fields!(@acc $t; [$($acc,)*
+            fields!(@el $t, $n, "[0]", 0, $k, $u, $d),
+            fields!(@el $t, $n, "[1]", 1, $k, $u, $d),
         ]; $($rest)*)
     };
     (@acc $t:ty; [$($acc:expr,)*]; $n:ident [3]: $k:ident, $u:literal, $d:literal; $($rest:tt)*) => {
@@ -281,6 +287,7 @@ impl Schema for Heartbeat {
         state: U32, "", "0 starting, 1 ready, 2 running, 3 stopping";
         last_sample_seq: U64, "", "last IMU sample processed";
         pid: U64, "", "process id";
+        status[2]: F64, "", "live status: alignment |e_f| horizontal (rad) and vz (m/s); navigation height (m) and speed (m/s)";
     );
 }
 

@@ -139,6 +139,9 @@ pub struct NodeCtx<B: Bus> {
     last_hb: std::time::Instant,
     pub state: u32,
     pub last_sample_seq: u64,
+    /// Carried by every heartbeat ([`Heartbeat::status`]): the node sets it from its last
+    /// output.
+    pub status: [f64; 2],
     /// Commands received and not yet taken by the node.
     pending: Vec<ControlCommand>,
     pub stop_requested: bool,
@@ -197,6 +200,7 @@ impl<B: Bus> NodeCtx<B> {
             last_hb: std::time::Instant::now() - limits::HEARTBEAT_PERIOD,
             state: hb::STARTING,
             last_sample_seq: 0,
+            status: [0.0; 2],
             pending: Vec::with_capacity(16),
             stop_requested: false,
             end_of_stream: None,
@@ -219,6 +223,7 @@ impl<B: Bus> NodeCtx<B> {
             state: self.state,
             last_sample_seq: self.last_sample_seq,
             pid: std::process::id() as u64,
+            status: self.status,
             ..Default::default()
         };
         h.header.sample_seq = self.last_sample_seq;

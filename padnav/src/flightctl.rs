@@ -249,7 +249,9 @@ pub fn sequence<B: Bus>(
                 state[i] = h.msg.state;
                 seen[i] = Instant::now();
                 hb_last_sample[i] = h.msg.last_sample_seq;
-                let has_status = h.msg.state == hb::RUNNING && h.msg.status != [0.0; 2];
+                let has_status = h.msg.state == hb::RUNNING
+                    && h.msg.status != [0.0; 2]
+                    && h.msg.status.iter().all(|v| v.is_finite());
                 match services[i] {
                     ServiceId::Sensor => last_sample = h.msg.last_sample_seq,
                     ServiceId::Alignment if has_status => live.align = Some(h.msg.status),

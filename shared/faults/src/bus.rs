@@ -490,6 +490,14 @@ pub(crate) fn value_fields(
     } else {
         "f64 fields"
     };
+    // a heartbeat's only floats are its display status (`Heartbeat::status`), which no
+    // flight software reads: nothing there for a value fault to test
+    if topic == Topic::HealthHeartbeat {
+        return Err(format!(
+            "`{}` has no {what} a fault may change (its `status` is for display only)",
+            topic.name()
+        ));
+    }
     let all: Vec<&'static Field> = schema(topic).iter().filter(|f| eligible(f)).collect();
     let names = || {
         let v: Vec<&str> = all.iter().map(|f| f.name).collect();

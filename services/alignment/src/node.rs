@@ -132,13 +132,9 @@ pub fn run_with<B: Bus>(
             // in flight only the liftoff confirmation is left: drain on a period and leave
             // the sample instant to the navigation
             let srcs: [&dyn WakeSource; 2] = [&opt, ctx.commands()];
-            wait_any(
-                &srcs,
-                padnav_runtime::pacing::until_on_grid(
-                    limits::PASSIVE_DRAIN_PERIOD,
-                    padnav_runtime::pacing::SERVICE_DRAIN_PHASE,
-                ),
-            )?;
+            let t =
+                padnav_runtime::pacing::until_drain(padnav_runtime::pacing::SERVICE_DRAIN_PHASE);
+            wait_any(&srcs, t)?;
             // and stop being signalled for every sample (its listener is dropped)
             imu.stop_listening();
         } else {

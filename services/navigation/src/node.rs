@@ -117,13 +117,9 @@ pub fn run_with<B: Bus>(
             // on the pad the samples only fill the history ring: drain them on a period and
             // leave the sample instant to the alignment; the handoff still wakes at once
             let srcs: [&dyn WakeSource; 2] = [&handoff, ctx.commands()];
-            wait_any(
-                &srcs,
-                padnav_runtime::pacing::until_on_grid(
-                    limits::PASSIVE_DRAIN_PERIOD,
-                    padnav_runtime::pacing::SERVICE_DRAIN_PHASE,
-                ),
-            )?;
+            let t =
+                padnav_runtime::pacing::until_drain(padnav_runtime::pacing::SERVICE_DRAIN_PHASE);
+            wait_any(&srcs, t)?;
             // not signalled for every pad sample (no listener) until shortly before the
             // liftoff: creating the listener takes 1–19 ms (measured at the first flight
             // sample: sensor → navigation up to 42 ms, three deadline misses), so it is made

@@ -117,13 +117,9 @@ pub fn run_with<B: Bus, W: Write>(
             // sample instant (the buffers hold 5 s); commands still wake it at once. The data
             // subscriptions do not listen: no wake-ups to clear
             let srcs: [&dyn WakeSource; 1] = [ctx.commands()];
-            wait_any(
-                &srcs,
-                padnav_runtime::pacing::until_on_grid(
-                    limits::PASSIVE_DRAIN_PERIOD,
-                    padnav_runtime::pacing::TELEMETRY_DRAIN_PHASE,
-                ),
-            )?;
+            let t =
+                padnav_runtime::pacing::until_drain(padnav_runtime::pacing::TELEMETRY_DRAIN_PHASE);
+            wait_any(&srcs, t)?;
         } else {
             let srcs: [&dyn WakeSource; 9] = [
                 &imu,

@@ -397,6 +397,10 @@ pub trait Publish<M: Message> {
     /// Stamp `header.seq` and `header.t_pub_ns`, seal the CRC (the caller's `msg` is updated)
     /// and send. Returns the number of subscribers reached; fewer than
     /// `expected_subscribers` is [`BusError::Undelivered`]. The seq advances even on error.
+    /// On a batched topic ([`ServiceQos::batched_topics`]) the sample is staged and leaves
+    /// with its chunk (when the chunk is full or on [`Publish::flush`]): the count is then
+    /// that of the last chunk sent, and a chunk's delivery errors surface on the publish or
+    /// flush that sent it, naming the chunk's last sample.
     fn publish(&mut self, msg: &mut M) -> Result<usize, BusError>;
     /// Send `msg` exactly as given: no stamping, no sealing, and [`Publish::next_seq`] does
     /// not advance. The one extension point for fault injection at the edge of the bus

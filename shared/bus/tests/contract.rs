@@ -145,7 +145,11 @@ fn stuck_subscriber_is_backpressure<B: Bus>(bus: B) {
     for i in 0..sc.buffer_size as u64 {
         assert_eq!(p.publish(&mut imu_sample(i, 0)).unwrap(), 1);
     }
-    let seq = sc.buffer_size as u64;
+    assert_backpressure(&mut p, sc.buffer_size as u64, deadline);
+}
+
+/// Publishing sample `seq` fails with `Backpressure` naming it and the deadline.
+fn assert_backpressure(p: &mut impl Publish<ImuSample>, seq: u64, deadline: Duration) {
     assert_eq!(
         p.publish(&mut imu_sample(seq, 0)).unwrap_err(),
         BusError::Backpressure {
@@ -591,15 +595,7 @@ fn a_batched_buffer_counts_full_chunks_and_then_back_pressures_ipc() {
     for i in fit as u64..(fit + CHUNK - 1) as u64 {
         p.publish(&mut imu_sample(i, 0)).unwrap();
     }
-    let seq = (fit + CHUNK - 1) as u64;
-    assert_eq!(
-        p.publish(&mut imu_sample(seq, 0)).unwrap_err(),
-        BusError::Backpressure {
-            topic: Topic::ImuSamples,
-            seq,
-            deadline
-        }
-    );
+    assert_backpressure(&mut p, (fit + CHUNK - 1) as u64, deadline);
 }
 
 /// In the same run, a topic that is not batched (commands) still sends on every publish.

@@ -53,6 +53,12 @@ pub fn next_on_grid_ns(t_ns: u64, period: Duration, phase: Duration) -> u64 {
     }
 }
 
+/// A passive drain's sleep: until its next instant on the [`crate::limits::PASSIVE_DRAIN_PERIOD`]
+/// grid at `phase` ([`TELEMETRY_DRAIN_PHASE`] or [`SERVICE_DRAIN_PHASE`]).
+pub fn until_drain(phase: Duration) -> Duration {
+    until_on_grid(crate::limits::PASSIVE_DRAIN_PERIOD, phase)
+}
+
 /// How long from now until the next instant of the grid (`period`, `phase`); at least 1 µs,
 /// so a wait never degenerates into a spin.
 pub fn until_on_grid(period: Duration, phase: Duration) -> Duration {

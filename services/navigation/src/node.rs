@@ -31,11 +31,11 @@ pub struct NavReport {
     pub faults: Option<FaultAccount>,
 }
 
-/// Run the navigation node to the end of the scenario.
 /// Real time: the IMU listener is created this many samples (1 s) before the scheduled
 /// liftoff, well over the 19 ms its creation took at worst (measured).
 const LISTEN_LEAD_SAMPLES: u64 = 100;
 
+/// Run the navigation node to the end of the scenario.
 pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, NodeError> {
     run_with(bus, sc, mode, &Checkpoints::off())
 }

@@ -204,8 +204,9 @@ fn a_sigkilled_tree_leaves_nothing_that_blocks_the_next_run() {
     let scratch = Scratch::new("chain");
     let exe = env!("CARGO_BIN_EXE_padnav");
     let dir = scratch.join("killed");
+    // real time: still going when it is killed (fast mode would have finished)
     let mut child = std::process::Command::new(exe)
-        .args(["run", "--out"])
+        .args(["run", "--realtime", "--out"])
         .arg(&dir)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
@@ -249,9 +250,11 @@ fn children_named(parent: u32, bin: &str) -> Vec<u32> {
     v
 }
 
+/// `padnav run` of the default mission in real time: certainly still going when a test acts
+/// on it (fast mode finishes the whole mission in well under a second).
 fn spawn_run(dir: &std::path::Path) -> std::process::Child {
     std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
-        .args(["run", "--out"])
+        .args(["run", "--realtime", "--out"])
         .arg(dir)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())

@@ -172,11 +172,13 @@ fn corrupted_messages_on_every_topic_are_all_caught_by_their_crc_and_none_is_use
         .into_iter()
         .filter(|t| *t != Topic::ControlCommand)
         .collect();
-    // 1 % on each; a fast run beats only a dozen times (start, 10 Hz, end), so 50 % there
+    // 1 % on each; a fast run beats only a few times (ready, running, then 10 Hz while it
+    // lasts; its closing beats go out clean), so 75 % there: a corrupted ready beat delays
+    // the start by a beat period, and the run beats on
     let specs: Vec<String> = topics
         .iter()
         .map(|t| match t {
-            Topic::HealthHeartbeat => format!("{}:corrupt:p=0.5", t.name()),
+            Topic::HealthHeartbeat => format!("{}:corrupt:p=0.75", t.name()),
             _ => format!("{}:corrupt:p=0.01", t.name()),
         })
         .collect();

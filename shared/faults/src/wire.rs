@@ -87,6 +87,24 @@ impl<P: Publish<M>, M: Message> FaultyPublisher<P, M> {
         sent.result()
     }
 
+    /// Stamp and seal `msg` as [`Publish::publish`] would and send it past the faults, the
+    /// seq stream continuous: for a message no receiver is obliged to read (a service's
+    /// closing heartbeats, sent while its receivers stop one by one), where a fault would be
+    /// counted as injected and could be seen by no one.
+    pub fn publish_clean(&mut self, msg: &mut M) -> Result<usize, BusError> {
+        if self.injector.is_empty() {
+            let r = self.inner.publish(msg);
+            self.seq = self.inner.next_seq();
+            return r;
+        }
+        let h = msg.header_mut();
+        h.seq = self.seq;
+        h.t_pub_ns = clock::monotonic_ns();
+        msg.seal();
+        self.seq += 1;
+        self.inner.publish_raw(msg)
+    }
+
     /// Send what a `delay` in ms has due by mission time `t_s` (for a quiet topic).
     pub fn poll(&mut self, t_s: f64) -> Result<usize, BusError> {
         let inner = &mut self.inner;

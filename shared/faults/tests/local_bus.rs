@@ -212,3 +212,27 @@ fn a_receiver_delay_holds_then_releases_in_order() {
     }
     assert_eq!(got, (0..20).collect::<Vec<_>>());
 }
+
+/// `publish_clean` sends past every fault with the seq stream continuous: with a corrupt
+/// fault on every message, the clean ones arrive intact and in sequence between the others.
+#[test]
+fn a_clean_publish_bypasses_the_faults_and_keeps_the_sequence() {
+    let bus = LocalBus::new(RunId::unique("faults-clean"));
+    let port = bus.publisher::<ImuSample>(&PubConfig::fast(1)).unwrap();
+    let mut sub = bus.subscriber::<ImuSample>(&SubConfig::new(1)).unwrap();
+    let faults = specs(&["imu/samples:corrupt:p=1"]);
+    let mut p = FaultyPublisher::new(port, BusInjector::for_publisher(&faults, SEED).unwrap());
+    for k in 0..10u64 {
+        let mut s = sample(k);
+        if k % 2 == 0 {
+            p.publish(&mut s).unwrap();
+        } else {
+            p.publish_clean(&mut s).unwrap();
+        }
+        let r = sub.receive().unwrap().expect("one message per publish");
+        assert_eq!(r.msg.header.seq, k, "seq continuous");
+        assert_eq!(r.msg.crc_ok(), k % 2 == 1, "sample {k}");
+    }
+    assert_eq!(p.next_seq(), 10);
+    assert_eq!(p.injector().report()[0].counters.injected, 5);
+}

@@ -227,7 +227,15 @@ impl<B: Bus> NodeCtx<B> {
             ..Default::default()
         };
         h.header.sample_seq = self.last_sample_seq;
-        self.hb.publish(&mut h)?;
+        if self.state >= hb::DONE {
+            // the closing beats (DONE, STOPPING) go out clean: the receivers stop reading
+            // one by one during the shutdown (telemetry first), so a fault injected there
+            // would count as injected and be seen by no one (measured: a corrupted
+            // STOPPING beat, read by neither flightctl nor telemetry)
+            self.hb.publish_clean(&mut h)?;
+        } else {
+            self.hb.publish(&mut h)?;
+        }
         self.last_hb = std::time::Instant::now();
         Ok(())
     }

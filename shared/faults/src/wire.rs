@@ -71,15 +71,9 @@ impl<P: Publish<M>, M: Message> FaultyPublisher<P, M> {
     /// Every emitted message is attempted; the first error is returned.
     pub fn publish_at(&mut self, msg: &mut M, t_s: f64) -> Result<usize, BusError> {
         if self.injector.is_empty() {
-            let r = self.inner.publish(msg);
-            self.seq = self.inner.next_seq();
-            return r;
+            return self.publish_plain(msg);
         }
-        let h = msg.header_mut();
-        h.seq = self.seq;
-        h.t_pub_ns = clock::monotonic_ns();
-        msg.seal();
-        self.seq += 1;
+        self.stamp(msg);
         let inner = &mut self.inner;
         let mut sent = Sent::default();
         self.injector
@@ -93,16 +87,27 @@ impl<P: Publish<M>, M: Message> FaultyPublisher<P, M> {
     /// counted as injected and could be seen by no one.
     pub fn publish_clean(&mut self, msg: &mut M) -> Result<usize, BusError> {
         if self.injector.is_empty() {
-            let r = self.inner.publish(msg);
-            self.seq = self.inner.next_seq();
-            return r;
+            return self.publish_plain(msg);
         }
+        self.stamp(msg);
+        self.inner.publish_raw(msg)
+    }
+
+    /// No faults at all: the wrapped port stamps and sends, and its seq is followed.
+    fn publish_plain(&mut self, msg: &mut M) -> Result<usize, BusError> {
+        let r = self.inner.publish(msg);
+        self.seq = self.inner.next_seq();
+        r
+    }
+
+    /// Stamp `msg` with this port's next seq and the publish time, and seal it, as the bus
+    /// would.
+    fn stamp(&mut self, msg: &mut M) {
         let h = msg.header_mut();
         h.seq = self.seq;
         h.t_pub_ns = clock::monotonic_ns();
         msg.seal();
         self.seq += 1;
-        self.inner.publish_raw(msg)
     }
 
     /// Send what a `delay` in ms has due by mission time `t_s` (for a quiet topic).

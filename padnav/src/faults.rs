@@ -9,7 +9,6 @@ use padnav_messages::seq::{SeqMonitor, SeqVerdict};
 use padnav_messages::status::{EventKind, ServiceId};
 use padnav_messages::Topic;
 use padnav_runtime::detect::{account_file, Detections};
-use padnav_runtime::topology;
 use serde_json::{json, Value};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -34,12 +33,8 @@ pub fn prepare(sc: &mut Scenario, origin: &str, cli: &[String]) -> Result<()> {
     if let Err(e) = sc.validate(origin) {
         bail!("{e}");
     }
-    let subs = |t: Topic| -> Vec<&'static str> {
-        topology::subscribers_of(t)
-            .iter()
-            .map(|s| topology::name(*s))
-            .collect()
-    };
+    let subs =
+        |t: Topic| -> Vec<&'static str> { t.subscribers().iter().map(|s| (*s).name()).collect() };
     padnav_faults::check(&sc.faults, origin, &subs).map_err(|e| anyhow::anyhow!("{e}"))?;
     for (i, spec) in sc.faults.iter().enumerate() {
         let f = spec
@@ -59,7 +54,7 @@ pub fn prepare(sc: &mut Scenario, origin: &str, cli: &[String]) -> Result<()> {
             }
             if topic == Topic::ControlCommand.name() {
                 bail!(
-                    "{}: faults on `control/command` are not supported: it is the sequencer's own \
+                    "{}: faults on `{topic}` are not supported: it is the sequencer's own \
                      channel (start, liftoff, stop), without retries; inject on the data topics, \
                      heartbeats or events instead",
                     name(i)
@@ -111,7 +106,7 @@ pub fn recording_detections(rec: &padnav_telemetry::record::Recording) -> Detect
                 SeqMonitor::new(0)
             }
         });
-        let single = padnav_runtime::topology::publishers(topic) == 1;
+        let single = topic.publishers().len() == 1;
         let v = if ok || single {
             m.push_checked(ok, seq)
         } else {
@@ -254,7 +249,7 @@ pub fn gather(dir: &Path, seen: Option<&SeenDetections>, tlm: &Detections) -> Ru
                 continue;
             }
         };
-        let name = topology::name(svc).to_string();
+        let name = svc.name().to_string();
         for r in v["detections"].as_array().into_iter().flatten() {
             let key = (
                 name.clone(),
@@ -325,9 +320,10 @@ fn receivers(spec: &FaultSpec) -> Vec<String> {
         return vec!["alignment".into(), "navigation".into()];
     }
     match Topic::from_name(topic) {
-        Some(t) => topology::subscribers_of(t)
+        Some(t) => t
+            .subscribers()
             .iter()
-            .map(|s| topology::name(*s).to_string())
+            .map(|s| (*s).name().to_string())
             .collect(),
         None => vec!["flightctl".into()],
     }

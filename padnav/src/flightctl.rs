@@ -14,7 +14,7 @@ use padnav_messages::seq::SeqVerdict;
 use padnav_messages::status::{CommandKind, EventKind, ServiceId};
 use padnav_messages::{ControlCommand, Heartbeat, SequenceEvent, Topic};
 use padnav_runtime::detect::{Detections, TopicWatch};
-use padnav_runtime::{event_pub, handshake_timeout, hb, limits, sub, topology, Mode};
+use padnav_runtime::{event_pub, handshake_timeout, hb, limits, plan, sub, Mode};
 use std::time::{Duration, Instant};
 
 /// Longest time from spawn to every service READY.
@@ -139,17 +139,17 @@ pub fn sequence<B: Bus>(
     })?;
     let mut ev = bus.publisher::<SequenceEvent>(&event_pub(mode, Topic::SequenceEvents))?;
     let mut hbs = bus
-        .subscriber::<Heartbeat>(&sub(topology::publishers(Topic::HealthHeartbeat)))
+        .subscriber::<Heartbeat>(&sub(Topic::HealthHeartbeat.publishers().len()))
         .context("waiting for the services' heartbeat publishers")?;
     let mut evs = bus
-        .subscriber::<SequenceEvent>(&sub(topology::publishers(Topic::SequenceEvents)))
+        .subscriber::<SequenceEvent>(&sub(Topic::SequenceEvents.publishers().len()))
         .context("waiting for the services' event publishers")?;
     cmd.wait_for_subscribers(
-        topology::subscribers(Topic::ControlCommand),
+        Topic::ControlCommand.subscribers().len(),
         handshake_timeout(),
     )?;
     ev.wait_for_subscribers(
-        topology::subscribers(Topic::SequenceEvents),
+        Topic::SequenceEvents.subscribers().len(),
         handshake_timeout(),
     )?;
     let services = [
@@ -244,7 +244,7 @@ pub fn sequence<B: Bus>(
                 }
                 if hb_lost[i] {
                     hb_lost[i] = false;
-                    tracing::info!(service = topology::name(services[i]), "heartbeat back");
+                    tracing::info!(service = services[i].name(), "heartbeat back");
                 }
                 state[i] = h.msg.state;
                 seen[i] = Instant::now();
@@ -300,7 +300,7 @@ pub fn sequence<B: Bus>(
             let may_restart = !ok
                 && started
                 && sc.run.restart_crashed
-                && padnav_runtime::restart::RESTARTABLE.contains(&svc)
+                && plan::RESTARTABLE.contains(&svc)
                 && state[i] < hb::DONE;
             if let Some(backoff_s) = may_restart
                 .then(|| budget.allow(i, t_ready.elapsed().as_secs_f64()))
@@ -343,7 +343,7 @@ pub fn sequence<B: Bus>(
                     padnav_faults::process::RestartBudget::WINDOW_S
                 );
             }
-            if started && topology::OPTIONAL.contains(&svc) {
+            if started && plan::OPTIONAL.contains(&svc) {
                 // the recorder is not flight software: the flight goes on without it
                 tracing::warn!("service {name} {how} during the run; the others go on");
                 if let Some(i) = idx(svc as u32) {
@@ -387,7 +387,7 @@ pub fn sequence<B: Bus>(
                     .iter()
                     .zip(state)
                     .filter(|(_, s)| *s < hb::READY)
-                    .map(|(s, _)| topology::name(*s))
+                    .map(|(s, _)| (*s).name())
                     .collect();
                 bail!(
                     "services not ready within {READY_TIMEOUT:?}: {}",
@@ -399,7 +399,7 @@ pub fn sequence<B: Bus>(
         if let Some(k) = held_at.take() {
             let t_s = k as f64 * sc.dt_s();
             while let Some(a) = plan.next_due(t_s) {
-                let Some(svc) = topology::service_named(a.service()) else {
+                let Some(svc) = padnav_messages::status::ServiceId::named(a.service()) else {
                     bail!("process fault on unknown service {}", a.service());
                 };
                 let Some(i) = idx(svc as u32) else {
@@ -488,7 +488,7 @@ pub fn sequence<B: Bus>(
             {
                 hb_lost[i] = true;
                 tracing::warn!(
-                    service = topology::name(services[i]),
+                    service = services[i].name(),
                     "heartbeat lost for {:?}",
                     seen[i].elapsed()
                 );
@@ -544,7 +544,7 @@ pub fn sequence<B: Bus>(
                 }
                 if !children.wait_exit(*s, STOP_GRACE)? {
                     children.kill_all();
-                    bail!("service {} did not stop cleanly", topology::name(*s));
+                    bail!("service {} did not stop cleanly", (*s).name());
                 }
             }
             timings.shutdown_s = t_stop.elapsed().as_secs_f64();
@@ -574,7 +574,7 @@ fn respawn<S: Receive<Heartbeat>>(
             children.kill_all();
             bail!(
                 "{} not ready within {READY_TIMEOUT:?} after its restart",
-                topology::name(svc)
+                svc.name()
             );
         }
         if let Some((s2, name, how, _)) = children.poll_exit() {
@@ -714,7 +714,13 @@ impl Processes {
             exe,
         };
         let mut children = Vec::new();
-        for (svc, bin) in topology::SERVICES {
+        for svc in plan::SERVICES {
+            let bin = match svc {
+                ServiceId::Sensor => "padnav-sensor",
+                ServiceId::Alignment => "padnav-align",
+                ServiceId::Navigation => "padnav-nav",
+                _ => "padnav-telemetry",
+            };
             let child = launch.start(bin, false)?;
             children.push((svc, bin.to_string(), child, None));
         }
@@ -884,7 +890,7 @@ impl Children for Threads {
     fn kill(&mut self, service: ServiceId) -> Result<()> {
         bail!(
             "process faults need the services as processes (`padnav run`); {} runs as a thread",
-            topology::name(service)
+            service.name()
         )
     }
     fn restart(&mut self, service: ServiceId) -> Result<()> {

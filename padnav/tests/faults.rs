@@ -196,8 +196,8 @@ fn corrupted_messages_on_every_topic_are_all_caught_by_their_crc_and_none_is_use
         if *t == Topic::HealthHeartbeat {
             assert!(n > 0, "no heartbeat corrupted");
         }
-        for s in padnav_runtime::topology::subscribers_of(*t) {
-            let who = padnav_runtime::topology::name(*s);
+        for s in (*t).subscribers() {
+            let who = (*s).name();
             if matches!(t, Topic::HealthHeartbeat | Topic::SequenceEvents) && who == "flightctl" {
                 // flightctl counts what it checks: heartbeats; events only feed its tallies
                 if *t == Topic::SequenceEvents {

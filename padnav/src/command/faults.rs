@@ -121,9 +121,15 @@ struct Case {
 
 fn standard_set(sc: &Scenario) -> Vec<Case> {
     let freeze_at = 0.6 * sc.run.pad_duration_s;
+    use padnav_messages::Topic;
+    let imu_topic = Topic::ImuSamples.name();
     let imu = |k: &str| Case {
-        spec: format!("imu/samples:{k}"),
-        twin: Some(format!("imu/samples>alignment:{k}")),
+        spec: format!("{imu_topic}:{k}"),
+        twin: Some(format!("{imu_topic}>alignment:{k}")),
+    };
+    let on = |t: Topic, k: &str| Case {
+        spec: format!("{}:{k}", t.name()),
+        twin: None,
     };
     vec![
         imu("drop:p=0.01,burst=10"),
@@ -135,23 +141,11 @@ fn standard_set(sc: &Scenario) -> Vec<Case> {
         imu(&format!(
             "freeze:p=1,duration_s=3,count=1,start_s={freeze_at}"
         )),
-        Case {
-            spec: "optical/azimuth:corrupt:p=0.1".into(),
-            twin: None,
-        },
-        Case {
-            spec: "align/state:corrupt:p=0.01".into(),
-            twin: None,
-        },
-        Case {
-            spec: "nav/state:corrupt:p=0.01".into(),
-            twin: None,
-        },
-        Case {
-            // a fast run beats only a few dozen times
-            spec: "health/heartbeat:corrupt:p=0.2".into(),
-            twin: None,
-        },
+        on(Topic::OpticalAzimuth, "corrupt:p=0.1"),
+        on(Topic::AlignState, "corrupt:p=0.01"),
+        on(Topic::NavState, "corrupt:p=0.01"),
+        // a fast run beats only a few dozen times
+        on(Topic::HealthHeartbeat, "corrupt:p=0.2"),
         // process faults: a kill in fine alignment, one in flight inside the sensor's
         // history, and the recorder's
         Case {

@@ -110,7 +110,7 @@ pub fn run_processes(
     let bus = IpcBus::with_qos(
         run_id.clone(),
         "flightctl",
-        padnav_runtime::restart::qos(sc, mode),
+        padnav_runtime::plan::qos(sc, mode),
     )
     .context("creating the flightctl iceoryx2 node")?;
     if show_progress && !sc.faults.is_empty() {

@@ -148,7 +148,7 @@ fn service_name(id: u32) -> &'static str {
     let s = [All, Sensor, Alignment, Navigation, Telemetry, Flightctl]
         .into_iter()
         .find(|s| *s as u32 == id);
-    s.map(padnav_runtime::topology::name).unwrap_or("?")
+    s.map(|s| s.name()).unwrap_or("?")
 }
 
 /// Sequence accounting: the summary's table when present, else the recording's own.

@@ -19,8 +19,7 @@ use padnav_runtime::detect::{
 };
 use padnav_runtime::restart::{Checkpoints, Resume};
 use padnav_runtime::{
-    data_pub, event, event_pub, handshake_timeout, hb, limits, sub, topology, Mode, NodeCtx,
-    NodeError,
+    data_pub, event, event_pub, handshake_timeout, hb, limits, sub, Mode, NodeCtx, NodeError,
 };
 
 /// Liftoff source codes (`AlignHandoff::liftoff_source`).
@@ -64,9 +63,9 @@ pub fn run_with<B: Bus>(
         );
     }
     let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc)?;
-    let n_state = topology::subscribers(Topic::AlignState);
-    let n_handoff = topology::subscribers(Topic::AlignHandoff);
-    let n_ev = topology::subscribers(Topic::SequenceEvents);
+    let n_state = Topic::AlignState.subscribers().len();
+    let n_handoff = Topic::AlignHandoff.subscribers().len();
+    let n_ev = Topic::SequenceEvents.subscribers().len();
     let me = ServiceId::Alignment;
     let state_cfg = PubConfig {
         first_seq: svc.next_state_seq(),
@@ -80,7 +79,7 @@ pub fn run_with<B: Bus>(
     let mut imu = faulty_sub::<B, ImuSample>(bus, &resume.imu_sub(), sc, me)?;
     let mut opt = faulty_sub::<B, OpticalAzimuth>(
         bus,
-        &sub(topology::publishers(Topic::OpticalAzimuth)),
+        &sub(Topic::OpticalAzimuth.publishers().len()),
         sc,
         me,
     )?;

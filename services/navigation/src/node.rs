@@ -15,8 +15,7 @@ use padnav_messages::{AlignHandoff, ImuSample, NavState, SequenceEvent, Topic};
 use padnav_runtime::detect::{faulty_pub, faulty_sub, Detections, FaultAccount, TopicWatch};
 use padnav_runtime::restart::{Checkpoints, Resume};
 use padnav_runtime::{
-    data_pub, event, event_pub, handshake_timeout, hb, limits, sub, topology, Mode, NodeCtx,
-    NodeError,
+    data_pub, event, event_pub, handshake_timeout, hb, limits, sub, Mode, NodeCtx, NodeError,
 };
 
 /// What the navigation node did.
@@ -65,8 +64,8 @@ pub fn run_with<B: Bus>(
         );
     }
     let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc)?;
-    let n_nav = topology::subscribers(Topic::NavState);
-    let n_ev = topology::subscribers(Topic::SequenceEvents);
+    let n_nav = Topic::NavState.subscribers().len();
+    let n_ev = Topic::SequenceEvents.subscribers().len();
     let me = ServiceId::Navigation;
     let nav_cfg = PubConfig {
         first_seq: resumed.as_ref().map_or(0, |c| c.next_out_seq),
@@ -76,12 +75,8 @@ pub fn run_with<B: Bus>(
     let mut ev = faulty_pub::<B, SequenceEvent>(bus, &event_pub(mode, Topic::SequenceEvents), sc)?;
     // a replacement catches up from the sensor's history
     let mut imu = faulty_sub::<B, ImuSample>(bus, &resume.imu_sub(), sc, me)?;
-    let mut handoff = faulty_sub::<B, AlignHandoff>(
-        bus,
-        &sub(topology::publishers(Topic::AlignHandoff)),
-        sc,
-        me,
-    )?;
+    let mut handoff =
+        faulty_sub::<B, AlignHandoff>(bus, &sub(Topic::AlignHandoff.publishers().len()), sc, me)?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Navigation, mode, hbp)?;
     let t = handshake_timeout();
     if resumed.is_none() {

@@ -11,7 +11,7 @@ use padnav_messages::status::{EventKind, ServiceId};
 use padnav_messages::{ImuSample, OpticalAzimuth, SequenceEvent, Topic, Truth};
 use padnav_runtime::detect::faulty_pub;
 use padnav_runtime::{
-    data_pub, event, event_pub, handshake_timeout, hb, pacing, topology, Mode, NodeCtx, NodeError,
+    data_pub, event, event_pub, handshake_timeout, hb, pacing, Mode, NodeCtx, NodeError,
 };
 
 /// Fast mode: wake consumers once per this many samples (padnav-bus FAST_NOTIFY_EVERY).
@@ -47,10 +47,10 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
     let mut sim = SensorSim::new(sc).map_err(|e| NodeError::Logic(e.to_string()))?;
     // publishers first (padnav-runtime start-up rule)
     let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc)?;
-    let n_imu = topology::subscribers(Topic::ImuSamples);
-    let n_opt = topology::subscribers(Topic::OpticalAzimuth);
-    let n_truth = topology::subscribers(Topic::SimTruth);
-    let n_ev = topology::subscribers(Topic::SequenceEvents);
+    let n_imu = Topic::ImuSamples.subscribers().len();
+    let n_opt = Topic::OpticalAzimuth.subscribers().len();
+    let n_truth = Topic::SimTruth.subscribers().len();
+    let n_ev = Topic::SequenceEvents.subscribers().len();
     let mut imu =
         faulty_pub::<B, ImuSample>(bus, &batched(data_pub(mode, Topic::ImuSamples), mode), sc)?;
     let mut opt = faulty_pub::<B, OpticalAzimuth>(

@@ -11,7 +11,7 @@ use padnav_messages::{
     AlignHandoff, AlignState, Heartbeat, ImuSample, Message, NavState, OpticalAzimuth,
     SequenceEvent, Topic, Truth,
 };
-use padnav_runtime::{hb, limits, sub, topology, Mode, NodeCtx, NodeError};
+use padnav_runtime::{hb, limits, sub, Mode, NodeCtx, NodeError};
 use std::io::Write;
 
 /// What the telemetry node recorded.
@@ -81,7 +81,7 @@ pub fn run_with<B: Bus, W: Write>(
     // `sendto(2)` less per sample in the sensor, ahead of or behind navigation's wake-up)
     let p = |t: Topic| SubConfig {
         listen: mode != Mode::Realtime,
-        ..sub(topology::publishers(t))
+        ..sub(t.publishers().len())
     };
     let imu_cfg = if joining {
         // a restarted recorder takes the sensor's IMU history: the gap it left is refilled

@@ -19,10 +19,7 @@
 //! readable part: a killed recorder leaves a file that reads up to its last complete record,
 //! and the reader says how many bytes were left over.
 
-use padnav_messages::{
-    AlignHandoff, AlignState, ControlCommand, Heartbeat, ImuSample, Message, NavState,
-    OpticalAzimuth, SequenceEvent, Topic, Truth,
-};
+use padnav_messages::{Message, Topic};
 use std::io::{Read, Write};
 
 /// File magic.
@@ -43,28 +40,20 @@ pub struct TopicEntry {
     pub type_name: String,
 }
 
-fn entry<M: Message>(type_name: &str) -> TopicEntry {
-    TopicEntry {
-        id: M::TOPIC.id(),
-        payload_len: core::mem::size_of::<M>() as u32,
-        name: M::TOPIC.name().to_string(),
-        type_name: type_name.to_string(),
-    }
-}
-
-/// The topic table of this build (every topic of the messages crate).
+/// The topic table of this build (every topic declared in `padnav_messages::topics`).
 pub fn topic_table() -> Vec<TopicEntry> {
-    vec![
-        entry::<ImuSample>("padnav::ImuSample"),
-        entry::<OpticalAzimuth>("padnav::OpticalAzimuth"),
-        entry::<Truth>("padnav::Truth"),
-        entry::<AlignState>("padnav::AlignState"),
-        entry::<AlignHandoff>("padnav::AlignHandoff"),
-        entry::<NavState>("padnav::NavState"),
-        entry::<Heartbeat>("padnav::Heartbeat"),
-        entry::<SequenceEvent>("padnav::SequenceEvent"),
-        entry::<ControlCommand>("padnav::ControlCommand"),
-    ]
+    Topic::ALL
+        .iter()
+        .map(|t| {
+            let spec = t.spec();
+            TopicEntry {
+                id: t.id(),
+                payload_len: spec.size as u32,
+                name: spec.name.to_string(),
+                type_name: spec.type_name.to_string(),
+            }
+        })
+        .collect()
 }
 
 /// Recording errors.
@@ -348,5 +337,5 @@ pub fn merge_segments(mut segments: Vec<Recording>) -> Recording {
 
 /// The topic of an id.
 pub fn topic_of(id: u16) -> Option<Topic> {
-    Topic::ALL.into_iter().find(|t| t.id() == id)
+    Topic::from_id(id)
 }

@@ -10,7 +10,7 @@
 //!
 //! **Chunks.** A chunk carries a slice of samples: one in real time, up to
 //! [`ServiceQos::samples_per_chunk`] on the topics a fast run batches
-//! ([`ServiceQos::batched_topics`]). A batching publisher stages samples in a buffer it
+//! (declared `batched` in `padnav_messages::topics`). A batching publisher stages samples in a buffer it
 //! allocated at creation and sends them as one chunk when it is full or on
 //! [`Publish::flush`]; the subscriber hands them out one at a time, each stamped with its
 //! own receive time. Subscriber buffers are sized in chunks: [`SubConfig::buffer_size`]

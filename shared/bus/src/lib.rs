@@ -271,16 +271,14 @@ pub struct ServiceQos {
     pub max_nodes: usize,
     /// Samples of history a publisher keeps for late subscribers, on every topic.
     pub history_size: usize,
-    /// Topics whose publishers keep a deeper history, [`ServiceQos::catchup_history_size`]:
-    /// the ones a restarted service catches up from.
-    pub catchup_topics: &'static [Topic],
+    /// History of the topics a restarted service catches up from (declared `catchup` in
+    /// `padnav_messages::topics`); 0 = none.
     pub catchup_history_size: usize,
-    /// Topics whose samples travel [`ServiceQos::samples_per_chunk`] to one iceoryx2 chunk
-    /// (fast mode): a publisher stages them and sends one chunk when it is full or on
+    /// Samples of a topic declared `batched` (`padnav_messages::topics`) to one iceoryx2
+    /// chunk (fast mode): a publisher stages them and sends one chunk when it is full or on
     /// [`Publish::flush`]; a subscriber hands them out one by one. Subscriber buffers and
     /// histories stay counted in samples in [`SubConfig`] and here; the transport converts.
-    pub batched_topics: &'static [Topic],
-    /// Most samples in one chunk of a batched topic (1 = one sample per chunk everywhere).
+    /// 1 = one sample per chunk everywhere.
     pub samples_per_chunk: usize,
 }
 
@@ -297,13 +295,9 @@ impl ServiceQos {
         max_nodes: 16,
         // handoff and commands are awaited by seq after the handshake, never by history
         history_size: 0,
-        // a restarted alignment or navigation re-integrates the IMU samples it missed from
-        // the sensor's history (cumulative counts need only the last one; the history keeps
-        // every interval's own increment, so nothing is coarsened)
-        catchup_topics: &[Topic::ImuSamples],
+        // no catch-up history unless a run restarts a service (PADNAV_WITH_CATCHUP)
         catchup_history_size: 0,
         // one sample per chunk: a real-time sample leaves at once
-        batched_topics: &[],
         samples_per_chunk: 1,
     };
 
@@ -314,18 +308,14 @@ impl ServiceQos {
     /// a service: the catch-up history counts samples, and a killed publisher would take
     /// its staged samples with it.
     pub const PADNAV_FAST: ServiceQos = ServiceQos {
-        batched_topics: &[
-            Topic::ImuSamples,
-            Topic::SimTruth,
-            Topic::AlignState,
-            Topic::NavState,
-        ],
         samples_per_chunk: limits::FAST_NOTIFY_EVERY,
         ..ServiceQos::PADNAV
     };
 
     /// [`ServiceQos::PADNAV`] with the `imu/samples` history a restarted consumer catches up
-    /// from ([`limits::IMU_CATCHUP_HISTORY`]). Only for runs that restart a service: the
+    /// from (a restarted alignment or navigation re-integrates the IMU samples it missed:
+    /// cumulative counts need only the last one; the history keeps every interval's own
+    /// increment, so nothing is coarsened) ([`limits::IMU_CATCHUP_HISTORY`]). Only for runs that restart a service: the
     /// history pins 512 more chunks of the topic's segment and is updated on every send.
     /// Measured with `padnav latency --seconds 60` (idle): sensor → navigation 1.05× and
     /// 1.12× the bare hop at p50 without it, 1.25× with it (and the checkpoints).
@@ -336,7 +326,7 @@ impl ServiceQos {
 
     /// Samples per chunk on `topic` (1 unless it is batched).
     pub fn chunk_len(&self, topic: Topic) -> usize {
-        if self.batched_topics.contains(&topic) {
+        if topic.spec().batched {
             self.samples_per_chunk.max(1)
         } else {
             1
@@ -358,7 +348,7 @@ impl ServiceQos {
                 limits::MAX_NOTIFY_EVERY
             )));
         }
-        for t in self.batched_topics {
+        for t in &Topic::ALL {
             if self.chunk_len(*t) > 1 && self.history_for(*t) > 0 {
                 return Err(BusError::Config(format!(
                     "{} is batched and keeps a history of {}: a history counts samples",
@@ -372,7 +362,7 @@ impl ServiceQos {
 
     /// History kept by the publishers of `topic`.
     pub fn history_for(&self, topic: Topic) -> usize {
-        if self.catchup_topics.contains(&topic) {
+        if topic.spec().catchup {
             self.history_size.max(self.catchup_history_size)
         } else {
             self.history_size

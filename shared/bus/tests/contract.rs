@@ -304,7 +304,6 @@ fn late_subscriber_gets_history<B: Bus>(bus: B) {
 
 const QOS_WITH_HISTORY: ServiceQos = ServiceQos {
     history_size: 4,
-    catchup_topics: &[],
     ..ServiceQos::PADNAV
 };
 

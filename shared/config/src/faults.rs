@@ -18,7 +18,7 @@
 //!
 //! # Targets
 //!
-//! - a topic name ([`TOPIC_NAMES`]): bus faults on every subscriber of the topic (applied on
+//! - a topic name (`padnav_messages::topics`): bus faults on every subscriber of the topic (applied on
 //!   the publisher's side, after the bus stamped `seq`/`t_pub_ns` and sealed the CRC);
 //! - `<topic>><subscriber>` (e.g. `imu/samples>navigation`): bus faults only that
 //!   subscriber sees (applied on its receiving side);
@@ -47,7 +47,7 @@
 //! | `scale_step` | `imu` | `axis`, `gyro_ppm` or `accel_ppm` (±[`MAX_SCALE_STEP_PPM`]), exactly one | a scale-factor error added during the window |
 //! | `kill` | service | `at_s` (mission time, s), `restart` (bool, default false), `restart_after_s` ([0, [`MAX_RESTART_AFTER_S`]], default 0, only with `restart = true`) | SIGKILL at `at_s`, restarted `restart_after_s` later; takes no `start_s`/`end_s` |
 
-use crate::{ConfigError, TOPIC_NAMES};
+use crate::{topic_list, ConfigError};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -606,7 +606,7 @@ fn parse_target(target: &str) -> Result<FaultTarget, Problem> {
     let what = || {
         format!(
             "targets are a topic ({}), `<topic>><subscriber>`, `imu`, or a service ({})",
-            TOPIC_NAMES.join(", "),
+            topic_list(),
             SERVICE_NAMES.join(", ")
         )
     };
@@ -620,7 +620,8 @@ fn parse_target(target: &str) -> Result<FaultTarget, Problem> {
         Some((t, s)) => (t, Some(s)),
         None => (target, None),
     };
-    let Some(topic) = TOPIC_NAMES.iter().find(|t| **t == topic) else {
+    let Some(topic) = padnav_messages::Topic::from_name(topic).map(padnav_messages::Topic::name)
+    else {
         return Err(invalid(
             "target",
             format!("unknown target `{target}`; {}", what()),
@@ -749,7 +750,7 @@ impl FaultSpec {
             let needs = match class {
                 "imu" => "the target `imu`".to_string(),
                 "service" => format!("a service target ({})", KILLABLE_SERVICES.join(", ")),
-                _ => format!("a topic target ({})", TOPIC_NAMES.join(", ")),
+                _ => format!("a topic target ({})", topic_list()),
             };
             return Err(invalid(
                 "target",

@@ -58,18 +58,13 @@ pub struct Scenario {
     pub faults: Vec<FaultSpec>,
 }
 
-/// Topic names a `[telemetry.decimation]` table may name (padnav-messages `Topic::name`).
-pub const TOPIC_NAMES: [&str; 9] = [
-    "imu/samples",
-    "optical/azimuth",
-    "sim/truth",
-    "align/state",
-    "align/handoff",
-    "nav/state",
-    "health/heartbeat",
-    "sequence/events",
-    "control/command",
-];
+/// The names of every topic (`[telemetry.decimation]` keys, fault targets), joined for an
+/// error message; the topics themselves are declared in `padnav_messages::topics`.
+pub fn topic_list() -> String {
+    padnav_messages::topic_names()
+        .collect::<Vec<_>>()
+        .join(", ")
+}
 
 /// `[telemetry]`: the CCSDS space-packet downlink over UDP.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -101,14 +96,8 @@ impl Default for Telemetry {
 
 impl Telemetry {
     /// Decimation per topic in topic-id order (id 1 first).
-    pub fn decimation_by_id(&self) -> [u32; 9] {
-        let mut d = [1u32; 9];
-        for (i, name) in TOPIC_NAMES.iter().enumerate() {
-            if let Some(&n) = self.decimation.get(*name) {
-                d[i] = n;
-            }
-        }
-        d
+    pub fn decimation_by_id(&self) -> [u32; padnav_messages::Topic::ALL.len()] {
+        padnav_messages::Topic::ALL.map(|t| self.decimation.get(t.name()).copied().unwrap_or(1))
     }
 }
 
@@ -731,11 +720,11 @@ impl Scenario {
         }
         for (name, n) in &t.decimation {
             let key = format!("telemetry.decimation.\"{name}\"");
-            if !TOPIC_NAMES.contains(&name.as_str()) {
+            if padnav_messages::Topic::from_name(name).is_none() {
                 return Err(ConfigError::Invalid {
                     origin: o.into(),
                     key,
-                    message: format!("unknown topic; topics are {}", TOPIC_NAMES.join(", ")),
+                    message: format!("unknown topic; topics are {}", topic_list()),
                 });
             }
             range(

@@ -45,7 +45,7 @@ use padnav_messages::Topic;
 /// crate can see: the fields a `nan`/`spike` names exist in the topic's payload with a
 /// suitable type, and a directed target's subscriber really subscribes to the topic.
 /// `subscribers_of` gives the service names subscribing to a topic (padnav-runtime
-/// topology: `|t| topology::subscribers_of(t).iter().map(|s| topology::name(*s)).collect()`).
+/// topology: `|t| t.subscribers().iter().map(|s| (*s).name()).collect()`).
 pub fn check(
     faults: &[FaultSpec],
     origin: &str,

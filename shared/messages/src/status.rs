@@ -1,104 +1,182 @@
-//! Status bits and enumerations carried in message fields.
+//! Status bits and enumerations carried in message fields, each declared once (with
+//! [`enumeration!`] / [`bit_set!`]): the Rust values, their names and descriptions, and the
+//! tables the XTCE and the decoders export come from these declarations.
 
-/// `Header::status`: the sample is valid (cleared by a producer that knows it is not).
-pub const VALID: u32 = 1 << 0;
-/// `Header::status`: the IMU saturated on at least one axis during the interval.
-pub const SATURATED: u32 = 1 << 1;
-/// `Header::status`: the producer is degraded (e.g. navigation bridged a gap beyond its history).
-pub const DEGRADED: u32 = 1 << 2;
-/// `Header::status`: the vehicle has lifted off (set from the liftoff sample on).
-pub const IN_FLIGHT: u32 = 1 << 3;
-/// `Header::status`: the producer resumed from a saved state after a restart.
-pub const RESUMED: u32 = 1 << 4;
-/// `Header::status`: the producer's IMU input is faulty now (a frozen stream); the state
-/// is held on the last good input.
-pub const IMU_FAULT: u32 = 1 << 5;
-
-/// Alignment phase (`AlignState::phase`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum AlignPhase {
-    Coarse = 0,
-    Fine = 1,
-    HandedOff = 2,
+bit_set! {
+    /// `Header::status`: status and validity bits of a message.
+    pub const STATUS_BITS = {
+        /// The sample is valid (cleared by a producer that knows it is not).
+        VALID = 0, "valid";
+        /// The IMU saturated on at least one axis during the interval.
+        SATURATED = 1, "saturated";
+        /// The producer is degraded (e.g. navigation bridged a gap beyond its history).
+        DEGRADED = 2, "degraded";
+        /// The vehicle has lifted off (set from the liftoff sample on).
+        IN_FLIGHT = 3, "in_flight";
+        /// The producer resumed from a saved state after a restart.
+        RESUMED = 4, "resumed";
+        /// The producer's IMU input is faulty now (a frozen stream or a stuck axis); the
+        /// state is held on the last good input.
+        IMU_FAULT = 5, "imu_fault";
+    }
 }
 
-/// Service ids (`Heartbeat::service`, `SequenceEvent::source`, `ControlCommand::target`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum ServiceId {
-    All = 0,
-    Sensor = 1,
-    Alignment = 2,
-    Navigation = 3,
-    Telemetry = 4,
-    Flightctl = 5,
-    /// An operator's tool on the bus (`padnav faults switch`): commands only.
-    Operator = 6,
+enumeration! {
+    /// Alignment phase (`AlignState::phase`).
+    pub enum AlignPhase {
+        /// Coarse alignment: tilt from the mean specific force, azimuth from the theodolite.
+        Coarse = 0, "coarse";
+        /// Fine alignment: the PI loop (or the Kalman baseline) running.
+        Fine = 1, "fine";
+        /// The state at liftoff was handed to the navigation; the alignment has stopped.
+        HandedOff = 2, "handed_off";
+    }
 }
 
-/// Sequence event kinds (`SequenceEvent::kind`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum EventKind {
-    CoarseStart = 1,
-    FineStart = 2,
-    LiftoffCommanded = 3,
-    LiftoffDetected = 4,
-    Stage1Cutoff = 5,
-    KickIgnition = 6,
-    KickBurnout = 7,
-    SatelliteSeparation = 8,
-    EndOfRun = 9,
-    /// The sensor holds its clock before sample `value` (fast mode, at a process fault's
-    /// time) until flightctl resumes it.
-    Held = 10,
-    // ---- detections (a receiver saw something wrong; `SequenceEvent::topic` says where)
-    /// Samples missing in the sequence numbers (`value` = the gap's length).
-    Gap = 20,
-    /// A sequence number seen again: ignored.
-    Duplicate = 21,
-    /// A sample older than the newest seen, arriving late: ignored.
-    OutOfOrder = 22,
-    /// Checksum mismatch: rejected.
-    Crc = 23,
-    /// No sample within the deadline (real time).
-    Stale = 24,
-    /// Values beyond the plausibility limits: rejected.
-    Implausible = 25,
-    /// NaN or infinity in a value field: rejected.
-    NonFinite = 26,
-    /// The IMU counts stopped changing on every axis (a frozen stream).
-    Frozen = 27,
-    /// The IMU flagged saturation in a sample's status.
-    Saturated = 28,
-    /// A service's heartbeat stopped arriving.
-    HeartbeatLoss = 29,
-    /// A service's process died (flightctl).
-    DeadNode = 30,
-    /// A service was restarted (flightctl; `value` = attempt).
-    Restarted = 31,
-    /// A producer flagged itself degraded (`value` = samples it could not account for).
-    Degraded = 32,
-    /// A fault injection was switched on or off by command (`value` = fault index).
-    FaultCommand = 33,
-    /// A gyro axis departs from the Earth rate + bias a still pad must show (the
-    /// alignment's stuck-axis monitor; `value` = the S axis, 0..=2).
-    StuckAxis = 34,
+enumeration! {
+    /// Fine-alignment filter (`AlignState::filter`, `AlignHandoff::filter`).
+    pub enum FilterId {
+        /// The paper's PI loop.
+        Pi = 0, "pi";
+        /// The Kalman filter baseline.
+        Kf = 1, "kf";
+    }
 }
 
-/// Severity of an event (`SequenceEvent::severity`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-#[repr(u32)]
-pub enum Severity {
-    /// A sequence event, or a fault absorbed with no effect (duplicate, late sample).
-    Info = 0,
-    /// Data rejected or missing, bridged without loss of integrated motion.
-    Warning = 1,
-    /// A service or sensor channel failed; the flight goes on degraded.
-    Error = 2,
-    /// Navigation cannot account for motion.
-    Critical = 3,
+enumeration! {
+    /// How liftoff became known (`AlignHandoff::liftoff_source`).
+    pub enum LiftoffSource {
+        /// Commanded by the sequencer at T0.
+        Commanded = 1, "commanded";
+        /// Detected from the accelerometers (sustained specific force).
+        Detected = 2, "detected";
+    }
+}
+
+enumeration! {
+    /// Service ids (`Heartbeat::service`, `SequenceEvent::source`, `ControlCommand::target`
+    /// and `source`).
+    pub enum ServiceId {
+        /// Every service (a command's target).
+        All = 0, "all";
+        /// The sensor: the 100 Hz clock master (simulator or file source).
+        Sensor = 1, "sensor";
+        /// Coarse and fine alignment on the pad.
+        Alignment = 2, "alignment";
+        /// Strapdown navigation in flight.
+        Navigation = 3, "navigation";
+        /// The recorder and downlink.
+        Telemetry = 4, "telemetry";
+        /// The sequencer.
+        Flightctl = 5, "flightctl";
+        /// An operator's tool on the bus (`padnav faults switch`): commands only.
+        Operator = 6, "operator";
+    }
+}
+
+impl ServiceId {
+    /// The service with this name (`sensor`, `alignment`, …; not `all`).
+    pub fn named(n: &str) -> Option<ServiceId> {
+        ServiceId::from_name(n).filter(|s| *s != ServiceId::All)
+    }
+}
+
+enumeration! {
+    /// Heartbeat states (`Heartbeat::state`), in the order a service goes through them.
+    pub enum HeartbeatState {
+        /// Creating its ports.
+        Starting = 0, "starting";
+        /// Attached to every publisher and every subscriber attached: ready for the countdown.
+        Ready = 1, "ready";
+        /// Working.
+        Running = 2, "running";
+        /// Finished its work (`last_sample_seq` = the last sample it processed); waits for Stop.
+        Done = 3, "done";
+        /// Stopping after Stop.
+        Stopping = 4, "stopping";
+    }
+}
+
+/// [`HeartbeatState`] as the `u32` the heartbeat carries.
+pub mod hb {
+    use super::HeartbeatState;
+    pub const STARTING: u32 = HeartbeatState::Starting as u32;
+    pub const READY: u32 = HeartbeatState::Ready as u32;
+    pub const RUNNING: u32 = HeartbeatState::Running as u32;
+    pub const DONE: u32 = HeartbeatState::Done as u32;
+    pub const STOPPING: u32 = HeartbeatState::Stopping as u32;
+}
+
+enumeration! {
+    /// Sequence event kinds (`SequenceEvent::kind`); from 20 on, detections.
+    pub enum EventKind {
+        /// Coarse alignment started.
+        CoarseStart = 1, "coarse_start";
+        /// Fine alignment started.
+        FineStart = 2, "fine_start";
+        /// Liftoff commanded (T0).
+        LiftoffCommanded = 3, "liftoff_commanded";
+        /// Liftoff seen in the accelerometers.
+        LiftoffDetected = 4, "liftoff_detected";
+        /// Stage-1 cutoff.
+        Stage1Cutoff = 5, "stage1_cutoff";
+        /// Kick motor ignition.
+        KickIgnition = 6, "kick_ignition";
+        /// Kick motor burnout.
+        KickBurnout = 7, "kick_burnout";
+        /// Satellite separation.
+        SatelliteSeparation = 8, "satellite_separation";
+        /// The run's end.
+        EndOfRun = 9, "end_of_run";
+        /// The sensor holds its clock before sample `value` (fast mode, at a process fault's
+        /// time) until flightctl resumes it.
+        Held = 10, "held";
+        /// Samples missing in the sequence numbers (`value` = the gap's length).
+        Gap = 20, "gap";
+        /// A sequence number seen again: ignored.
+        Duplicate = 21, "duplicate";
+        /// A sample older than the newest seen, arriving late: ignored.
+        OutOfOrder = 22, "out_of_order";
+        /// Checksum mismatch: rejected.
+        Crc = 23, "crc";
+        /// No sample within the deadline (real time).
+        Stale = 24, "stale";
+        /// Values beyond the plausibility limits: rejected.
+        Implausible = 25, "implausible";
+        /// NaN or infinity in a value field: rejected.
+        NonFinite = 26, "non_finite";
+        /// The IMU counts stopped changing on every axis (a frozen stream).
+        Frozen = 27, "frozen";
+        /// The IMU flagged saturation in a sample's status.
+        Saturated = 28, "saturated";
+        /// A service's heartbeat stopped arriving.
+        HeartbeatLoss = 29, "heartbeat_loss";
+        /// A service's process died (flightctl; `value` = its service id).
+        DeadNode = 30, "dead_node";
+        /// A service was restarted (flightctl; `value` = attempt).
+        Restarted = 31, "restarted";
+        /// A producer flagged itself degraded (`value` = samples it could not account for).
+        Degraded = 32, "degraded";
+        /// A fault injection was switched on or off by command (`value` = fault index).
+        FaultCommand = 33, "fault_command";
+        /// A gyro axis departs from the Earth rate + bias a still pad must show (the
+        /// alignment's stuck-axis monitor; `value` = the S axis, 0..=2).
+        StuckAxis = 34, "stuck_axis";
+    }
+}
+
+enumeration! {
+    /// Severity of an event (`SequenceEvent::severity`).
+    pub enum Severity {
+        /// A sequence event, or a fault absorbed with no effect (duplicate, late sample).
+        Info = 0, "info";
+        /// Data rejected or missing, bridged without loss of integrated motion.
+        Warning = 1, "warning";
+        /// A service or sensor channel failed; the flight goes on degraded.
+        Error = 2, "error";
+        /// Navigation cannot account for motion.
+        Critical = 3, "critical";
+    }
 }
 
 impl EventKind {
@@ -124,61 +202,9 @@ impl EventKind {
         EventKind::StuckAxis,
     ];
 
-    /// The kind with this id.
-    pub fn from_u32(v: u32) -> Option<EventKind> {
-        use EventKind::*;
-        [
-            CoarseStart,
-            FineStart,
-            LiftoffCommanded,
-            LiftoffDetected,
-            Stage1Cutoff,
-            KickIgnition,
-            KickBurnout,
-            SatelliteSeparation,
-            EndOfRun,
-            Held,
-        ]
-        .into_iter()
-        .chain(Self::DETECTIONS)
-        .find(|k| *k as u32 == v)
-    }
-
     /// Whether this kind is a detection.
     pub fn is_detection(self) -> bool {
         self as u32 >= Self::FIRST_DETECTION
-    }
-
-    /// The name users read in reports and summaries (`gap`, `crc`, …).
-    pub const fn name(self) -> &'static str {
-        use EventKind::*;
-        match self {
-            CoarseStart => "coarse_start",
-            FineStart => "fine_start",
-            LiftoffCommanded => "liftoff_commanded",
-            LiftoffDetected => "liftoff_detected",
-            Stage1Cutoff => "stage1_cutoff",
-            KickIgnition => "kick_ignition",
-            KickBurnout => "kick_burnout",
-            SatelliteSeparation => "satellite_separation",
-            EndOfRun => "end_of_run",
-            Held => "held",
-            Gap => "gap",
-            Duplicate => "duplicate",
-            OutOfOrder => "out_of_order",
-            Crc => "crc",
-            Stale => "stale",
-            Implausible => "implausible",
-            NonFinite => "non_finite",
-            Frozen => "frozen",
-            Saturated => "saturated",
-            HeartbeatLoss => "heartbeat_loss",
-            DeadNode => "dead_node",
-            Restarted => "restarted",
-            Degraded => "degraded",
-            FaultCommand => "fault_command",
-            StuckAxis => "stuck_axis",
-        }
     }
 
     /// The severity of this kind.
@@ -196,25 +222,66 @@ impl EventKind {
     }
 }
 
-/// Command kinds (`ControlCommand::kind`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[repr(u32)]
-pub enum CommandKind {
-    Stop = 1,
-    /// Liftoff at IMU sample `arg` (the countdown's T0, armed before the start).
-    Liftoff = 2,
-    /// Start publishing (sensor) / processing: every node is attached and ready.
-    Start = 3,
-    /// The sensor has published its last sample, `arg`: drain what is queued and finish
-    /// (a consumer that lost the last samples would otherwise wait for them).
-    EndOfStream = 4,
-    /// Switch fault `arg` of the scenario's `[[faults]]` list on (fault injection).
-    FaultOn = 5,
-    /// Switch fault `arg` off.
-    FaultOff = 6,
-    /// Sensor, fast mode: hold the clock before publishing sample `arg` (a process fault is
-    /// due then) and announce it with an [`EventKind::Held`] event.
-    Hold = 7,
-    /// Sensor: resume after a hold.
-    Resume = 8,
+enumeration! {
+    /// Command kinds (`ControlCommand::kind`).
+    pub enum CommandKind {
+        /// Stop: finish and exit.
+        Stop = 1, "stop";
+        /// Liftoff at IMU sample `arg` (the countdown's T0, armed before the start).
+        Liftoff = 2, "liftoff";
+        /// Start publishing (sensor) / processing: every node is attached and ready.
+        Start = 3, "start";
+        /// The sensor has published its last sample, `arg`: drain what is queued and finish
+        /// (a consumer that lost the last samples would otherwise wait for them).
+        EndOfStream = 4, "end_of_stream";
+        /// Switch fault `arg` of the scenario's `[[faults]]` list on (fault injection).
+        FaultOn = 5, "fault_on";
+        /// Switch fault `arg` off.
+        FaultOff = 6, "fault_off";
+        /// Sensor, fast mode: hold the clock before publishing sample `arg` (a process fault
+        /// is due then) and announce it with a `held` event.
+        Hold = 7, "hold";
+        /// Sensor: resume after a hold.
+        Resume = 8, "resume";
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_detection_kind_is_declared_and_named_once() {
+        let dets: Vec<_> = EventKind::ALL
+            .into_iter()
+            .filter(|k| k.is_detection())
+            .collect();
+        assert_eq!(dets, EventKind::DETECTIONS.to_vec());
+        for k in EventKind::ALL {
+            assert_eq!(EventKind::from_u32(k as u32), Some(k));
+            assert_eq!(EventKind::from_name(k.name()), Some(k));
+        }
+        let mut names: Vec<_> = EventKind::ALL.iter().map(|k| k.name()).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), EventKind::ALL.len());
+    }
+
+    #[test]
+    fn heartbeat_state_numbers_are_the_declared_ones() {
+        assert_eq!(hb::DONE, 3);
+        assert_eq!(hb::STOPPING, 4);
+        assert_eq!(HeartbeatState::from_u32(3), Some(HeartbeatState::Done));
+        assert_eq!(
+            HeartbeatState::ENUMERATION.name_of(4),
+            Some("stopping"),
+            "the exported table names the same numbers"
+        );
+    }
+
+    #[test]
+    fn status_bits_are_named() {
+        assert_eq!(STATUS_BITS.names_of(VALID | IN_FLIGHT), "valid|in_flight");
+        assert_eq!(STATUS_BITS.names_of(1 << 9), "bit9");
+    }
 }

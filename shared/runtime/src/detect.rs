@@ -9,7 +9,7 @@
 //! - [`FaultAccount`]: what a node injected and detected, written at its end as
 //!   `faults-<service>.json` beside the recording.
 
-use crate::{topology, NodeError};
+use crate::NodeError;
 use padnav_bus::{Bus, PubConfig, SubConfig};
 use padnav_config::Scenario;
 use padnav_faults::{BusInjector, FaultReport, FaultyPublisher, FaultyReceiver};
@@ -238,7 +238,8 @@ impl ImuWatch {
                 Some(true) => {
                     tracing::warn!(
                         sample = k,
-                        "imu/samples frozen: every count unchanged for {FROZEN_SAMPLES} samples"
+                        topic = Topic::ImuSamples.name(),
+                        "frozen: every count unchanged for {FROZEN_SAMPLES} samples"
                     );
                     emit(det.note(
                         EventKind::Frozen,
@@ -248,7 +249,9 @@ impl ImuWatch {
                         FROZEN_SAMPLES as f64,
                     ));
                 }
-                Some(false) => tracing::info!(sample = k, "imu/samples moving again"),
+                Some(false) => {
+                    tracing::info!(sample = k, topic = Topic::ImuSamples.name(), "moving again")
+                }
                 None => {}
             }
             if s.header.status & status::SATURATED != 0 {
@@ -304,7 +307,7 @@ pub fn faulty_pub<B: Bus, M: Message>(
     let cfg = PubConfig {
         optional_subscribers: cfg
             .optional_subscribers
-            .max(crate::restart::survivable_subscribers(sc, M::TOPIC))
+            .max(crate::plan::survivable_subscribers(sc, M::TOPIC))
             .min(cfg.expected_subscribers),
         ..*cfg
     };
@@ -318,14 +321,14 @@ pub fn faulty_sub<B: Bus, M: Message>(
     sc: &Scenario,
     me: ServiceId,
 ) -> Result<FaultySub<B, M>, NodeError> {
-    let inj = BusInjector::<M>::for_subscriber(&sc.faults, sc.run.seed, topology::name(me))
+    let inj = BusInjector::<M>::for_subscriber(&sc.faults, sc.run.seed, me.name())
         .map_err(|e| NodeError::Logic(e.to_string()))?;
     Ok(FaultyReceiver::new(bus.subscriber::<M>(cfg)?, inj))
 }
 
 /// File a node writes its [`FaultAccount`] to, in the run's output folder.
 pub fn account_file(service: ServiceId) -> String {
-    format!("faults-{}.json", topology::name(service))
+    format!("faults-{}.json", service.name())
 }
 
 /// What a node injected and detected over its run.
@@ -386,7 +389,7 @@ impl FaultAccount {
             .map(|(k, v)| (k.to_string(), json!(v)))
             .collect();
         json!({
-            "service": topology::name(self.service),
+            "service": (self.service).name(),
             "injected": injected,
             "detections": detections,
             "counts": counts,

@@ -2,8 +2,9 @@
 //!
 //! - [`Mode`]: fast (as fast as possible, lossless by back-pressure) or real time (the sensor
 //!   paces 100 Hz with absolute deadlines);
-//! - [`topology`]: who publishes and who subscribes each topic — the counts every handshake
-//!   and every fast-mode delivery check uses;
+//! - [`plan`]: the run's process plan — the services, the optional one, which the scenario
+//!   kills or restarts, the bus limits of the run (who publishes and subscribes each topic is
+//!   in the topic declarations, `padnav_messages::Topic::publishers`);
 //! - [`NodeCtx`]: heartbeats, control commands and the port configurations of a node;
 //! - [`pacing`]: absolute-deadline sleeps and timer slack.
 //!
@@ -13,9 +14,9 @@
 
 pub mod detect;
 pub mod pacing;
+pub mod plan;
 pub mod restart;
 pub mod shell;
-pub mod topology;
 
 use core::time::Duration;
 use padnav_bus::{Bus, BusError, Delivery, PubConfig, Publish, Receive, SubConfig};
@@ -47,16 +48,8 @@ impl Mode {
     }
 }
 
-/// Heartbeat states (`Heartbeat::state`).
-pub mod hb {
-    pub const STARTING: u32 = 0;
-    /// Attached to every publisher and every subscriber attached: ready for the countdown.
-    pub const READY: u32 = 1;
-    pub const RUNNING: u32 = 2;
-    /// Finished its work (`last_sample_seq` = the last sample it processed); waits for Stop.
-    pub const DONE: u32 = 3;
-    pub const STOPPING: u32 = 4;
-}
+/// Heartbeat states (`Heartbeat::state`, declared in [`padnav_messages::status::HeartbeatState`]).
+pub use padnav_messages::status::hb;
 
 /// Named limits of the node runtime, each with its reason.
 pub mod limits {
@@ -80,13 +73,13 @@ pub mod limits {
 /// Port configuration for a data topic in a mode: every subscriber of the topology must be
 /// reached, except the optional ones (telemetry), whose loss is warned about, not fatal.
 pub fn data_pub(mode: Mode, topic: padnav_messages::Topic) -> PubConfig {
-    let n = topology::subscribers(topic);
+    let n = topic.subscribers().len();
     let cfg = match mode {
         Mode::Fast => PubConfig::fast(n),
         Mode::Realtime => PubConfig::realtime(n),
     };
     PubConfig {
-        optional_subscribers: topology::optional_subscribers(topic),
+        optional_subscribers: plan::optional_subscribers(topic),
         ..cfg
     }
 }
@@ -189,9 +182,9 @@ impl<B: Bus> NodeCtx<B> {
         mode: Mode,
         hb: detect::FaultyPub<B, Heartbeat>,
     ) -> Result<Self, BusError> {
-        let cmd = bus.subscriber::<ControlCommand>(&sub(topology::publishers(
-            padnav_messages::Topic::ControlCommand,
-        )))?;
+        let cmd = bus.subscriber::<ControlCommand>(&sub(padnav_messages::Topic::ControlCommand
+            .publishers()
+            .len()))?;
         Ok(NodeCtx {
             service,
             mode,
@@ -257,7 +250,7 @@ impl<B: Bus> NodeCtx<B> {
         while let Some(r) = self.cmd.receive()? {
             let c = r.msg;
             if !c.crc_ok() {
-                tracing::warn!(service = ?self.service, seq = c.header.seq, "control/command with a bad CRC rejected");
+                tracing::warn!(service = ?self.service, seq = c.header.seq, topic = padnav_messages::Topic::ControlCommand.name(), "command with a bad CRC rejected");
                 continue;
             }
             if let Some(all) = self.all.as_mut() {

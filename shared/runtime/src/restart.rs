@@ -1,6 +1,6 @@
-//! Process faults on the node side: which services a scenario kills (their loss must not
-//! fail the publishers they subscribe to), and the checkpoint a restarted service resumes
-//! from.
+//! Restarts on the node side: the checkpoint a restarted service resumes from and how it
+//! catches up (which services a scenario kills or restarts is the process plan,
+//! [`crate::plan`]).
 //!
 //! A service that a `kill` fault restarts writes its state to `<out>/checkpoint-<service>.json`
 //! every [`CHECKPOINT_PERIOD_SAMPLES`] samples (write to a temporary file, then rename: a
@@ -11,7 +11,7 @@
 //! Checkpoints are written by the node shell, off the service's pure step logic, and only in
 //! runs that restart that service: a run without process faults does no extra I/O.
 
-use crate::{topology, NodeError};
+use crate::NodeError;
 use padnav_config::Scenario;
 use padnav_messages::status::ServiceId;
 use std::path::{Path, PathBuf};
@@ -19,67 +19,6 @@ use std::path::{Path, PathBuf};
 /// Checkpoint period: one second of samples at 100 Hz. The replacement re-integrates at most
 /// this many samples from the sensor's history, well inside its depth.
 pub const CHECKPOINT_PERIOD_SAMPLES: u64 = 100;
-
-/// Services that a kill fault of the scenario targets.
-pub fn killed_services(sc: &Scenario) -> Vec<ServiceId> {
-    services_of(sc, false)
-}
-
-/// Services that a kill fault of the scenario restarts.
-pub fn restarted_services(sc: &Scenario) -> Vec<ServiceId> {
-    services_of(sc, true)
-}
-
-/// Services flightctl may restart after a crash (`[run] restart_crashed`): every one but the
-/// sensor, the clock master, whose restart would break the mission's time.
-pub const RESTARTABLE: [ServiceId; 3] = [
-    ServiceId::Alignment,
-    ServiceId::Navigation,
-    ServiceId::Telemetry,
-];
-
-fn services_of(sc: &Scenario, restarted: bool) -> Vec<ServiceId> {
-    if sc.run.restart_crashed {
-        return RESTARTABLE.to_vec();
-    }
-    // the scenario was checked before any process started; a bad entry here kills nothing
-    let Ok(p) = padnav_faults::process::ProcessFaults::new(&sc.faults) else {
-        return Vec::new();
-    };
-    let names = if restarted {
-        p.restarted()
-    } else {
-        p.services()
-    };
-    names
-        .into_iter()
-        .filter_map(topology::service_named)
-        .collect()
-}
-
-/// Subscribers of `topic` whose loss a publisher must survive in this scenario: the optional
-/// ones (telemetry) and the services a kill fault targets.
-pub fn survivable_subscribers(sc: &Scenario, topic: padnav_messages::Topic) -> usize {
-    let killed = killed_services(sc);
-    topology::subscribers_of(topic)
-        .iter()
-        .filter(|s| topology::OPTIONAL.contains(s) || killed.contains(s))
-        .count()
-}
-
-/// The bus limits of a run: every process of the run must use the same. The `imu/samples`
-/// history only when the scenario may restart a consumer; batched chunks only in fast runs
-/// that kill and restart nothing (a killed publisher would take its staged samples along,
-/// and the catch-up history counts samples).
-pub fn qos(sc: &Scenario, mode: crate::Mode) -> padnav_bus::ServiceQos {
-    if !restarted_services(sc).is_empty() {
-        padnav_bus::ServiceQos::PADNAV_WITH_CATCHUP
-    } else if mode == crate::Mode::Fast && killed_services(sc).is_empty() {
-        padnav_bus::ServiceQos::PADNAV_FAST
-    } else {
-        padnav_bus::ServiceQos::PADNAV
-    }
-}
 
 /// Where and whether a node checkpoints, and whether it resumes.
 #[derive(Debug, Clone, Default)]
@@ -105,8 +44,8 @@ impl Checkpoints {
         resume: bool,
     ) -> Self {
         let path = out
-            .filter(|_| restarted_services(sc).contains(&service))
-            .map(|d| d.join(format!("checkpoint-{}.json", topology::name(service))));
+            .filter(|_| crate::plan::restarted_services(sc).contains(&service))
+            .map(|d| d.join(format!("checkpoint-{}.json", service.name())));
         Checkpoints { path, resume }
     }
 
@@ -156,7 +95,7 @@ pub fn catchup_sub() -> padnav_bus::SubConfig {
     padnav_bus::SubConfig {
         buffer_size: padnav_bus::limits::DEFAULT_SUBSCRIBER_BUFFER,
         history: padnav_bus::limits::IMU_CATCHUP_HISTORY,
-        ..crate::sub(topology::publishers(padnav_messages::Topic::ImuSamples))
+        ..crate::sub(padnav_messages::Topic::ImuSamples.publishers().len())
     }
 }
 
@@ -193,7 +132,7 @@ impl Resume {
     pub fn imu_sub(&self) -> padnav_bus::SubConfig {
         match self.after {
             Some(_) => catchup_sub(),
-            None => crate::sub(topology::publishers(padnav_messages::Topic::ImuSamples)),
+            None => crate::sub(padnav_messages::Topic::ImuSamples.publishers().len()),
         }
     }
 

@@ -43,12 +43,12 @@ pub struct Args {
 
 impl Args {
     /// The process's iceoryx2 node for its run, with the run's bus limits (every process of
-    /// a run derives them from the same scenario: [`crate::restart::qos`]).
+    /// a run derives them from the same scenario: [`crate::plan::qos`]).
     pub fn bus(&self, role: &str) -> Result<padnav_bus::ipc::IpcBus, padnav_bus::BusError> {
         padnav_bus::ipc::IpcBus::with_qos(
             padnav_bus::RunId::new(&self.run_id)?,
             role,
-            crate::restart::qos(&self.scenario, self.mode),
+            crate::plan::qos(&self.scenario, self.mode),
         )
     }
 

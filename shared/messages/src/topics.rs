@@ -1,0 +1,273 @@
+//! Every topic of the padnav bus, declared once: id, name, payload fields (units and
+//! descriptions), rate, who publishes, who subscribes, how it is delivered. The topology,
+//! the field schema, the recording's topic table, the CCSDS/XTCE definition, the CSV
+//! decoder and the configuration's topic names all come from this table.
+//!
+//! Adding a topic is one entry here plus its publisher's and its subscribers' logic.
+//!
+//! Conventions: units in the field names (`_rad`, `_mps`, `_ns`, …) and in `unit`; frames in
+//! the names: `_b` body, `_s` sensor, `_n` local NED of the launch site, `_e` WGS-84 ECEF.
+//! Matrices are row-major `[[row0], [row1], [row2]]`. Every payload starts with the common
+//! [`crate::Header`].
+
+// the derive macro names the trait unqualified
+use iceoryx2::prelude::ZeroCopySend;
+
+topics! {
+    /// One 100 Hz IMU output: cumulative AF-converter pulse counts since power-on, per axis
+    /// of the sensor frame S. Consumers difference consecutive samples; a lost message
+    /// therefore loses time resolution, never integrated angle or velocity.
+    topic ImuSamples = 1, "imu/samples" {
+        rate: "100 Hz",
+        publishers: [Sensor],
+        subscribers: [Alignment, Navigation, Telemetry],
+        delivery: Data,
+        batched: true,
+        catchup: true,
+    }
+    payload ImuSample("padnav::ImuSample") {
+        /// Cumulative gyro pulses since power-on per sensor axis: floor(angle / pulse weight).
+        gyro_counts: [i64; 3], unit "count";
+        /// Cumulative accelerometer pulses since power-on per sensor axis: floor(velocity /
+        /// pulse weight).
+        accel_counts: [i64; 3], unit "count";
+        /// Gyro pulse weight (rad per pulse); 2 arcsec on Naro-1.
+        gyro_quantum_rad: f64, unit "rad";
+        /// Accelerometer pulse weight (m/s per pulse); 1.7 mm/s on Naro-1.
+        accel_quantum_mps: f64, unit "m/s";
+    }
+
+    /// Optical (theodolite) measurement of the vehicle's azimuth on the pad.
+    topic OpticalAzimuth = 2, "optical/azimuth" {
+        rate: "1 Hz on the pad",
+        publishers: [Sensor],
+        subscribers: [Alignment, Telemetry],
+        delivery: Data,
+        batched: false,
+        catchup: false,
+    }
+    payload OpticalAzimuth("padnav::OpticalAzimuth") {
+        /// Theodolite-measured yaw of the body in local NED.
+        yaw_rad: f64, unit "rad";
+        /// 1-sigma of the azimuth measurement.
+        sigma_rad: f64, unit "rad";
+    }
+
+    /// Simulation truth at an IMU sample time (simulation only; never read by the flight
+    /// software).
+    topic SimTruth = 3, "sim/truth" {
+        rate: "100 Hz (simulation only)",
+        publishers: [Sensor],
+        subscribers: [Telemetry],
+        delivery: Data,
+        batched: true,
+        catchup: false,
+    }
+    payload Truth("padnav::Truth") {
+        /// True IMU position in ECEF.
+        r_e_m: [f64; 3], unit "m";
+        /// True Earth-relative velocity in ECEF.
+        v_e_mps: [f64; 3], unit "m/s";
+        /// True body-to-ECEF direction cosine matrix C_B^E, row-major.
+        c_b_e: [[f64; 3]; 3], unit "";
+        /// True geodetic latitude.
+        lat_rad: f64, unit "rad";
+        /// True longitude.
+        lon_rad: f64, unit "rad";
+        /// True height above the WGS-84 ellipsoid.
+        h_m: f64, unit "m";
+        /// True Earth-relative velocity in the local NED of the true position.
+        v_ned_mps: [f64; 3], unit "m/s";
+        /// True 3-2-1 Euler angles (roll, pitch, yaw) of the body in local NED.
+        rpy_rad: [f64; 3], unit "rad";
+        /// True specific force in the body frame at the sample time.
+        f_b_mps2: [f64; 3], unit "m/s^2";
+    }
+
+    /// The alignment's state, every sample on the pad.
+    topic AlignState = 4, "align/state" {
+        rate: "100 Hz on the pad",
+        publishers: [Alignment],
+        subscribers: [Telemetry],
+        delivery: Data,
+        batched: true,
+        catchup: false,
+    }
+    payload AlignState("padnav::AlignState") {
+        /// Alignment phase.
+        phase: u32, unit "", values AlignPhase;
+        /// Fine-alignment filter.
+        filter: u32, unit "", values FilterId;
+        /// Estimated body-to-NED direction cosine matrix C_B^N, row-major.
+        c_b_n: [[f64; 3]; 3], unit "";
+        /// 3-2-1 Euler angles (roll, pitch, yaw) of the estimate.
+        rpy_rad: [f64; 3], unit "rad";
+        /// Gyro bias estimate in the body frame.
+        bias_gyro_b_radps: [f64; 3], unit "rad/s";
+        /// Accelerometer bias estimate in the body frame (horizontal components unobservable,
+        /// 0).
+        bias_accel_b_mps2: [f64; 3], unit "m/s^2";
+        /// Vertical accelerometer bias estimate (along the sense of the vertical specific
+        /// force).
+        bias_accel_vertical_mps2: f64, unit "m/s^2";
+        /// Vertical velocity estimate, down positive.
+        vz_mps: f64, unit "m/s";
+        /// Filtered attitude error e_f driving the loop, in NED.
+        err_filtered_rad: [f64; 3], unit "rad";
+        /// IMU samples consumed since power-on.
+        samples_used: u64, unit "count";
+        /// IMU samples rejected (corrupt, implausible, stale).
+        samples_rejected: u64, unit "count";
+    }
+
+    /// The alignment's frozen state at the liftoff sample: what the navigation starts from.
+    /// `header.sample_seq` is the IMU sample the state is valid at (end of that sample's
+    /// interval); the navigation integrates every sample after it.
+    topic AlignHandoff = 5, "align/handoff" {
+        rate: "once, at liftoff",
+        publishers: [Alignment],
+        subscribers: [Navigation, Telemetry],
+        delivery: Event,
+        batched: false,
+        catchup: false,
+    }
+    payload AlignHandoff("padnav::AlignHandoff") {
+        /// Filter that produced the handoff.
+        filter: u32, unit "", values FilterId;
+        /// How liftoff became known.
+        liftoff_source: u32, unit "", values LiftoffSource;
+        /// Estimated body-to-NED direction cosine matrix C_B^N at liftoff, row-major.
+        c_b_n: [[f64; 3]; 3], unit "";
+        /// Gyro bias estimate in the body frame.
+        bias_gyro_b_radps: [f64; 3], unit "rad/s";
+        /// Accelerometer bias estimate in the body frame (horizontal components 0:
+        /// unobservable).
+        bias_accel_b_mps2: [f64; 3], unit "m/s^2";
+        /// Vertical accelerometer bias estimate.
+        bias_accel_vertical_mps2: f64, unit "m/s^2";
+        /// Pad survey geodetic latitude.
+        lat_rad: f64, unit "rad";
+        /// Pad survey longitude.
+        lon_rad: f64, unit "rad";
+        /// Pad survey height above the WGS-84 ellipsoid.
+        h_m: f64, unit "m";
+        /// 1-sigma tilt uncertainty.
+        tilt_sigma_rad: f64, unit "rad";
+        /// 1-sigma azimuth uncertainty.
+        yaw_sigma_rad: f64, unit "rad";
+        /// Last vertical velocity estimate magnitude.
+        vz_mps: f64, unit "m/s";
+        /// Last filtered attitude error magnitude.
+        residual_rad: f64, unit "rad";
+    }
+
+    /// Navigation state, every sample in flight.
+    topic NavState = 6, "nav/state" {
+        rate: "100 Hz in flight",
+        publishers: [Navigation],
+        subscribers: [Telemetry],
+        delivery: Data,
+        batched: true,
+        catchup: false,
+    }
+    payload NavState("padnav::NavState") {
+        /// Navigated position in ECEF.
+        r_e_m: [f64; 3], unit "m";
+        /// Navigated Earth-relative velocity in ECEF.
+        v_e_mps: [f64; 3], unit "m/s";
+        /// Navigated body-to-ECEF direction cosine matrix C_B^E, row-major.
+        c_b_e: [[f64; 3]; 3], unit "";
+        /// Navigated geodetic latitude.
+        lat_rad: f64, unit "rad";
+        /// Navigated longitude.
+        lon_rad: f64, unit "rad";
+        /// Navigated height above the WGS-84 ellipsoid.
+        h_m: f64, unit "m";
+        /// Navigated Earth-relative velocity in the local NED of the navigated position.
+        v_ned_mps: [f64; 3], unit "m/s";
+        /// Navigated 3-2-1 Euler angles (roll, pitch, yaw) of the body in local NED.
+        rpy_rad: [f64; 3], unit "rad";
+        /// IMU samples integrated since the handoff.
+        samples_integrated: u64, unit "count";
+        /// IMU samples missing (gaps bridged by the cumulative counts).
+        samples_missing: u64, unit "count";
+    }
+
+    /// Liveness of a service, 10 Hz.
+    topic HealthHeartbeat = 7, "health/heartbeat" {
+        rate: "10 Hz per service",
+        publishers: [Sensor, Alignment, Navigation, Telemetry],
+        subscribers: [Flightctl, Telemetry],
+        delivery: Heartbeat,
+        batched: false,
+        catchup: false,
+    }
+    payload Heartbeat("padnav::Heartbeat") {
+        /// The service that beats.
+        service: u32, unit "", values ServiceId;
+        /// Where the service is in its life.
+        state: u32, unit "", values HeartbeatState;
+        /// Last IMU sample processed.
+        last_sample_seq: u64, unit "";
+        /// Process id.
+        pid: u64, unit "";
+        /// What the service's last output said, for an operator's live display: alignment =
+        /// horizontal filtered attitude error |e_f| (rad) and vertical velocity estimate (m/s,
+        /// down positive); navigation = height above the WGS-84 ellipsoid (m) and speed
+        /// relative to the Earth (m/s); 0 for the others and before the first output.
+        status: [f64; 2], unit "";
+    }
+
+    /// A sequence event (countdown, liftoff, staging) or a fault detection. A detection
+    /// (kind 20 and above) names the topic it was seen on and carries the detecting
+    /// service's running count of that kind on that topic, so the last event of each
+    /// (source, kind, topic) is the total and a lost event shows as a jump in `count`.
+    topic SequenceEvents = 8, "sequence/events" {
+        rate: "on event",
+        publishers: [Sensor, Alignment, Navigation, Flightctl],
+        subscribers: [Flightctl, Telemetry],
+        delivery: Event,
+        batched: false,
+        catchup: false,
+    }
+    payload SequenceEvent("padnav::SequenceEvent") {
+        /// Event kind.
+        kind: u32, unit "", values EventKind;
+        /// The service that reports it.
+        source: u32, unit "", values ServiceId;
+        /// The topic a detection was seen on; 0 for sequence events and process detections.
+        topic: u32, unit "", values Topic;
+        /// Severity.
+        severity: u32, unit "", values Severity;
+        /// Event-specific value: the sample number; for a gap its length in samples; for a
+        /// restart the attempt; for degraded navigation the gap in samples.
+        value: f64, unit "";
+        /// Detections: this source's running count of this kind on this topic, this one
+        /// included.
+        count: u64, unit "count";
+    }
+
+    /// A command to the services: from flightctl (the sequence), or from an operator's tool
+    /// (`padnav faults switch`) while the run goes on.
+    topic ControlCommand = 9, "control/command" {
+        rate: "on command",
+        publishers: [Flightctl],
+        subscribers: [Sensor, Alignment, Navigation, Telemetry],
+        delivery: Command,
+        batched: false,
+        catchup: false,
+    }
+    payload ControlCommand("padnav::ControlCommand") {
+        /// Command kind.
+        kind: u32, unit "", values CommandKind;
+        /// Target service (all = every service).
+        target: u32, unit "", values ServiceId;
+        /// Command argument (e.g. the liftoff sample number, a fault index).
+        arg: u64, unit "";
+        /// Sender: flightctl or an operator's tool; each numbers its commands in
+        /// `header.seq` on its own.
+        source: u32, unit "", values ServiceId;
+        /// Zero.
+        _reserved: u32, unit "";
+    }
+}

@@ -46,6 +46,7 @@ pub struct Scenario {
     pub run: Run,
     pub site: Site,
     pub imu: Imu,
+    pub datasheet: Datasheet,
     pub pad: Pad,
     pub optical: Optical,
     pub alignment: Alignment,
@@ -214,6 +215,52 @@ impl Default for Imu {
             gyro_scale_factor_ppm: [0.0; 3],
             accel_scale_factor_ppm: [0.0; 3],
             misalignment_arcsec: [0.0; 3],
+        }
+    }
+}
+
+/// `[datasheet]`: what the flight software knows of its IMU — the manufacturer's 1σ
+/// figures and ranges, not this unit's true errors (those are `[imu]`, the simulated
+/// world). Estimators take their a-priori uncertainties and detectors their thresholds from
+/// here. Per S axis where the figure is per axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Datasheet {
+    /// 1σ turn-on gyro bias per S axis (deg/h).
+    pub gyro_bias_sigma_degph: [f64; 3],
+    /// 1σ turn-on accelerometer bias per S axis (µg).
+    pub accel_bias_sigma_ug: [f64; 3],
+    /// Gyro angle random walk (deg/√h).
+    pub gyro_arw_deg_per_rthr: f64,
+    /// Accelerometer velocity random walk (m/s/√h).
+    pub accel_vrw_mps_per_rthr: f64,
+    /// 1σ gyro scale-factor error (ppm).
+    pub gyro_scale_factor_sigma_ppm: f64,
+    /// 1σ accelerometer scale-factor error (ppm).
+    pub accel_scale_factor_sigma_ppm: f64,
+    /// 1σ misalignment of the sensor triad per axis (arcsec).
+    pub misalignment_sigma_arcsec: f64,
+    /// Gyro input range (deg/s).
+    pub max_rate_dps: f64,
+    /// Accelerometer input range (m/s²).
+    pub max_accel_mps2: f64,
+}
+impl Default for Datasheet {
+    fn default() -> Self {
+        // The paper's error magnitudes taken as the 1σ figures (the `[montecarlo]` campaign
+        // draws with the same σ's, so its population is the datasheet's); noise, scale
+        // factor and misalignment as the default `[imu]` (none); ranges: the flight
+        // plausibility limits, 400 deg/s and 50 g (a launcher's IMU ranges).
+        Datasheet {
+            gyro_bias_sigma_degph: [0.2, 0.4, 0.5],
+            accel_bias_sigma_ug: [50.0, 50.0, 40.0],
+            gyro_arw_deg_per_rthr: 0.0,
+            accel_vrw_mps_per_rthr: 0.0,
+            gyro_scale_factor_sigma_ppm: 0.0,
+            accel_scale_factor_sigma_ppm: 0.0,
+            misalignment_sigma_arcsec: 0.0,
+            max_rate_dps: 400.0,
+            max_accel_mps2: 50.0 * 9.806_65,
         }
     }
 }
@@ -563,6 +610,75 @@ impl Scenario {
             "m/s/√h",
         )?;
         check_rotation(o, "imu.mounting", &i.mounting)?;
+        let d = &self.datasheet;
+        for k in 0..3 {
+            range(
+                o,
+                &format!("datasheet.gyro_bias_sigma_degph[{k}]"),
+                d.gyro_bias_sigma_degph[k],
+                0.0,
+                100.0,
+                "deg/h",
+            )?;
+            range(
+                o,
+                &format!("datasheet.accel_bias_sigma_ug[{k}]"),
+                d.accel_bias_sigma_ug[k],
+                0.0,
+                10_000.0,
+                "µg",
+            )?;
+        }
+        for (key, v, hi, unit) in [
+            (
+                "datasheet.gyro_arw_deg_per_rthr",
+                d.gyro_arw_deg_per_rthr,
+                10.0,
+                "deg/√h",
+            ),
+            (
+                "datasheet.accel_vrw_mps_per_rthr",
+                d.accel_vrw_mps_per_rthr,
+                10.0,
+                "m/s/√h",
+            ),
+            (
+                "datasheet.gyro_scale_factor_sigma_ppm",
+                d.gyro_scale_factor_sigma_ppm,
+                10_000.0,
+                "ppm",
+            ),
+            (
+                "datasheet.accel_scale_factor_sigma_ppm",
+                d.accel_scale_factor_sigma_ppm,
+                10_000.0,
+                "ppm",
+            ),
+            (
+                "datasheet.misalignment_sigma_arcsec",
+                d.misalignment_sigma_arcsec,
+                3600.0,
+                "arcsec",
+            ),
+        ] {
+            range(o, key, v, 0.0, hi, unit)?;
+        }
+        range(
+            o,
+            "datasheet.max_rate_dps",
+            d.max_rate_dps,
+            1.0,
+            10_000.0,
+            "deg/s",
+        )?;
+        range(
+            o,
+            "datasheet.max_accel_mps2",
+            d.max_accel_mps2,
+            20.0,
+            10_000.0,
+            "m/s² (at least 2 g: the pad's 1 g plus margin)",
+        )?;
         let w = &self.pad.sway;
         range(o, "pad.sway.amplitude_m", w.amplitude_m, 0.0, 1.0, "m")?;
         range(

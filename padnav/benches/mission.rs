@@ -2,7 +2,7 @@
 //! multi-process chain is compared with): the 430 s pad phase, and pad + 540 s flight.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use padnav::pipeline::{run_mission, HandoffSource};
+use padnav::chain::plain::{run_mission, HandoffSource};
 use padnav_config::Scenario;
 use std::hint::black_box;
 

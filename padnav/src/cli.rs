@@ -1,6 +1,7 @@
 //! Command-line definitions (INTERFACES.md "Command line").
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use padnav_config::WaitStrategy;
 use std::path::PathBuf;
 
 #[derive(Debug, Parser)]
@@ -46,12 +47,12 @@ pub enum Command {
     },
     /// Recordings and live CCSDS packets: decode to CSV, sequence accounting.
     #[command(subcommand)]
-    Tlm(crate::command::tlm::TlmCommand),
+    Tlm(TlmCommand),
     /// A real-time run of the chain for N seconds beside a bare iceoryx2 hop: latencies and ratios.
-    Latency(crate::command::latency::LatencyArgs),
+    Latency(LatencyArgs),
     /// The bare iceoryx2 hop's subscriber process (started by `padnav latency`).
     #[command(hide = true)]
-    BareHopSub(crate::command::latency::BareHopSubArgs),
+    BareHopSub(BareHopSubArgs),
     /// Pad phase only, in one process: coarse + fine alignment, printed table, JSON and CSV.
     Align {
         /// Scenario file (TOML); default: the built-in paper sway-north case.
@@ -70,10 +71,10 @@ pub enum Command {
     /// Pad + flight in one process: alignment, liftoff handoff, ascent navigation, errors and orbit.
     Fly(FlyArgs),
     /// Monte Carlo campaign of the in-process pipeline: per-run CSV, statistics, HTML histograms.
-    Montecarlo(crate::command::montecarlo::MonteCarloArgs),
+    Montecarlo(MonteCarloArgs),
     /// Fault injection: the standard fault matrix.
     #[command(subcommand)]
-    Faults(crate::command::faults::FaultsCommand),
+    Faults(FaultsCommand),
     /// Navigation on a recorded IMU file from a known initial state.
     Replay {
         /// IMU increments CSV (`t_s,dtheta_x_rad,…,dv_z_mps`, IMU frame).
@@ -150,4 +151,137 @@ pub struct FlyArgs {
     /// Also run the error budget: each error source alone.
     #[arg(long)]
     pub budget: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum WaitArg {
+    Event,
+    Poll,
+}
+
+impl From<WaitArg> for WaitStrategy {
+    fn from(w: WaitArg) -> Self {
+        match w {
+            WaitArg::Event => WaitStrategy::Event,
+            WaitArg::Poll => WaitStrategy::Poll,
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub struct LatencyArgs {
+    /// Length of the real-time run (s): the flight takes up to 540 s of it, the pad the rest
+    /// (at least 10 s).
+    #[arg(long, default_value_t = 60.0)]
+    pub seconds: f64,
+    /// How every service (and the bare subscriber) waits for its next sample.
+    #[arg(long, value_enum, default_value = "event")]
+    pub wait: WaitArg,
+    /// Scenario file (TOML) whose durations are replaced; default: the built-in mission.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Output folder; the run writes into `<out>/<run-id>/` (default `out`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct BareHopSubArgs {
+    /// iceoryx2 service name of the bare hop.
+    #[arg(long)]
+    pub service: String,
+    #[arg(long, value_enum)]
+    pub wait: WaitArg,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum TlmCommand {
+    /// Decode a recording or live UDP packets to CSV.
+    Decode(DecodeArgs),
+    /// Print the sequence accounting of a recording (received, gaps, duplicates, order).
+    Stats {
+        /// A recording (`recording.pnr`).
+        recording: PathBuf,
+    },
+}
+
+#[derive(Debug, Args)]
+pub struct DecodeArgs {
+    /// A recording (`recording.pnr`); or give `--udp`.
+    #[arg(required_unless_present = "udp", conflicts_with = "udp")]
+    pub recording: Option<PathBuf>,
+    /// Listen for CCSDS space packets on this UDP port (127.0.0.1) until interrupted, or
+    /// for `--seconds`.
+    #[arg(long)]
+    pub udp: Option<u16>,
+    /// How long to listen with `--udp` (s); default: until Ctrl-C.
+    #[arg(long)]
+    pub seconds: Option<f64>,
+    /// Only this topic (`imu/samples`, `nav/state`, …).
+    #[arg(long)]
+    pub topic: Option<String>,
+    /// Write CSV here: a file with `--topic`, else a folder with one `<topic>.csv` each.
+    /// Without it, `--topic` prints to stdout.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+}
+
+/// `padnav montecarlo` arguments.
+#[derive(Debug, clap::Args)]
+pub struct MonteCarloArgs {
+    /// Scenario file (TOML) with its `[montecarlo]` σ's; default: the built-in paper
+    /// sway-north pad case. A scenario with a flight runs pad + flight per run.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Number of runs.
+    #[arg(long, default_value_t = 100)]
+    pub runs: u64,
+    /// Worker threads; default: the machine's cores. Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Output folder for runs.csv, stats.json and montecarlo.html (default `out/montecarlo`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Campaign seed; default: `[montecarlo] seed`.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Pad phase only, even if the scenario has a flight.
+    #[arg(long = "pad-only")]
+    pub pad_only: bool,
+}
+
+#[derive(Debug, clap::Subcommand)]
+pub enum FaultsCommand {
+    /// Run the standard fault set, each against the same fault-free run, and tabulate.
+    Matrix(MatrixArgs),
+    /// Switch a fault of a running `padnav run` on or off (a `control/command` to every
+    /// service; the recording keeps it).
+    Switch(SwitchArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct SwitchArgs {
+    /// The running run's folder (`<out>/run-…`, printed when the run starts).
+    #[arg(long)]
+    pub run: PathBuf,
+    /// Index of the fault in the run's `[[faults]]` list (0 = the first; `--fault`
+    /// options of `padnav run` come after the scenario's own entries).
+    #[arg(long)]
+    pub fault: usize,
+    /// Switch it on.
+    #[arg(long, conflicts_with = "off", required_unless_present = "off")]
+    pub on: bool,
+    /// Switch it off.
+    #[arg(long)]
+    pub off: bool,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct MatrixArgs {
+    /// Scenario file (TOML); default: the built-in Naro-1 mission.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Output folder (default `out`); the runs and the matrix land in `<out>/faults-matrix/`.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }

@@ -3,7 +3,7 @@
 //! recording, and the per-fault table of a run (injected, detected by each receiver).
 
 use crate::flightctl::SeenDetections;
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use padnav_config::{FaultSpec, FaultTarget, Scenario};
 use padnav_messages::seq::{SeqMonitor, SeqVerdict};
 use padnav_messages::status::{EventKind, ServiceId};
@@ -402,4 +402,66 @@ pub fn detection_rows(d: &RunDetections) -> Vec<Value> {
             json!({"service": s, "kind": k, "topic": t, "count": c, "samples": n})
         })
         .collect()
+}
+
+/// Send FaultOn / FaultOff for fault `fault` to every service of the run in `a.run`.
+pub fn switch(run_dir: &Path, fault: usize, on: bool) -> Result<String> {
+    use padnav_bus::{ipc::IpcBus, Bus, Delivery, PubConfig, Publish, RunId};
+    use padnav_messages::status::{CommandKind, ServiceId};
+    let scen = run_dir.join("scenario.toml");
+    let sc = Scenario::load(&scen).with_context(|| {
+        format!(
+            "{} is not a run folder of `padnav run` (no readable scenario.toml)",
+            run_dir.display()
+        )
+    })?;
+    let Some(spec) = sc.faults.get(fault) else {
+        anyhow::bail!(
+            "--fault {}: the run has {} fault(s) (0..={})",
+            fault,
+            sc.faults.len(),
+            sc.faults.len().saturating_sub(1)
+        );
+    };
+    let id = run_dir
+        .file_name()
+        .and_then(|n| n.to_str())
+        .context("the run folder has no name")?;
+    let bus = IpcBus::new(RunId::new(id)?, "operator")
+        .with_context(|| format!("joining run {id} (is it running?)"))?;
+    let mut p = bus.publisher::<padnav_messages::ControlCommand>(&PubConfig {
+        delivery: Delivery::Lossless {
+            deadline: std::time::Duration::from_secs(2),
+        },
+        expected_subscribers: 0,
+        optional_subscribers: 0,
+        notify_every: 1,
+        first_seq: 0,
+    })?;
+    let kind = if on {
+        CommandKind::FaultOn
+    } else {
+        CommandKind::FaultOff
+    };
+    let mut c = padnav_messages::ControlCommand {
+        kind: kind as u32,
+        target: ServiceId::All as u32,
+        arg: fault as u64,
+        source: ServiceId::Operator as u32,
+        ..Default::default()
+    };
+    let reached = p.publish(&mut c)?;
+    p.flush()?;
+    if reached == 0 {
+        anyhow::bail!("run {id}: no service received the command (has the run ended?)");
+    }
+    // the services take commands between samples: keep the sample until they have
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    Ok(format!(
+        "fault {} ({}:{}) switched {} in run {id} ({reached} services reached)",
+        fault,
+        spec.target,
+        spec.kind,
+        if on { "on" } else { "off" }
+    ))
 }

@@ -2,8 +2,9 @@
 //! `summary.json` holds, and what the report's summary table shows — one computation, so
 //! the three cannot disagree.
 
-use crate::command::run::{truth_state, ChainRun, Outcome};
-use crate::pipeline::{euler_error_arcsec, nav_error};
+use crate::chain::{truth_state, ChainRun, Outcome};
+use crate::compare::{euler_error_arcsec, nav_error};
+use anyhow::{Context, Result};
 use nalgebra::{Matrix3, Vector3};
 use padnav_config::Scenario;
 use padnav_messages::status::{EventKind, ServiceId};
@@ -290,4 +291,112 @@ pub fn build(
         detections_total: det.total(),
         service_counts: det.service_counts,
     }
+}
+
+/// The outcome table, from the run's summary (the same numbers as `summary.json`).
+pub fn print(s: &Summary, o: &Outcome, run: &ChainRun) {
+    let r = &s.run;
+    println!(
+        "padnav run ({}) — {} samples through 5 processes: mission {:.3} s wall ({:.0}× real time); start-up {:.3} s, shutdown {:.3} s, total {:.2} s",
+        r.mode, r.samples, r.mission_wall_s, r.realtime_factor, r.startup_s, r.shutdown_s, r.total_wall_s
+    );
+    for l in &r.lost_services {
+        println!("warning: {l}; the chain went on without it");
+    }
+    if s.detections_total == 0 {
+        println!("detections: none (every message of every topic in order, intact and plausible)");
+    } else {
+        println!("detections: {} in all", s.detections_total);
+        println!(
+            "  {:<10} {:<15} {:<17} {:>8} {:>8}",
+            "receiver", "kind", "topic", "events", "samples"
+        );
+        for d in &s.detections {
+            println!(
+                "  {:<10} {:<15} {:<17} {:>8} {:>8}",
+                d["service"].as_str().unwrap_or(""),
+                d["kind"].as_str().unwrap_or(""),
+                d["topic"].as_str().unwrap_or(""),
+                d["count"].as_u64().unwrap_or(0),
+                d["samples"].as_u64().unwrap_or(0)
+            );
+        }
+    }
+    for f in &s.faults {
+        println!(
+            "fault {}: {} — injected {}, detected {} ({})",
+            f["index"],
+            f["spec"].as_str().unwrap_or(""),
+            f["injected"],
+            f["detected"],
+            f["detected_by"]
+        );
+    }
+    if let Some(a) = &s.alignment {
+        println!(
+            "alignment at liftoff (sample {}, estimated − true): roll {:.2}″  pitch {:.2}″  yaw {:.2}″",
+            a.handoff_sample, a.roll_error_arcsec, a.pitch_error_arcsec, a.yaw_error_arcsec
+        );
+        for (who, at) in [
+            ("alignment", a.liftoff_detected_alignment_sample),
+            ("navigation", a.liftoff_detected_navigation_sample),
+        ] {
+            let Some(at) = at else { continue };
+            let order = match a.liftoff_commanded_sample {
+                Some(c) if c <= at => format!("the command (sample {c}) came first"),
+                Some(c) => format!("before the command (sample {c})"),
+                None => "no command was seen".into(),
+            };
+            println!("liftoff confirmed by the {who}'s accelerometers at sample {at}: {order}");
+        }
+    }
+    if let Some(n) = &s.navigation {
+        println!(
+            "navigation integrated samples {}..={} ({} states)",
+            n.first_sample, n.last_sample, n.states
+        );
+        println!(
+            "navigation − truth at separation: position {:.2} m (N {:.2}, E {:.2}, D {:.2}), velocity {:.4} m/s, attitude {:.2}″",
+            n.position_error_m, n.position_error_n_m, n.position_error_e_m, n.position_error_d_m, n.velocity_error_mps, n.attitude_error_arcsec
+        );
+    }
+    if let Some(ob) = &s.orbit {
+        println!(
+            "orbit (nav / truth): perigee {:.1} / {:.1} km, apogee {:.1} / {:.1} km, inclination {:.4} / {:.4}°",
+            ob.nav.perigee_km, ob.truth.perigee_km, ob.nav.apogee_km, ob.truth.apogee_km, ob.nav.inclination_deg, ob.truth.inclination_deg
+        );
+    }
+    if let Some(l) = crate::summary::read_latency(&run.dir) {
+        println!();
+        print!("{}", padnav_telemetry::latency::table(&l));
+    }
+    if let Some(c) = &s.telemetry {
+        println!(
+            "telemetry: {} records, {} packets downlinked ({} send errors), {:.2} s CPU in {:.2} s ({:.2} % of one core)",
+            c.records, c.packets_sent, c.send_errors, c.cpu_s, c.wall_s, c.cpu_percent_of_one_core
+        );
+    }
+    println!();
+    println!(
+        "sequence accounting (recording {}):",
+        run.dir.join(padnav_telemetry::RECORDING_FILE).display()
+    );
+    print!("{}", o.accounting.table());
+    println!(
+        "summary: {}   report: {}",
+        run.dir.join(crate::summary::SUMMARY_FILE).display(),
+        run.dir.join(crate::summary::REPORT_FILE).display()
+    );
+}
+
+/// Write `summary.json` and `report.html` of a run into its folder.
+pub fn write(sc: &Scenario, s: &Summary, run: &ChainRun) -> Result<()> {
+    let v = serde_json::to_value(s).context("encoding the summary")?;
+    let p = run.dir.join(crate::summary::SUMMARY_FILE);
+    std::fs::write(&p, serde_json::to_string_pretty(&v)?)
+        .with_context(|| format!("writing {}", p.display()))?;
+    let html = crate::report::render(sc, &run.recording, &v).context("rendering the report")?;
+    let p = run.dir.join(crate::summary::REPORT_FILE);
+    std::fs::write(&p, html).with_context(|| format!("writing {}", p.display()))?;
+    Ok(())
 }

@@ -2,8 +2,10 @@
 //! time, and recovery from a SIGKILLed tree. Each test uses its own run id, so they may run
 //! in parallel.
 
-use padnav::command::run::{decode, run_processes, run_threads};
-use padnav::pipeline::{run_mission, HandoffSource};
+use padnav::chain::decode;
+use padnav::chain::plain::{run_mission, HandoffSource};
+use padnav::chain::processes::run_processes;
+use padnav::chain::threads::run_threads;
 use padnav_config::{Scenario, SwayKind};
 use padnav_messages::{NavState, Topic};
 use padnav_runtime::Mode;

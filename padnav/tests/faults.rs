@@ -12,7 +12,8 @@
 mod common;
 use common::Scratch;
 use nalgebra::{Matrix3, Vector3};
-use padnav::command::run::{decode, run_processes, ChainRun, Outcome};
+use padnav::chain::processes::run_processes;
+use padnav::chain::{decode, ChainRun, Outcome};
 use padnav::faults::{gather, prepare, recording_detections, RunDetections};
 use padnav_config::{Scenario, SwayKind};
 use padnav_messages::status::{self, EventKind};
@@ -76,7 +77,7 @@ fn handoff(r: &Run) -> AlignHandoff {
 /// Largest 3-2-1 angle difference between two handoff attitudes (arcsec).
 fn handoff_diff_arcsec(a: &AlignHandoff, b: &AlignHandoff) -> f64 {
     let m = |h: &AlignHandoff| Matrix3::from_fn(|i, j| h.c_b_n[i][j]);
-    padnav::pipeline::euler_error_arcsec(&m(a), &m(b))
+    padnav::compare::euler_error_arcsec(&m(a), &m(b))
         .iter()
         .fold(0.0f64, |x, y| x.max(y.abs()))
 }
@@ -577,7 +578,7 @@ fn a_killed_alignment_resumes_from_its_last_state() {
         "the replacement started over"
     );
     let m = |a: &AlignState| Matrix3::from_fn(|i, j| a.c_b_n[i][j]);
-    let step = padnav::pipeline::euler_error_arcsec(&m(first_after), &m(last_before))
+    let step = padnav::compare::euler_error_arcsec(&m(first_after), &m(last_before))
         .iter()
         .fold(0.0f64, |x, y| x.max(y.abs()));
     // the same sample from the same state: within the handoff bound; a coarse restart would

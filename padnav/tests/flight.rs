@@ -5,9 +5,10 @@
 mod common;
 use common::Scratch;
 use nalgebra::{Matrix3, Vector3};
-use padnav::command::fly::{budget, separation_error, synthetic_handoff};
-use padnav::command::replay::replay_rows;
-use padnav::pipeline::{nav_error, nav_row_msg, run_mission, HandoffSource};
+use padnav::chain::plain::{nav_row_msg, run_mission, HandoffSource};
+use padnav::compare::nav_error;
+use padnav::flight::{budget, separation_error, synthetic_handoff};
+use padnav::replay::replay_rows;
 use padnav_config::{Scenario, SwayKind};
 use padnav_frames::earth::{c_n_e, ecef_to_geodetic};
 use padnav_frames::rot::dcm_from_euler321;
@@ -172,7 +173,7 @@ fn replay_of_the_simulated_imu_reproduces_fly() {
         );
     }
     std::fs::write(&imu, text).unwrap();
-    let init = padnav::command::fly::initial_state(&out.handoff, &sc, t0);
+    let init = padnav::replay::initial_state(&out.handoff, &sc, t0);
     let log = padnav_sensor::replay::parse_imu(
         std::io::BufReader::new(std::fs::File::open(&imu).unwrap()),
         "imu.csv",

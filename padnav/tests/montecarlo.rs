@@ -3,8 +3,10 @@
 
 mod common;
 use common::Scratch;
-use padnav::command::montecarlo::{run as run_command, MonteCarloArgs, RUNS_HEADER};
-use padnav::montecarlo::{run_campaign, theory_sigma_arcsec, Campaign, CampaignOptions};
+use padnav::campaign::output::RUNS_HEADER;
+use padnav::campaign::{run_campaign, theory_sigma_arcsec, Campaign, CampaignOptions};
+use padnav::cli::MonteCarloArgs;
+use padnav::command::montecarlo::run as run_command;
 use padnav::scenario::DEFAULT_PAD;
 use padnav_align::AlignParams;
 use padnav_config::{Scenario, SwayKind};

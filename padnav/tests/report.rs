@@ -1,7 +1,7 @@
 //! The run report (issue 5): every figure of the issue is on the page with data, the
 //! summary numbers on the page are the summary JSON's, and the page stands alone.
 
-use padnav::command::run::run_threads;
+use padnav::chain::threads::run_threads;
 use padnav::report::{self, data, FIGURE_IDS};
 use padnav_config::{Scenario, SwayKind};
 use padnav_runtime::Mode;

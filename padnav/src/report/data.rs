@@ -1,8 +1,9 @@
 //! What the report plots: time series pulled out of a recording (with the scenario's
 //! truths), min/max decimation, and the complementary filter's frequency responses.
 
-use crate::command::run::{decode, truth_state, Outcome};
-use crate::pipeline::{nav_error, pad_row, NavError, PadRow};
+use crate::chain::plain::{pad_row, PadRow};
+use crate::chain::{decode, truth_state, Outcome};
+use crate::compare::{nav_error, NavError};
 use nalgebra::{Complex, Matrix3, Vector3};
 use padnav_config::Scenario;
 use padnav_frames::earth::{c_n_e, W_IE_RADPS};

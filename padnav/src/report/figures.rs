@@ -117,7 +117,7 @@ pub(super) fn alignment(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> 
     let none = || -> Result<Option<Chart>, String> {
         Err("no fine-alignment states with truth in the recording".into())
     };
-    let col = |f: &dyn Fn(&crate::pipeline::PadRow) -> f64| -> Vec<f64> {
+    let col = |f: &dyn Fn(&crate::chain::plain::PadRow) -> f64| -> Vec<f64> {
         d.rows.iter().map(f).collect()
     };
     let have = d.t_s.len() >= 2;
@@ -336,7 +336,7 @@ pub(super) fn flight(p: &mut Page, x: &Extract) -> Result<()> {
     )?;
     let e = &d.errors;
     let t: Vec<f64> = e.iter().map(|e| e.t_since_liftoff_s).collect();
-    let panel = |y_desc: &str, f: &dyn Fn(&crate::pipeline::NavError, usize) -> f64| Panel {
+    let panel = |y_desc: &str, f: &dyn Fn(&crate::compare::NavError, usize) -> f64| Panel {
         y_desc: y_desc.into(),
         series: (0..3)
             .map(|i| {

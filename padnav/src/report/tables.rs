@@ -2,7 +2,7 @@
 
 use super::data::Extract;
 use super::{at, esc, scalar_text, summary_id, summary_leaves, Page};
-use crate::command::run::truth_state;
+use crate::chain::truth_state;
 use nalgebra::Vector3;
 use padnav_messages::status::{EventKind, ServiceId};
 use padnav_nav::orbit::{elements_from_ecef, OrbitalElements};

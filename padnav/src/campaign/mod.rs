@@ -14,8 +14,11 @@
 //! error (σ from `[montecarlo]` or `[optical]`) and its noise realization (the `[imu]`
 //! ARW/VRW levels).
 
-use crate::command::fly::flight_errors;
-use crate::pipeline::{euler_error_arcsec, nav_error, run_mission, HandoffSource};
+pub mod output;
+
+use crate::chain::plain::{run_mission, HandoffSource};
+use crate::compare::{euler_error_arcsec, nav_error};
+use crate::flight::flight_errors;
 use anyhow::{Context, Result};
 use nalgebra::{Matrix3, Vector3};
 use padnav_align::params::AlignParams;

@@ -1,0 +1,143 @@
+//! The chain as separate processes on iceoryx2 (`padnav run`): flightctl sequences the
+//! services, each a child process; the recording lands in `<out>/<run-id>/`.
+
+use super::outcome::ChainRun;
+use crate::flightctl::{sequence, Children, Processes};
+use anyhow::{Context, Result};
+use padnav_bus::{ipc::IpcBus, RunId};
+use padnav_config::Scenario;
+use padnav_runtime::Mode;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// Run the chain as processes; the recording lands in `<out_root>/<run-id>/`.
+pub fn run_processes(
+    sc: &Scenario,
+    mode: Mode,
+    out_root: &Path,
+    show_progress: bool,
+) -> Result<ChainRun> {
+    let kills = padnav_faults::process::ProcessFaults::new(&sc.faults)
+        .context("the scenario's process faults")?;
+    if mode == Mode::Realtime && !kills.is_empty() {
+        anyhow::bail!(
+            "`kill` faults need fast mode (flightctl holds the sensor's clock while it kills and restarts a service; in real time the clock cannot wait); in real time use `[run] restart_crashed = true` for crashes"
+        );
+    }
+    let run_id = RunId::unique("run");
+    let dir = out_root.join(run_id.as_str());
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let scen = dir.join("scenario.toml");
+    std::fs::write(
+        &scen,
+        toml::to_string(sc).context("serializing the scenario")?,
+    )
+    .with_context(|| format!("writing {}", scen.display()))?;
+    let term = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
+        signal_hook::flag::register(sig, Arc::clone(&term))
+            .context("installing the signal handler")?;
+    }
+    let bus = IpcBus::with_qos(
+        run_id.clone(),
+        "flightctl",
+        padnav_runtime::plan::qos(sc, mode),
+    )
+    .context("creating the flightctl iceoryx2 node")?;
+    if show_progress && !sc.faults.is_empty() {
+        eprintln!(
+            "run folder {} — switch a fault while it runs: padnav faults switch --run {} --fault N --off",
+            dir.display(),
+            dir.display()
+        );
+    }
+    let t0 = std::time::Instant::now();
+    let mut children = Processes::spawn(run_id.as_str(), &scen, mode, &dir)?;
+    let total = sc.pad_samples() + sc.flight_samples();
+    // fast: a bar (phase, mission time, samples/s); real time: a one-line live status
+    let bar = show_progress.then(|| {
+        let b = indicatif::ProgressBar::new(total);
+        let template = match mode {
+            Mode::Fast => "{msg:<32} [{bar:30}] {pos}/{len} samples",
+            Mode::Realtime => "{msg}",
+        };
+        b.set_style(
+            indicatif::ProgressStyle::with_template(template)
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    });
+    let mut progress = |phase: &str, k: u64, live: &crate::flightctl::LiveStatus| {
+        let Some(b) = &bar else { return };
+        let t = k as f64 * sc.dt_s() - sc.run.pad_duration_s;
+        let tt = if t < 0.0 {
+            format!("T−{:.0} s", -t)
+        } else {
+            format!("T+{t:.0} s")
+        };
+        let rate = k as f64 / t0.elapsed().as_secs_f64().max(1e-9);
+        b.set_position(k);
+        b.set_message(match mode {
+            Mode::Fast => format!("{phase:<6} {tt:>9} {rate:>9.0} samples/s"),
+            Mode::Realtime => format!(
+                "{phase:<6} {tt:>9}  {}  sample {k}/{total}",
+                live_text(live)
+            ),
+        });
+    };
+    let res = sequence(
+        &bus,
+        sc,
+        mode,
+        &mut children,
+        &|| term.load(Ordering::Relaxed),
+        &mut progress,
+    );
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let timings = match res {
+        Ok(t) => t,
+        Err(e) => {
+            // a service that died before it attached makes the handshake time out: name it
+            let mut dead = Vec::new();
+            while let Some((_, name, how, ok)) = children.poll_exit() {
+                if !ok {
+                    dead.push(format!("service {name} {how}"));
+                }
+            }
+            children.kill_all();
+            let _ = bus.remove_run_resources();
+            if !dead.is_empty() {
+                return Err(e.context(format!("{} before the run started", dead.join("; "))));
+            }
+            return Err(e);
+        }
+    };
+    let wall_s = t0.elapsed().as_secs_f64();
+    let _ = bus.remove_run_resources();
+    // every segment: a recorder restarted after a kill wrote the next one
+    let recording = padnav_telemetry::read_run_recording(&dir).map_err(anyhow::Error::msg)?;
+    Ok(ChainRun {
+        dir,
+        wall_s,
+        timings,
+        recording,
+    })
+}
+
+/// The live part of the real-time status line: the alignment's residuals on the pad, the
+/// navigation's height and speed in flight (from the heartbeats, 10 Hz).
+fn live_text(live: &crate::flightctl::LiveStatus) -> String {
+    match (live.nav, live.align) {
+        (Some([h_m, v_mps]), _) if h_m.abs() < 10e3 => format!("h {h_m:.0} m  v {v_mps:.1} m/s"),
+        (Some([h_m, v_mps]), _) => format!("h {:.2} km  v {v_mps:.1} m/s", h_m / 1e3),
+        (None, Some([e_rad, vz_mps])) => format!(
+            "|e_f| {:.2}″  V̂z {:+.2} mm/s",
+            e_rad / padnav_frames::units::ARCSEC,
+            vz_mps * 1e3
+        ),
+        (None, None) => String::new(),
+    }
+}

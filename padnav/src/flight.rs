@@ -1,0 +1,345 @@
+//! The flight's analysis (`padnav fly`): the handoff's error, the errors at the flight's
+//! events, the orbit, and the error budget (each error source alone).
+
+use crate::chain::plain::{run_mission, HandoffSource, MissionOutcome};
+use crate::compare::{euler_error_arcsec, nav_error, NavError};
+use anyhow::{Context, Result};
+use nalgebra::{Matrix3, Vector3};
+use padnav_config::{Scenario, SwayKind};
+use padnav_frames::rot::dcm_from_euler321;
+use padnav_frames::units::{ARCSEC, UG};
+use padnav_messages::{AlignHandoff, Message};
+use padnav_nav::orbit::{elements_from_ecef, OrbitalElements};
+use serde::Serialize;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct EventError {
+    pub event: String,
+    pub error: NavError,
+}
+
+/// Sample index of the truth/nav vectors for an event time after liftoff.
+fn index_at(out: &MissionOutcome, t_since_liftoff_s: f64) -> Option<usize> {
+    let i = (t_since_liftoff_s / out.dt_s).round() as usize;
+    (i >= 1 && i <= out.nav.len()).then(|| i - 1)
+}
+
+/// Errors at every flight event; orbit at the last sample.
+pub fn flight_errors(
+    out: &MissionOutcome,
+) -> (Vec<EventError>, Option<(OrbitalElements, OrbitalElements)>) {
+    let mut ev = Vec::new();
+    for (name, t) in &out.events {
+        if let Some(i) = index_at(out, *t) {
+            ev.push(EventError {
+                event: name.clone(),
+                error: nav_error(&out.nav[i], &out.truth[i], *t),
+            });
+        }
+    }
+    let orbit = match (out.nav.last(), out.truth.last()) {
+        (Some(n), Some(t)) => Some((
+            elements_from_ecef(&Vector3::from(n.r_e_m), &Vector3::from(n.v_e_mps), t.t_s),
+            elements_from_ecef(&t.r_e_m, &t.v_e_mps, t.t_s),
+        )),
+        _ => None,
+    };
+    (ev, orbit)
+}
+
+/// Separation-time error vector (pos NED, vel NED, inclination) of a run.
+pub fn separation_error(out: &MissionOutcome) -> Option<(Vector3<f64>, Vector3<f64>, f64)> {
+    let n = out.nav.last()?;
+    let t = out.truth.last()?;
+    let e = nav_error(n, t, 0.0);
+    let (on, ot) = flight_errors(out).1?;
+    Some((
+        Vector3::from(e.pos_ned_m),
+        Vector3::from(e.vel_ned_mps),
+        (on.incl_rad - ot.incl_rad).to_degrees(),
+    ))
+}
+
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Elements {
+    pub a_km: f64,
+    pub e: f64,
+    pub incl_deg: f64,
+    pub raan_deg: f64,
+    pub perigee_alt_km: f64,
+    pub apogee_alt_km: f64,
+}
+
+impl From<OrbitalElements> for Elements {
+    fn from(o: OrbitalElements) -> Self {
+        Elements {
+            a_km: o.a_m / 1e3,
+            e: o.e,
+            incl_deg: o.incl_rad.to_degrees(),
+            raan_deg: o.raan_rad.to_degrees(),
+            perigee_alt_km: o.perigee_alt_m / 1e3,
+            apogee_alt_km: o.apogee_alt_m / 1e3,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct FlySummary {
+    pub scenario: String,
+    /// Handoff attitude error at liftoff, estimated − true roll/pitch/yaw (arcsec).
+    pub handoff_err_arcsec: [f64; 3],
+    pub handoff_sample: u64,
+    pub first_nav_sample: u64,
+    pub events: Vec<EventError>,
+    pub orbit_nav: Option<Elements>,
+    pub orbit_truth: Option<Elements>,
+    pub inclination_err_deg: Option<f64>,
+    pub budget: Option<Vec<BudgetRow>>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct BudgetRow {
+    pub source: String,
+    /// Contribution at satellite separation: position error NED (m), velocity error NED (m/s), inclination (deg).
+    pub pos_ned_m: [f64; 3],
+    pub vel_ned_mps: [f64; 3],
+    pub incl_deg: f64,
+}
+
+/// A handoff with a given attitude and biases (error-budget runs), sealed.
+pub fn synthetic_handoff(
+    template: &AlignHandoff,
+    c_b_n: &Matrix3<f64>,
+    bg_b: &Vector3<f64>,
+    ba_b: &Vector3<f64>,
+) -> AlignHandoff {
+    let mut h = *template;
+    h.c_b_n = padnav_sensor::rows(c_b_n);
+    h.bias_gyro_b_radps = (*bg_b).into();
+    h.bias_accel_b_mps2 = (*ba_b).into();
+    h.bias_accel_vertical_mps2 = ba_b.z;
+    h.seal();
+    h
+}
+
+fn ideal(sc: &Scenario) -> Scenario {
+    let mut s = sc.clone();
+    s.imu.gyro_bias_degph = [0.0; 3];
+    s.imu.accel_bias_ug = [0.0; 3];
+    s.imu.gyro_quantum_arcsec = 0.0;
+    s.imu.accel_quantum_mps = 0.0;
+    s.imu.gyro_arw_deg_per_rthr = 0.0;
+    s.imu.accel_vrw_mps_per_rthr = 0.0;
+    s
+}
+
+/// The error budget: each source alone against an ideal baseline run with the same truth.
+pub fn budget(sc: &Scenario, full: &MissionOutcome) -> Result<Vec<BudgetRow>> {
+    let pad = full
+        .pad
+        .as_ref()
+        .context("the budget needs the alignment run")?;
+    let h = full.handoff;
+    let c_true = {
+        let g = padnav_frames::earth::ecef_to_geodetic(&pad.truth_at_liftoff.r_e_m);
+        padnav_frames::earth::c_n_e(g.lat_rad, g.lon_rad).transpose() * pad.truth_at_liftoff.c_b_e
+    };
+    let (tr, tp, ty) = padnav_frames::rot::euler321_from_dcm(&c_true);
+    let d =
+        euler_error_arcsec(&Matrix3::from_fn(|i, j| h.c_b_n[i][j]), &c_true).map(|a| a * ARCSEC);
+    let zero = Vector3::zeros();
+    let c_s_b = pad.facts.c_s_b;
+    let c_b_s = c_s_b.transpose();
+    let ba_b_true = pad.facts.bias_accel_b_mps2;
+    // vertical on the pad is z_B (B = N at liftoff)
+    let ba_vert_b = Vector3::new(0.0, 0.0, ba_b_true.z);
+    let ba_horiz_b = Vector3::new(ba_b_true.x, ba_b_true.y, 0.0);
+    let base_sc = ideal(sc);
+    let run = |s: &Scenario,
+               c: Matrix3<f64>,
+               bg: Vector3<f64>,
+               ba: Vector3<f64>|
+     -> Result<(Vector3<f64>, Vector3<f64>, f64)> {
+        let o = run_mission(
+            s,
+            HandoffSource::Given(Box::new(synthetic_handoff(&h, &c, &bg, &ba))),
+            false,
+        )?;
+        separation_error(&o).context("no flight")
+    };
+    let base = run(&base_sc, c_true, zero, zero)?;
+    let mut rows = vec![BudgetRow {
+        source: if sc.pad.sway.kind == SwayKind::None {
+            "mechanization (ideal sensors, perfect handoff)".into()
+        } else {
+            "mechanization + pad sway at liftoff".into()
+        },
+        pos_ned_m: base.0.into(),
+        vel_ned_mps: base.1.into(),
+        incl_deg: base.2,
+    }];
+    let push = |rows: &mut Vec<BudgetRow>, name: &str, r: (Vector3<f64>, Vector3<f64>, f64)| {
+        rows.push(BudgetRow {
+            source: name.into(),
+            pos_ned_m: (r.0 - base.0).into(),
+            vel_ned_mps: (r.1 - base.1).into(),
+            incl_deg: r.2 - base.2,
+        });
+    };
+    for (i, name) in [
+        "initial roll error",
+        "initial pitch error",
+        "initial yaw error",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let mut e = [tr, tp, ty];
+        e[i] += d[i];
+        push(
+            &mut rows,
+            name,
+            run(&base_sc, dcm_from_euler321(e[0], e[1], e[2]), zero, zero)?,
+        );
+    }
+    let mut s = base_sc.clone();
+    s.imu.gyro_bias_degph = sc.imu.gyro_bias_degph;
+    push(
+        &mut rows,
+        "residual gyro bias",
+        run(&s, c_true, Vector3::from(h.bias_gyro_b_radps), zero)?,
+    );
+    let mut s = base_sc.clone();
+    s.imu.accel_bias_ug = (c_b_s * ba_horiz_b / UG).into();
+    push(
+        &mut rows,
+        "horizontal accel bias (unobservable)",
+        run(&s, c_true, zero, zero)?,
+    );
+    let mut s = base_sc.clone();
+    s.imu.accel_bias_ug = (c_b_s * ba_vert_b / UG).into();
+    push(
+        &mut rows,
+        "vertical accel bias error",
+        run(&s, c_true, zero, Vector3::from(h.bias_accel_b_mps2))?,
+    );
+    // Floor quantization is not superposable: its effect depends on each converter's phase
+    // at liftoff, which every other error shifts. Its row is therefore the full run minus the
+    // same run (same handoff, every other error on) with quantization off.
+    let mut s = sc.clone();
+    s.imu.gyro_quantum_arcsec = 0.0;
+    s.imu.accel_quantum_mps = 0.0;
+    let no_quant = run_mission(&s, HandoffSource::Given(Box::new(h)), false)?;
+    let (np, nv, ni) = separation_error(&no_quant).context("no flight")?;
+    let (tp, tv, ti) = separation_error(full).context("no flight")?;
+    rows.push(BudgetRow {
+        source: "quantization (full run − same run unquantized)".into(),
+        pos_ned_m: (tp - np).into(),
+        vel_ned_mps: (tv - nv).into(),
+        incl_deg: ti - ni,
+    });
+    Ok(rows)
+}
+
+pub fn summarize(
+    sc: &Scenario,
+    name: &str,
+    out: &MissionOutcome,
+    with_budget: bool,
+) -> Result<FlySummary> {
+    let pad = out.pad.as_ref().context("no pad phase")?;
+    let c_true = {
+        let g = padnav_frames::earth::ecef_to_geodetic(&pad.truth_at_liftoff.r_e_m);
+        padnav_frames::earth::c_n_e(g.lat_rad, g.lon_rad).transpose() * pad.truth_at_liftoff.c_b_e
+    };
+    let handoff_err =
+        euler_error_arcsec(&Matrix3::from_fn(|i, j| out.handoff.c_b_n[i][j]), &c_true);
+    let (events, orbit) = flight_errors(out);
+    let budget = if with_budget {
+        Some(budget(sc, out)?)
+    } else {
+        None
+    };
+    Ok(FlySummary {
+        scenario: name.into(),
+        handoff_err_arcsec: handoff_err,
+        handoff_sample: out.handoff.header.sample_seq,
+        first_nav_sample: out.nav.first().map(|n| n.header.sample_seq).unwrap_or(0),
+        events,
+        orbit_nav: orbit.map(|o| o.0.into()),
+        orbit_truth: orbit.map(|o| o.1.into()),
+        inclination_err_deg: orbit.map(|(n, t)| (n.incl_rad - t.incl_rad).to_degrees()),
+        budget,
+    })
+}
+
+pub fn print_summary(s: &FlySummary) {
+    println!("padnav fly — {}", s.scenario);
+    println!();
+    println!(
+        "alignment handoff at sample {} (estimated − true): roll {:.2}″  pitch {:.2}″  yaw {:.2}″; navigation from sample {}",
+        s.handoff_sample, s.handoff_err_arcsec[0], s.handoff_err_arcsec[1], s.handoff_err_arcsec[2], s.first_nav_sample
+    );
+    println!();
+    println!("navigation − truth          T+ (s)   pos N/E/D (m)                    |pos| (m)  vel N/E/D (m/s)           |vel| (m/s)  att (″)");
+    for e in &s.events {
+        let x = &e.error;
+        println!(
+            "  {:<24} {:>7.1}  {:>9.2} {:>9.2} {:>9.2}  {:>9.2}  {:>7.3} {:>7.3} {:>7.3}  {:>9.4}  {:>7.2}",
+            e.event, x.t_since_liftoff_s, x.pos_ned_m[0], x.pos_ned_m[1], x.pos_ned_m[2], x.pos_m, x.vel_ned_mps[0], x.vel_ned_mps[1], x.vel_ned_mps[2], x.vel_mps, x.att_total_arcsec
+        );
+    }
+    if let (Some(n), Some(t)) = (&s.orbit_nav, &s.orbit_truth) {
+        println!();
+        println!("orbit at separation       a (km)      e        i (deg)   RAAN (deg)  perigee (km)  apogee (km)");
+        println!(
+            "  navigation         {:>10.2} {:>9.5} {:>10.4} {:>10.4} {:>12.2} {:>12.2}",
+            n.a_km, n.e, n.incl_deg, n.raan_deg, n.perigee_alt_km, n.apogee_alt_km
+        );
+        println!(
+            "  truth              {:>10.2} {:>9.5} {:>10.4} {:>10.4} {:>12.2} {:>12.2}",
+            t.a_km, t.e, t.incl_deg, t.raan_deg, t.perigee_alt_km, t.apogee_alt_km
+        );
+    }
+    if let Some(b) = &s.budget {
+        println!();
+        println!("error budget at satellite separation (each source alone)   pos N/E/D (m)                  vel N/E/D (m/s)          incl (deg)");
+        let mut sum_p = Vector3::zeros();
+        let mut sum_v = Vector3::zeros();
+        let mut sum_i = 0.0;
+        for r in b {
+            println!(
+                "  {:<46} {:>9.2} {:>9.2} {:>9.2}  {:>7.3} {:>7.3} {:>7.3}  {:>10.5}",
+                r.source,
+                r.pos_ned_m[0],
+                r.pos_ned_m[1],
+                r.pos_ned_m[2],
+                r.vel_ned_mps[0],
+                r.vel_ned_mps[1],
+                r.vel_ned_mps[2],
+                r.incl_deg
+            );
+            sum_p += Vector3::from(r.pos_ned_m);
+            sum_v += Vector3::from(r.vel_ned_mps);
+            sum_i += r.incl_deg;
+        }
+        println!(
+            "  {:<46} {:>9.2} {:>9.2} {:>9.2}  {:>7.3} {:>7.3} {:>7.3}  {:>10.5}",
+            "sum of the sources", sum_p.x, sum_p.y, sum_p.z, sum_v.x, sum_v.y, sum_v.z, sum_i
+        );
+        if let Some(e) = s.events.last() {
+            let x = &e.error;
+            println!(
+                "  {:<46} {:>9.2} {:>9.2} {:>9.2}  {:>7.3} {:>7.3} {:>7.3}  {:>10.5}",
+                "total (all sources together)",
+                x.pos_ned_m[0],
+                x.pos_ned_m[1],
+                x.pos_ned_m[2],
+                x.vel_ned_mps[0],
+                x.vel_ned_mps[1],
+                x.vel_ned_mps[2],
+                s.inclination_err_deg.unwrap_or(0.0)
+            );
+        }
+    }
+}

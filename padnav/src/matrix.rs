@@ -1,0 +1,307 @@
+//! The standard fault matrix (`padnav faults matrix`): each fault of the standard set run
+//! through the five processes (fast mode) against the same fault-free run; what was
+//! injected, detected, missed, falsely alarmed, and what it did to the alignment at liftoff
+//! and the navigation at separation.
+
+use crate::chain::decode;
+use crate::chain::processes::run_processes;
+use crate::compare::{handoff_diff_arcsec, nav_diff};
+use crate::faults::{detection_of, gather, prepare, recording_detections, RunDetections};
+use anyhow::{Context, Result};
+use padnav_config::Scenario;
+use padnav_messages::{AlignHandoff, NavState};
+use padnav_runtime::Mode;
+use std::path::{Path, PathBuf};
+
+/// One case of the standard set: the fault, and its twin with the same fault directed at
+/// the alignment only (the same handoff, so the navigation's own response shows apart).
+struct Case {
+    spec: String,
+    twin: Option<String>,
+}
+
+fn standard_set(sc: &Scenario) -> Vec<Case> {
+    let freeze_at = 0.6 * sc.run.pad_duration_s;
+    use padnav_messages::Topic;
+    let imu_topic = Topic::ImuSamples.name();
+    let imu = |k: &str| Case {
+        spec: format!("{imu_topic}:{k}"),
+        twin: Some(format!("{imu_topic}>alignment:{k}")),
+    };
+    let on = |t: Topic, k: &str| Case {
+        spec: format!("{}:{k}", t.name()),
+        twin: None,
+    };
+    vec![
+        imu("drop:p=0.01,burst=10"),
+        imu("corrupt:p=0.01"),
+        imu("nan:p=0.01,field=gyro_quantum_rad"),
+        imu("spike:p=0.01,field=accel_counts,magnitude=1000000"),
+        imu("duplicate:p=0.01"),
+        imu("reorder:p=0.01,depth=1"),
+        imu(&format!(
+            "freeze:p=1,duration_s=3,count=1,start_s={freeze_at}"
+        )),
+        on(Topic::OpticalAzimuth, "corrupt:p=0.1"),
+        on(Topic::AlignState, "corrupt:p=0.01"),
+        on(Topic::NavState, "corrupt:p=0.01"),
+        // a fast run beats only a few dozen times
+        on(Topic::HealthHeartbeat, "corrupt:p=0.2"),
+        // process faults: a kill in fine alignment, one in flight inside the sensor's
+        // history, and the recorder's
+        Case {
+            spec: format!("alignment:kill:at_s={freeze_at},restart=true"),
+            twin: None,
+        },
+        Case {
+            spec: format!(
+                "navigation:kill:at_s={},restart=true,restart_after_s=1",
+                sc.run.pad_duration_s + 0.5 * sc.run.flight_duration_s
+            ),
+            twin: None,
+        },
+        Case {
+            spec: format!(
+                "telemetry:kill:at_s={},restart=true,restart_after_s=2",
+                sc.run.pad_duration_s + 0.5 * sc.run.flight_duration_s
+            ),
+            twin: None,
+        },
+    ]
+}
+
+/// What one run gave.
+struct Outcome {
+    handoff: Option<AlignHandoff>,
+    last_nav: Option<NavState>,
+    det: RunDetections,
+}
+
+fn run_one(base: &Scenario, origin: &str, faults: &[String], root: &Path) -> Result<Outcome> {
+    let mut sc = base.clone();
+    prepare(&mut sc, origin, faults)?;
+    let run = run_processes(&sc, Mode::Fast, root, false)
+        .with_context(|| format!("running with {faults:?}"))?;
+    let o = decode(&run.recording);
+    let det = gather(
+        &run.dir,
+        run.timings.detections.as_ref(),
+        &recording_detections(&run.recording),
+    );
+    Ok(Outcome {
+        handoff: o.handoff,
+        last_nav: o.nav.last().copied(),
+        det,
+    })
+}
+
+const COLS: [(&str, &str); 11] = [
+    ("fault", "fault"),
+    ("injected", "injected"),
+    ("detected", "detected"),
+    ("missed", "missed"),
+    ("false_alarms", "false alarms"),
+    ("follow_on", "follow-on"),
+    ("alignment_effect_arcsec", "align Δ (″)"),
+    ("position_effect_m", "pos Δ (m)"),
+    ("velocity_effect_mps", "vel Δ (m/s)"),
+    ("navigation_own_position_effect_m", "nav own pos Δ (m)"),
+    ("increments_lost", "increments lost"),
+];
+
+fn cell(v: &serde_json::Value) -> String {
+    match v {
+        serde_json::Value::Number(n) if n.is_f64() => {
+            let x = n.as_f64().unwrap_or(f64::NAN);
+            if x.abs() < 1e-3 && x != 0.0 {
+                format!("{x:.2e}")
+            } else {
+                format!("{x:.3}")
+            }
+        }
+        serde_json::Value::Null => "—".into(),
+        serde_json::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+fn table(rows: &[serde_json::Value], false_free: u64) -> String {
+    let mut s = format!(
+        "fault matrix (fast mode, five processes; Δ against the fault-free run, which counted {false_free} detections)\n"
+    );
+    s += &format!("{:<58}", COLS[0].1);
+    for (_, h) in &COLS[1..] {
+        s += &format!(" {h:>17}");
+    }
+    s += "\n";
+    for r in rows {
+        s += &format!("{:<58}", cell(&r[COLS[0].0]));
+        for (k, _) in &COLS[1..] {
+            s += &format!(" {:>17}", cell(&r[*k]));
+        }
+        s += "\n";
+    }
+    s += "nav own Δ: against a run whose alignment alone saw the same fault (the same handoff): what the navigation itself made of it\n";
+    s
+}
+
+fn html(rows: &[serde_json::Value], origin: &str, false_free: u64) -> String {
+    let esc = |t: &str| {
+        t.replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+    };
+    let mut s = format!(
+        "<!doctype html><html><head><meta charset=\"utf-8\"><title>padnav fault matrix</title>\
+         <style>body{{font-family:sans-serif}}td,th{{padding:2px 8px;border-bottom:1px solid #ccc}}\
+         td{{text-align:right}}td.t{{text-align:left}}</style></head><body>\
+         <h1>Fault matrix</h1><p>Scenario {}; fast mode through the five processes; each fault \
+         against the same fault-free run (which counted {false_free} detections).</p>\
+         <table id=\"tbl-fault-matrix\" data-points=\"{}\"><tr>",
+        esc(origin),
+        rows.len()
+    );
+    for (_, h) in &COLS {
+        s += &format!("<th>{}</th>", esc(h));
+    }
+    s += "</tr>\n";
+    for r in rows {
+        s += "<tr>";
+        for (i, (k, _)) in COLS.iter().enumerate() {
+            let c = if i == 0 { " class=\"t\"" } else { "" };
+            s += &format!("<td{c}>{}</td>", esc(&cell(&r[*k])));
+        }
+        s += "</tr>\n";
+    }
+    s + "</table></body></html>\n"
+}
+
+/// The matrix: one row per case of the standard set.
+pub struct Matrix {
+    pub origin: String,
+    pub seed: u64,
+    /// Detections of the fault-free run (false alarms of the baseline).
+    pub fault_free_detections: u64,
+    pub rows: Vec<serde_json::Value>,
+}
+
+/// Run the standard set against one fault-free run of `sc` (each run's folder under
+/// `root`); `progress(case, runs done, runs)` before each run.
+pub fn run(
+    sc: &Scenario,
+    origin: &str,
+    root: &Path,
+    progress: &mut dyn FnMut(&str, usize, usize),
+) -> Result<Matrix> {
+    let cases = standard_set(sc);
+    // every case checked before the first run
+    for c in &cases {
+        let mut s = sc.clone();
+        prepare(&mut s, origin, std::slice::from_ref(&c.spec))?;
+    }
+    let runs = 1 + cases.len() + cases.iter().filter(|c| c.twin.is_some()).count();
+    progress("fault-free", 0, runs);
+    let mut done = 0;
+    let free = run_one(sc, origin, &[], root)?;
+    done += 1;
+    let false_free = free.det.total();
+    let mut rows = Vec::new();
+    for c in &cases {
+        progress(&c.spec, done, runs);
+        let r = run_one(sc, origin, std::slice::from_ref(&c.spec), root)?;
+        done += 1;
+        let twin = match &c.twin {
+            Some(t) => {
+                let o = run_one(sc, origin, std::slice::from_ref(t), root)?;
+                done += 1;
+                Some(o)
+            }
+            None => None,
+        };
+        let kind = c.spec.split(':').nth(1).unwrap_or("");
+        let row = &crate::faults::rows(
+            &{
+                let mut s = sc.clone();
+                prepare(&mut s, origin, std::slice::from_ref(&c.spec))?;
+                s
+            },
+            &r.det,
+        )[0];
+        let detected = row["detected"].as_u64().unwrap_or(0);
+        let injected = row["injected"].as_u64().unwrap_or(0);
+        let expected = detection_of(kind);
+        // detections of other kinds; gaps by their net samples (a late sample takes back
+        // the gap it opened)
+        let others = |follow_on: bool| -> u64 {
+            r.det
+                .counts
+                .iter()
+                .filter(|((_, k, _), _)| Some(k.as_str()) != expected.map(|e| e.name()))
+                // a frozen stream is also a run of refused samples on the pad
+                .filter(|((_, k, _), _)| !(kind == "freeze" && k == "implausible"))
+                .filter(|((_, k, _), _)| crate::faults::follows_from(kind, k) == follow_on)
+                .map(|(key, n)| {
+                    if key.1 == "gap" {
+                        r.det.samples.get(key).copied().unwrap_or(0)
+                    } else {
+                        *n
+                    }
+                })
+                .sum()
+        };
+        let false_alarms = others(false);
+        let follow_on = others(true);
+        let nav_counts = r.det.service_counts.get("navigation");
+        let lost = nav_counts.map_or(0, |m| {
+            m.get("lost_at_handoff").copied().unwrap_or(0)
+                + m.get("rereferenced").copied().unwrap_or(0)
+        });
+        let (dp, dv) = nav_diff(&r.last_nav, &free.last_nav).unwrap_or((f64::NAN, f64::NAN));
+        let own = twin
+            .as_ref()
+            .and_then(|t| nav_diff(&r.last_nav, &t.last_nav));
+        rows.push(serde_json::json!({
+            "fault": c.spec,
+            "injected": injected,
+            "detected": detected,
+            "detected_by": row["detected_by"],
+            "missed": injected.saturating_sub(detected),
+            "false_alarms": false_alarms,
+            "follow_on": follow_on,
+            "alignment_effect_arcsec": handoff_diff_arcsec(&r.handoff, &free.handoff),
+            "position_effect_m": dp,
+            "velocity_effect_mps": dv,
+            "navigation_own_position_effect_m": own.map(|x| x.0),
+            "navigation_own_velocity_effect_mps": own.map(|x| x.1),
+            "increments_lost": lost,
+        }));
+    }
+    Ok(Matrix {
+        origin: origin.to_string(),
+        seed: sc.run.seed,
+        fault_free_detections: false_free,
+        rows,
+    })
+}
+
+/// The matrix as a text table.
+pub fn text(m: &Matrix) -> String {
+    table(&m.rows, m.fault_free_detections)
+}
+
+/// Write `faults-matrix.json` and `faults-matrix.html` into `root`; returns their paths.
+pub fn write(root: &Path, m: &Matrix) -> Result<(PathBuf, PathBuf)> {
+    let v = serde_json::json!({
+        "scenario": m.origin,
+        "seed": m.seed,
+        "fault_free_detections": m.fault_free_detections,
+        "cases": m.rows,
+    });
+    let jp = root.join("faults-matrix.json");
+    std::fs::write(&jp, serde_json::to_string_pretty(&v)?)
+        .with_context(|| format!("writing {}", jp.display()))?;
+    let hp = root.join("faults-matrix.html");
+    std::fs::write(&hp, html(&m.rows, &m.origin, m.fault_free_detections))
+        .with_context(|| format!("writing {}", hp.display()))?;
+    Ok((jp, hp))
+}

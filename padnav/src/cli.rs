@@ -27,24 +27,10 @@ pub enum FilterArg {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// The whole chain as separate processes on iceoryx2: pad alignment, liftoff, flight.
-    Run {
-        /// Scenario file (TOML); default: the built-in Naro-1 mission.
-        #[arg(long)]
-        scenario: Option<PathBuf>,
-        /// As fast as possible, lossless (the default).
-        #[arg(long, conflicts_with = "realtime")]
-        fast: bool,
-        /// The sensor paces 100 Hz with absolute deadlines.
-        #[arg(long)]
-        realtime: bool,
-        /// Output folder; each run writes into `<out>/<run-id>/` (default `out`).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Inject a fault, `target:kind[:key=value,...]` (repeatable; added to the
-        /// scenario's `[[faults]]`), e.g. `imu/samples:drop:p=0.01,burst=10`.
-        #[arg(long = "fault", value_name = "SPEC")]
-        faults: Vec<String>,
-    },
+    Run(RunArgs),
+    /// Run one service of the chain in this process (flightctl starts each service as
+    /// `padnav service <name> …`; see `padnav service <name> --help`).
+    Service(ServiceArgs),
     /// Recordings and live CCSDS packets: decode to CSV, sequence accounting.
     #[command(subcommand)]
     Tlm(TlmCommand),
@@ -284,4 +270,45 @@ pub struct MatrixArgs {
     /// Output folder (default `out`); the runs and the matrix land in `<out>/faults-matrix/`.
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+/// `padnav run` arguments.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Scenario file (TOML); default: the built-in Naro-1 mission.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// As fast as possible, lossless (the default).
+    #[arg(long, conflicts_with = "realtime")]
+    pub fast: bool,
+    /// The sensor paces 100 Hz with absolute deadlines.
+    #[arg(long)]
+    pub realtime: bool,
+    /// Output folder; each run writes into `<out>/<run-id>/` (default `out`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Inject a fault, `target:kind[:key=value,...]` (repeatable; added to the
+    /// scenario's `[[faults]]`), e.g. `imu/samples:drop:p=0.01,burst=10`.
+    #[arg(long = "fault", value_name = "SPEC")]
+    pub faults: Vec<String>,
+    /// Run the services with another `padnav` executable: `PATH` for every service or
+    /// `NAME=PATH` for one (repeatable); default: this executable. A child of another build
+    /// is refused.
+    #[arg(long = "service-exe", value_name = "[NAME=]PATH")]
+    pub service_exe: Vec<String>,
+    /// Keep only the newest N run folders in the output folder (older `run-*` folders are
+    /// removed after this run); default: keep every one.
+    #[arg(long, value_name = "N")]
+    pub keep: Option<usize>,
+}
+
+/// `padnav service` arguments: the service and its own arguments.
+#[derive(Debug, Args)]
+pub struct ServiceArgs {
+    /// sensor | alignment | navigation | telemetry
+    pub name: String,
+    /// The service's arguments: `--run-id ID --scenario FILE [--mode fast|realtime]
+    /// [--out DIR] [--resume]`.
+    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+    pub args: Vec<String>,
 }

@@ -80,26 +80,39 @@ pub fn banner(sc: &Scenario) -> Option<String> {
 }
 
 /// The telemetry's view: detections in a recording (CRC, gaps, duplicates, late messages
-/// per topic and publisher), as a ground station decoding it finds them.
-pub fn recording_detections(rec: &padnav_telemetry::record::Recording) -> Detections {
-    let mut det = Detections::new(ServiceId::Telemetry);
-    let mut mons: BTreeMap<(u16, u32), SeqMonitor> = BTreeMap::new();
-    // corrupt messages of multi-publisher topics not yet matched to a hole: their
-    // publisher is unknown, so the next gap of any publisher of the topic takes them
-    let mut unmatched: BTreeMap<u16, u64> = BTreeMap::new();
-    for r in &rec.records {
-        let Some(topic) = padnav_telemetry::record::topic_of(r.topic) else {
-            continue;
-        };
-        let ok = padnav_messages::raw_crc_ok(&r.payload);
+/// per topic and publisher), as a ground station decoding it finds them — fed one record
+/// at a time, in fixed memory.
+pub struct RecordingWatch {
+    det: Detections,
+    /// Per (topic id, publisher id) — at most a few dozen streams.
+    mons: BTreeMap<(u16, u32), SeqMonitor>,
+    /// Corrupt messages of multi-publisher topics not yet matched to a hole: their publisher
+    /// is unknown, so the next gap of any publisher of the topic takes them.
+    unmatched: BTreeMap<u16, u64>,
+}
+
+impl Default for RecordingWatch {
+    fn default() -> Self {
+        RecordingWatch {
+            det: Detections::new(ServiceId::Telemetry),
+            mons: BTreeMap::new(),
+            unmatched: BTreeMap::new(),
+        }
+    }
+}
+
+impl RecordingWatch {
+    /// One recorded payload of `topic`.
+    pub fn push(&mut self, topic: Topic, payload: &[u8]) {
+        let ok = padnav_messages::raw_crc_ok(payload);
         let src = if ok {
-            padnav_telemetry::accounting::source_of(topic, &r.payload)
+            padnav_telemetry::accounting::source_of(topic, payload)
         } else {
             0
         };
-        let seq = padnav_messages::raw_seq(&r.payload).unwrap_or(0);
+        let seq = padnav_messages::raw_seq(payload).unwrap_or(0);
         let key = (topic.id(), src);
-        let m = mons.entry(key).or_insert_with(|| {
+        let m = self.mons.entry(key).or_insert_with(|| {
             if topic == Topic::HealthHeartbeat {
                 SeqMonitor::joining()
             } else {
@@ -110,12 +123,12 @@ pub fn recording_detections(rec: &padnav_telemetry::record::Recording) -> Detect
         let v = if ok || single {
             m.push_checked(ok, seq)
         } else {
-            *unmatched.entry(topic.id()).or_default() += 1;
+            *self.unmatched.entry(topic.id()).or_default() += 1;
             SeqVerdict::Corrupt
         };
         let v = match v {
             SeqVerdict::New { missing } if missing > 0 && !single => {
-                let u = unmatched.entry(topic.id()).or_default();
+                let u = self.unmatched.entry(topic.id()).or_default();
                 let by_corrupt = missing.min(*u);
                 *u -= by_corrupt;
                 SeqVerdict::New {
@@ -124,9 +137,24 @@ pub fn recording_detections(rec: &padnav_telemetry::record::Recording) -> Detect
             }
             v => v,
         };
-        det.seq_verdict(topic, v, 0, 0);
+        self.det.seq_verdict(topic, v, 0, 0);
     }
-    det
+
+    /// The detections so far.
+    pub fn detections(&self) -> &Detections {
+        &self.det
+    }
+}
+
+/// [`RecordingWatch`] over a whole in-memory recording (tests and tools).
+pub fn recording_detections(rec: &padnav_telemetry::record::Recording) -> Detections {
+    let mut w = RecordingWatch::default();
+    for r in &rec.records {
+        if let Some(topic) = Topic::from_id(r.topic) {
+            w.push(topic, &r.payload);
+        }
+    }
+    w.det
 }
 
 /// What detects a fault of `kind`: the detection kind a receiver counts for it.

@@ -30,3 +30,26 @@ pub mod report;
 pub mod scenario;
 pub mod summary;
 pub mod tlm;
+
+/// A reason a command is refused before anything starts (a bad scenario, a fault plan the
+/// design cannot carry out, a bad option): the process exits with status 2 for it.
+#[derive(Debug)]
+pub struct Refused(pub String);
+
+impl std::fmt::Display for Refused {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Refused {}
+
+pub mod verdict;
+
+/// This build's identity: its version and a hash of the sources it was built from
+/// (`build.rs`). `padnav` sets it as the process's identity at start, so every service
+/// process reports it, and flightctl refuses a child of another build.
+pub fn build_identity() -> padnav_runtime::build::BuildIdentity {
+    let hash = u64::from_str_radix(env!("PADNAV_BUILD_HASH"), 16).unwrap_or(0);
+    padnav_runtime::build::BuildIdentity::new(env!("CARGO_PKG_VERSION"), hash)
+}

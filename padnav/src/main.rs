@@ -1,54 +1,81 @@
-//! `padnav` — the operator's CLI.
+//! `padnav` — the operator's CLI, and every service of the chain (`padnav service <name>`).
 
 use padnav::{cli, command};
 
 use clap::Parser;
 use cli::{Cli, Command};
+use std::io::IsTerminal;
 
 fn main() {
+    padnav_runtime::build::set(padnav::build_identity());
     let cli = Cli::parse();
-    let filter = tracing_subscriber::EnvFilter::try_new(&cli.log)
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
-    tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .init();
-    let result = match cli.command {
-        Command::Run {
-            scenario,
-            fast: _,
-            realtime,
-            out,
-            faults,
-        } => command::run::run(scenario.as_deref(), realtime, out.as_deref(), &faults),
+    let result: anyhow::Result<i32> = match cli.command {
+        // a service sets up its own logging (PADNAV_LOG) and prints its own error line
+        Command::Service(a) => command::service::run(&a),
+        command => {
+            let filter = tracing_subscriber::EnvFilter::try_new(&cli.log)
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+            tracing_subscriber::fmt()
+                .with_env_filter(filter)
+                .with_ansi(std::io::stderr().is_terminal())
+                .with_writer(std::io::stderr)
+                .init();
+            dispatch(command)
+        }
+    };
+    match result {
+        Ok(code) => std::process::exit(code),
+        Err(e) => {
+            eprintln!("padnav: {e:#}");
+            let refused = e.downcast_ref::<padnav::Refused>().is_some()
+                || e.downcast_ref::<padnav_config::ConfigError>().is_some();
+            std::process::exit(if refused { 2 } else { 1 });
+        }
+    }
+}
+
+fn dispatch(command: Command) -> anyhow::Result<i32> {
+    let ok = |r: anyhow::Result<()>| r.map(|()| 0);
+    match command {
+        Command::Run(a) => command::run::run(&a),
+        Command::Service(a) => command::service::run(&a),
         Command::Align {
             scenario,
             filter,
             json,
             timeseries,
-        } => command::align::run(
+        } => ok(command::align::run(
             scenario.as_deref(),
             filter,
             json.as_deref(),
             timeseries.as_deref(),
-        ),
-        Command::Fly(a) => command::fly::run(a),
+        )),
+        Command::Fly(a) => ok(command::fly::run(a)),
         Command::Latency(a) => command::latency::run(&a),
-        Command::Tlm(c) => command::tlm::run(&c),
-        Command::BareHopSub(a) => command::latency::bare_hop_sub(&a),
-        Command::Montecarlo(a) => command::montecarlo::run(&a),
+        Command::Tlm(c) => ok(command::tlm::run(&c)),
+        Command::BareHopSub(a) => ok(command::latency::bare_hop_sub(&a)),
+        Command::Montecarlo(a) => ok(command::montecarlo::run(&a)),
         Command::Faults(c) => command::faults::run(&c),
         Command::Replay {
             imu,
             initial,
             out,
             truth,
-        } => command::replay::run(&imu, &initial, out.as_deref(), truth.as_deref()),
+        } => ok(command::replay::run(
+            &imu,
+            &initial,
+            out.as_deref(),
+            truth.as_deref(),
+        )),
         Command::Observability {
             mounting,
             attitude_deg,
             lat_deg,
-        } => command::observability::run(&mounting, &attitude_deg, lat_deg),
+        } => ok(command::observability::run(
+            &mounting,
+            &attitude_deg,
+            lat_deg,
+        )),
         Command::Gains {
             period_s,
             wn,
@@ -56,11 +83,8 @@ fn main() {
             lpf_tau_s,
             k1,
             k2,
-        } => command::gains::run(period_s, wn, damping, lpf_tau_s, k1, k2),
-    };
-    if let Err(e) = result {
-        tracing::error!("{e:#}");
-        eprintln!("padnav: {e:#}");
-        std::process::exit(1);
+        } => ok(command::gains::run(
+            period_s, wn, damping, lpf_tau_s, k1, k2,
+        )),
     }
 }

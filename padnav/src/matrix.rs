@@ -3,10 +3,9 @@
 //! injected, detected, missed, falsely alarmed, and what it did to the alignment at liftoff
 //! and the navigation at separation.
 
-use crate::chain::decode;
 use crate::chain::processes::run_processes;
 use crate::compare::{handoff_diff_arcsec, nav_diff};
-use crate::faults::{detection_of, gather, prepare, recording_detections, RunDetections};
+use crate::faults::{detection_of, gather, prepare, RunDetections};
 use anyhow::{Context, Result};
 use padnav_config::Scenario;
 use padnav_messages::{AlignHandoff, NavState};
@@ -75,6 +74,8 @@ struct Outcome {
     handoff: Option<AlignHandoff>,
     last_nav: Option<NavState>,
     det: RunDetections,
+    /// How the run ended (`None`: completed).
+    failed: Option<String>,
 }
 
 fn run_one(base: &Scenario, origin: &str, faults: &[String], root: &Path) -> Result<Outcome> {
@@ -82,16 +83,20 @@ fn run_one(base: &Scenario, origin: &str, faults: &[String], root: &Path) -> Res
     prepare(&mut sc, origin, faults)?;
     let run = run_processes(&sc, Mode::Fast, root, false)
         .with_context(|| format!("running with {faults:?}"))?;
-    let o = decode(&run.recording);
-    let det = gather(
-        &run.dir,
-        run.timings.detections.as_ref(),
-        &recording_detections(&run.recording),
+    let o = crate::chain::Outcome::read(&run.dir, &sc)?;
+    let tlm = o.as_ref().map_or_else(
+        || padnav_runtime::detect::Detections::new(padnav_messages::status::ServiceId::Telemetry),
+        |o| o.tlm_detections.clone(),
     );
+    let det = gather(&run.dir, Some(&run.report.detections), &tlm);
     Ok(Outcome {
-        handoff: o.handoff,
-        last_nav: o.nav.last().copied(),
+        handoff: o.as_ref().and_then(|o| o.handoff),
+        last_nav: o.as_ref().and_then(|o| o.nav_last),
         det,
+        failed: match &run.report.end {
+            crate::flightctl::End::Completed => None,
+            crate::flightctl::End::Failed(why) => Some(why.clone()),
+        },
     })
 }
 
@@ -274,6 +279,7 @@ pub fn run(
             "navigation_own_position_effect_m": own.map(|x| x.0),
             "navigation_own_velocity_effect_mps": own.map(|x| x.1),
             "increments_lost": lost,
+            "run_failed": r.failed,
         }));
     }
     Ok(Matrix {

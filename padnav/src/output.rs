@@ -125,3 +125,21 @@ pub fn read_nav_csv(path: &Path) -> Result<Vec<NavRow>> {
     anyhow::ensure!(header, "{}: empty file (no header)", path.display());
     Ok(rows)
 }
+
+/// Keep only the newest `keep` run folders (`run-*`, by modification time) in `root`; the
+/// older ones are removed (`padnav run --keep N`).
+pub fn retain_runs(root: &Path, keep: usize) -> Result<()> {
+    let mut runs: Vec<(std::time::SystemTime, std::path::PathBuf)> = std::fs::read_dir(root)
+        .with_context(|| format!("listing {}", root.display()))?
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with("run-"))
+        .filter(|e| e.path().is_dir())
+        .filter_map(|e| Some((e.metadata().ok()?.modified().ok()?, e.path())))
+        .collect();
+    runs.sort();
+    let n = runs.len().saturating_sub(keep);
+    for (_, p) in runs.into_iter().take(n) {
+        std::fs::remove_dir_all(&p).with_context(|| format!("removing {}", p.display()))?;
+    }
+    Ok(())
+}

@@ -1,24 +1,42 @@
 //! The outcome of a chain run in one structure: what `padnav run` prints, what
 //! `summary.json` holds, and what the report's summary table shows — one computation, so
-//! the three cannot disagree.
+//! the three cannot disagree. Its verdict ([`crate::verdict`]) is the first and the last
+//! line printed.
+//!
+//! This is also the one place the run folder's files are named: the products padnav writes
+//! ([`SUMMARY_FILE`], [`REPORT_FILE`], [`SCENARIO_FILE`]) and, by their crates' constants,
+//! what the services leave there (the recording's segments, latency, telemetry cost, the
+//! XTCE definition, the navigation's own account, each service's fault account).
 
 use crate::chain::{truth_state, ChainRun, Outcome};
 use crate::compare::{euler_error_arcsec, nav_error};
+use crate::flightctl::{End, Fate};
+use crate::verdict::{Evidence, FaultInjection, OwnAccounts, Reason, Verdict};
 use anyhow::{Context, Result};
 use nalgebra::{Matrix3, Vector3};
 use padnav_config::Scenario;
 use padnav_messages::status::{EventKind, ServiceId};
 use padnav_nav::orbit::{elements_from_ecef, OrbitalElements};
-use padnav_runtime::Mode;
 use padnav_telemetry::latency::{LatencySummary, Percentiles};
 use padnav_telemetry::TelemetryCost;
 use serde::Serialize;
 use std::collections::BTreeMap;
+use std::path::Path;
 
-/// `summary.json` file name in the run folder.
+/// `summary.json`: everything printed, in numbers.
 pub const SUMMARY_FILE: &str = "summary.json";
-/// `report.html` file name in the run folder.
+/// `report.html`: the run's page.
 pub const REPORT_FILE: &str = "report.html";
+/// `scenario.toml`: the resolved scenario every process of the run read.
+pub const SCENARIO_FILE: &str = "scenario.toml";
+/// What the services write beside them (owned by their crates).
+pub const SERVICE_FILES: [&str; 5] = [
+    padnav_telemetry::RECORDING_FILE,
+    padnav_telemetry::LATENCY_FILE,
+    padnav_telemetry::COST_FILE,
+    padnav_telemetry::XTCE_FILE,
+    padnav_nav::FINAL_STATE_FILE,
+];
 
 #[derive(Debug, Clone, Serialize)]
 pub struct RunFacts {
@@ -27,15 +45,17 @@ pub struct RunFacts {
     pub mode: String,
     pub wait: String,
     pub seed: u64,
+    /// Samples the mission has (0..=liftoff + flight).
     pub samples: u64,
-    pub mission_wall_s: f64,
-    pub realtime_factor: f64,
-    pub startup_s: f64,
-    pub shutdown_s: f64,
+    /// From Start to every producer DONE (s); absent when the mission did not finish.
+    pub mission_wall_s: Option<f64>,
+    pub realtime_factor: Option<f64>,
+    pub startup_s: Option<f64>,
+    pub shutdown_s: Option<f64>,
     pub total_wall_s: f64,
     /// Optional services that ended during the run (the others went on).
     pub lost_services: Vec<String>,
-    /// Why the recording ends early, if it does.
+    /// Why the recording is incomplete, if it is.
     pub recording_truncation: Option<String>,
     /// "FAULT INJECTION ON — …" when faults were injected.
     pub fault_injection: Option<String>,
@@ -44,10 +64,11 @@ pub struct RunFacts {
 #[derive(Debug, Clone, Serialize)]
 pub struct AlignmentFacts {
     pub handoff_sample: u64,
-    /// Estimated − true attitude at the handoff, 3-2-1 Euler angles (arcsec).
-    pub roll_error_arcsec: f64,
-    pub pitch_error_arcsec: f64,
-    pub yaw_error_arcsec: f64,
+    /// Estimated − true attitude at the handoff, 3-2-1 Euler angles (arcsec); absent
+    /// without the truth at that sample.
+    pub roll_error_arcsec: Option<f64>,
+    pub pitch_error_arcsec: Option<f64>,
+    pub yaw_error_arcsec: Option<f64>,
     pub liftoff_commanded_sample: Option<u64>,
     pub liftoff_detected_alignment_sample: Option<u64>,
     pub liftoff_detected_navigation_sample: Option<u64>,
@@ -58,14 +79,18 @@ pub struct NavigationFacts {
     pub first_sample: u64,
     pub last_sample: u64,
     pub states: u64,
-    /// Navigation − truth at the last state (separation).
+    /// Time of the last integrated sample since liftoff (s).
     pub t_since_liftoff_s: f64,
-    pub position_error_m: f64,
-    pub position_error_n_m: f64,
-    pub position_error_e_m: f64,
-    pub position_error_d_m: f64,
-    pub velocity_error_mps: f64,
-    pub attitude_error_arcsec: f64,
+    /// Whether the last state is the mission's last sample (satellite separation).
+    pub at_separation: bool,
+    /// Navigation − truth at the last state, in the true position's NED; absent without
+    /// the truth at that sample.
+    pub position_error_m: Option<f64>,
+    pub position_error_n_m: Option<f64>,
+    pub position_error_e_m: Option<f64>,
+    pub position_error_d_m: Option<f64>,
+    pub velocity_error_mps: Option<f64>,
+    pub attitude_error_arcsec: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -107,14 +132,35 @@ pub struct AccountingRow {
     pub gaps: u64,
     pub dup: u64,
     pub ooo: u64,
+    pub corrupt: u64,
+}
+
+/// What flightctl saw of the run.
+#[derive(Debug, Clone, Serialize)]
+pub struct SequenceFacts {
+    /// `completed`, or why the run failed.
+    pub end: String,
+    pub started: bool,
+    /// What became of each service.
+    pub services: Vec<Fate>,
+    /// The process faults and restarts carried out, in order.
+    pub process_faults: Vec<String>,
 }
 
 /// Everything a chain run produced, in report units.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
+    /// NOMINAL, DEGRADED or FAILED ([`crate::verdict`]).
+    pub verdict: Verdict,
+    /// The named checks it was drawn from.
+    pub reasons: Vec<Reason>,
     pub run: RunFacts,
+    pub sequence: SequenceFacts,
+    /// The alignment's handoff (absent when there was none).
     pub alignment: Option<AlignmentFacts>,
+    /// The navigation's states (absent when it never integrated).
     pub navigation: Option<NavigationFacts>,
+    /// The orbit of the last state, when it is the separation state and truth exists.
     pub orbit: Option<OrbitPair>,
     /// Per hop, percentiles in µs (see padnav_telemetry::latency).
     pub latency: BTreeMap<String, Percentiles>,
@@ -134,8 +180,8 @@ pub struct Summary {
     pub service_counts: BTreeMap<String, BTreeMap<String, u64>>,
 }
 
-/// Read a JSON file the telemetry service wrote, if it is there and sound.
-fn read_json<T: serde::de::DeserializeOwned>(p: &std::path::Path) -> Option<T> {
+/// Read a JSON file a service wrote, if it is there and sound.
+fn read_json<T: serde::de::DeserializeOwned>(p: &Path) -> Option<T> {
     let text = std::fs::read_to_string(p).ok()?;
     match serde_json::from_str(&text) {
         Ok(v) => Some(v),
@@ -146,21 +192,70 @@ fn read_json<T: serde::de::DeserializeOwned>(p: &std::path::Path) -> Option<T> {
     }
 }
 
+/// What the alignment and the navigation wrote of their own products at their end.
+pub fn own_accounts(dir: &Path) -> OwnAccounts {
+    let a = read_json::<serde_json::Value>(&dir.join(padnav_align::HANDOFF_FILE));
+    let n = read_json::<serde_json::Value>(&dir.join(padnav_nav::FINAL_STATE_FILE));
+    OwnAccounts {
+        handoff: a.as_ref().and_then(|v| {
+            let h = &v["handoff"];
+            Some((
+                h["sample_seq"].as_u64()?,
+                h["status"].as_u64().unwrap_or(0) as u32,
+            ))
+        }),
+        nav: n.as_ref().and_then(|v| {
+            Some((
+                v["first_integrated_sample"].as_u64()?,
+                v["last_integrated_sample"].as_u64()?,
+                v["last_state"]["samples_missing"].as_u64().unwrap_or(0),
+                v["last_state"]["status"].as_u64().unwrap_or(0) as u32,
+            ))
+        }),
+    }
+}
+
+/// Detections on the data path: every one but what a process fault or crash explains by
+/// itself (the dead node, its restart, the heartbeat silence, and what the replacement
+/// sends again), which the verdict's services check judges.
+fn data_path_detections(det: &crate::faults::RunDetections) -> u64 {
+    let process = [
+        EventKind::DeadNode,
+        EventKind::Restarted,
+        EventKind::HeartbeatLoss,
+    ];
+    let crashed = det.counts.iter().any(|((_, k, _), n)| {
+        *n > 0 && (k == EventKind::DeadNode.name() || k == EventKind::Restarted.name())
+    });
+    det.counts
+        .iter()
+        .filter(|((_, k, _), _)| !process.iter().any(|p| p.name() == k))
+        // a replacement re-publishes its states from its checkpoint: duplicates and late
+        // ones for the recorder, explained by the restart
+        .filter(|((s, k, _), _)| {
+            !(crashed
+                && s == "telemetry"
+                && (k == EventKind::Duplicate.name()
+                    || k == EventKind::OutOfOrder.name()
+                    || k == EventKind::Gap.name()))
+        })
+        .map(|(_, n)| n)
+        .sum()
+}
+
 /// The latency summary telemetry wrote beside the recording.
-pub fn read_latency(dir: &std::path::Path) -> Option<LatencySummary> {
+pub fn read_latency(dir: &Path) -> Option<LatencySummary> {
     read_json(&dir.join(padnav_telemetry::LATENCY_FILE))
 }
 
-/// Build the summary of a run from its decoded recording and the telemetry's files.
-pub fn build(
-    sc: &Scenario,
-    scenario_name: &str,
-    o: &Outcome,
-    run: &ChainRun,
-    mode: Mode,
-) -> Summary {
-    let t = &run.timings;
+/// Build the summary of a run: its outcome as recorded (`None`: no recording), flightctl's
+/// report, and the files the services wrote.
+pub fn build(sc: &Scenario, scenario_name: &str, o: Option<&Outcome>, run: &ChainRun) -> Summary {
+    let rep = &run.report;
     let mission_s = sc.run.pad_duration_s + sc.run.flight_duration_s;
+    let dt = sc.dt_s();
+    let liftoff = sc.pad_samples();
+    let end = liftoff + sc.flight_samples();
     let run_facts = RunFacts {
         run_id: run
             .dir
@@ -168,66 +263,90 @@ pub fn build(
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default(),
         scenario: scenario_name.to_string(),
-        mode: mode.name().into(),
+        mode: run.mode.name().into(),
         wait: sc.run.wait.name().into(),
         seed: sc.run.seed,
-        samples: sc.pad_samples() + sc.flight_samples() + 1,
-        mission_wall_s: t.mission_s,
-        realtime_factor: mission_s / t.mission_s,
-        startup_s: t.startup_s,
-        shutdown_s: t.shutdown_s,
+        samples: end + 1,
+        mission_wall_s: rep.mission_s,
+        realtime_factor: rep.mission_s.map(|m| mission_s / m.max(1e-9)),
+        startup_s: rep.startup_s,
+        shutdown_s: rep.shutdown_s,
         total_wall_s: run.wall_s,
-        lost_services: t.lost.clone(),
-        recording_truncation: run.recording.truncation.clone(),
+        lost_services: rep
+            .fates
+            .iter()
+            .filter(|f| f.down_at_end && f.died.is_some())
+            .filter(|f| {
+                padnav_runtime::plan::OPTIONAL
+                    .iter()
+                    .any(|s| s.name() == f.service)
+            })
+            .map(|f| format!("{} {}", f.service, f.died.clone().unwrap_or_default()))
+            .collect(),
+        recording_truncation: o.and_then(|o| o.truncation.clone()),
         fault_injection: crate::faults::banner(sc),
     };
-    let tlm_det = crate::faults::recording_detections(&run.recording);
-    let det = crate::faults::gather(&run.dir, run.timings.detections.as_ref(), &tlm_det);
-    let event_sample = |kind: EventKind, source: Option<ServiceId>| {
-        o.events
+    let tlm_det = o
+        .map(|o| o.tlm_detections.clone())
+        .unwrap_or_else(|| padnav_runtime::detect::Detections::new(ServiceId::Telemetry));
+    let det = crate::faults::gather(&run.dir, Some(&rep.detections), &tlm_det);
+    let first_event = |kind: EventKind, source: Option<ServiceId>| {
+        let o = o?;
+        o.first_event
             .iter()
-            .find(|e| e.kind == kind as u32 && source.is_none_or(|s| e.source == s as u32))
-            .map(|e| e.header.sample_seq)
+            .filter(|((k, s), _)| *k == kind as u32 && source.is_none_or(|x| *s == x as u32))
+            .map(|(_, k)| *k)
+            .min()
     };
-    let alignment = o.handoff.as_ref().and_then(|h| {
+    let alignment = o.and_then(|o| {
+        let h = o.handoff?;
         let k = h.header.sample_seq;
-        let ts = truth_state(o.truth.get(&k)?);
-        let g = padnav_frames::earth::ecef_to_geodetic(&ts.r_e_m);
-        let c_true = padnav_frames::earth::c_n_e(g.lat_rad, g.lon_rad).transpose() * ts.c_b_e;
-        let e = euler_error_arcsec(&Matrix3::from_fn(|i, j| h.c_b_n[i][j]), &c_true);
+        let e = o.truth_at_handoff.as_ref().map(|t| {
+            let ts = truth_state(t);
+            let g = padnav_frames::earth::ecef_to_geodetic(&ts.r_e_m);
+            let c_true = padnav_frames::earth::c_n_e(g.lat_rad, g.lon_rad).transpose() * ts.c_b_e;
+            euler_error_arcsec(&Matrix3::from_fn(|i, j| h.c_b_n[i][j]), &c_true)
+        });
         Some(AlignmentFacts {
             handoff_sample: k,
-            roll_error_arcsec: e[0],
-            pitch_error_arcsec: e[1],
-            yaw_error_arcsec: e[2],
-            liftoff_commanded_sample: event_sample(EventKind::LiftoffCommanded, None),
-            liftoff_detected_alignment_sample: event_sample(
+            roll_error_arcsec: e.map(|e| e[0]),
+            pitch_error_arcsec: e.map(|e| e[1]),
+            yaw_error_arcsec: e.map(|e| e[2]),
+            liftoff_commanded_sample: first_event(EventKind::LiftoffCommanded, None),
+            liftoff_detected_alignment_sample: first_event(
                 EventKind::LiftoffDetected,
                 Some(ServiceId::Alignment),
             ),
-            liftoff_detected_navigation_sample: event_sample(
+            liftoff_detected_navigation_sample: first_event(
                 EventKind::LiftoffDetected,
                 Some(ServiceId::Navigation),
             ),
         })
     });
     let (mut navigation, mut orbit) = (None, None);
-    if let (Some(first), Some(last)) = (o.nav.first(), o.nav.last()) {
-        if let Some(tr) = o.truth.get(&last.header.sample_seq) {
-            let ts = truth_state(tr);
-            let e = nav_error(last, &ts, sc.run.flight_duration_s);
-            navigation = Some(NavigationFacts {
-                first_sample: first.header.sample_seq,
-                last_sample: last.header.sample_seq,
-                states: o.nav.len() as u64,
-                t_since_liftoff_s: e.t_since_liftoff_s,
-                position_error_m: e.pos_m,
-                position_error_n_m: e.pos_ned_m[0],
-                position_error_e_m: e.pos_ned_m[1],
-                position_error_d_m: e.pos_ned_m[2],
-                velocity_error_mps: e.vel_mps,
-                attitude_error_arcsec: e.att_total_arcsec,
-            });
+    if let Some((o, first, last)) = o.and_then(|o| Some((o, o.nav_first?, o.nav_last?))) {
+        let k = last.header.sample_seq;
+        let t_since = (k as f64 - liftoff as f64) * dt;
+        let truth = o
+            .truth_at_nav_last
+            .filter(|t| t.header.sample_seq == k)
+            .map(|t| truth_state(&t));
+        let e = truth.as_ref().map(|ts| nav_error(&last, ts, t_since));
+        let at_separation = k == end;
+        navigation = Some(NavigationFacts {
+            first_sample: first.header.sample_seq,
+            last_sample: k,
+            states: o.nav_states,
+            t_since_liftoff_s: t_since,
+            at_separation,
+            position_error_m: e.map(|e| e.pos_m),
+            position_error_n_m: e.map(|e| e.pos_ned_m[0]),
+            position_error_e_m: e.map(|e| e.pos_ned_m[1]),
+            position_error_d_m: e.map(|e| e.pos_ned_m[2]),
+            velocity_error_mps: e.map(|e| e.vel_mps),
+            attitude_error_arcsec: e.map(|e| e.att_total_arcsec),
+        });
+        if let (true, Some(ts)) = (at_separation, truth) {
             let on = elements_from_ecef(
                 &Vector3::from(last.r_e_m),
                 &Vector3::from(last.v_e_mps),
@@ -237,6 +356,37 @@ pub fn build(
             orbit = Some(OrbitPair {
                 nav: Orbit::from(&on),
                 truth: Orbit::from(&ot),
+            });
+        }
+    }
+    // the services' own accounts where the recording lacks their products
+    let own = own_accounts(&run.dir);
+    let alignment = alignment.or_else(|| {
+        let (k, _) = own.handoff?;
+        Some(AlignmentFacts {
+            handoff_sample: k,
+            roll_error_arcsec: None,
+            pitch_error_arcsec: None,
+            yaw_error_arcsec: None,
+            liftoff_commanded_sample: first_event(EventKind::LiftoffCommanded, None),
+            liftoff_detected_alignment_sample: None,
+            liftoff_detected_navigation_sample: None,
+        })
+    });
+    if navigation.is_none() {
+        if let Some((k0, k1, _, _)) = own.nav {
+            navigation = Some(NavigationFacts {
+                first_sample: k0,
+                last_sample: k1,
+                states: k1.saturating_sub(k0) + 1,
+                t_since_liftoff_s: (k1 as f64 - liftoff as f64) * dt,
+                at_separation: k1 == end,
+                position_error_m: None,
+                position_error_n_m: None,
+                position_error_e_m: None,
+                position_error_d_m: None,
+                velocity_error_mps: None,
+                attitude_error_arcsec: None,
             });
         }
     }
@@ -251,30 +401,61 @@ pub fn build(
         .map(|p| BTreeMap::from([("sensor period error".to_string(), p)]))
         .unwrap_or_default();
     let accounting = o
-        .accounting
-        .topics
+        .map(|o| {
+            o.accounting
+                .topics
+                .iter()
+                .filter(|(_, _, a)| a.received > 0 || a.corrupt > 0)
+                .map(|(topic, src, a)| AccountingRow {
+                    topic: topic.name().into(),
+                    source: if *src == 0 {
+                        String::new()
+                    } else {
+                        ServiceId::from_u32(*src)
+                            .map_or("?", |s| s.name())
+                            .to_string()
+                    },
+                    received: a.received,
+                    first: a.first.unwrap_or(0),
+                    last: a.last.unwrap_or(0),
+                    gaps: a.missing,
+                    dup: a.duplicates,
+                    ooo: a.out_of_order,
+                    corrupt: a.corrupt,
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let fault_rows = crate::faults::rows(sc, &det);
+    let injections: Vec<FaultInjection> = fault_rows
         .iter()
-        .filter(|(_, _, a)| a.received > 0)
-        .map(|(topic, src, a)| AccountingRow {
-            topic: topic.name().into(),
-            source: if *src == 0 {
-                String::new()
-            } else {
-                padnav_telemetry::accounting::SOURCE_NAMES
-                    .get(*src as usize)
-                    .unwrap_or(&"?")
-                    .to_string()
-            },
-            received: a.received,
-            first: a.first.unwrap_or(0),
-            last: a.last.unwrap_or(0),
-            gaps: a.missing,
-            dup: a.duplicates,
-            ooo: a.out_of_order,
+        .map(|f| FaultInjection {
+            index: f["index"].as_u64().unwrap_or(0) as usize,
+            spec: f["spec"].as_str().unwrap_or("").to_string(),
+            injected: f["injected"].as_u64().unwrap_or(0),
         })
         .collect();
+    let reasons = crate::verdict::checks(&Evidence {
+        sc,
+        report: rep,
+        outcome: o,
+        faults: &injections,
+        detections_total: data_path_detections(&det),
+        own: &own,
+    });
     Summary {
+        verdict: crate::verdict::verdict(&reasons),
+        reasons,
         run: run_facts,
+        sequence: SequenceFacts {
+            end: match &rep.end {
+                End::Completed => "completed".into(),
+                End::Failed(why) => why.clone(),
+            },
+            started: rep.started,
+            services: rep.fates.clone(),
+            process_faults: rep.log.clone(),
+        },
         alignment,
         navigation,
         orbit,
@@ -286,25 +467,59 @@ pub fn build(
             .map(|l| l.deadline_misses),
         telemetry: read_json(&run.dir.join(padnav_telemetry::COST_FILE)),
         accounting,
-        faults: crate::faults::rows(sc, &det),
+        faults: fault_rows,
         detections: crate::faults::detection_rows(&det),
         detections_total: det.total(),
         service_counts: det.service_counts,
     }
 }
 
-/// The outcome table, from the run's summary (the same numbers as `summary.json`).
-pub fn print(s: &Summary, o: &Outcome, run: &ChainRun) {
+/// The verdict line: `verdict: NOMINAL`, or the verdict with the failed checks.
+pub fn verdict_line(s: &Summary) -> String {
+    let failed: Vec<String> = s
+        .reasons
+        .iter()
+        .filter(|r| !r.ok)
+        .map(|r| format!("{}: {}", r.check, r.detail))
+        .collect();
+    if failed.is_empty() {
+        format!("verdict: {}", s.verdict.name())
+    } else {
+        format!("verdict: {} — {}", s.verdict.name(), failed.join("; "))
+    }
+}
+
+fn opt(v: Option<f64>, d: usize, unit: &str) -> String {
+    v.map_or_else(|| "—".into(), |x| format!("{x:.d$}{unit}"))
+}
+
+/// The outcome table, from the run's summary (the same numbers as `summary.json`); the
+/// verdict is its first and its last line.
+pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
+    println!("{}", verdict_line(s));
     let r = &s.run;
-    println!(
-        "padnav run ({}) — {} samples through 5 processes: mission {:.3} s wall ({:.0}× real time); start-up {:.3} s, shutdown {:.3} s, total {:.2} s",
-        r.mode, r.samples, r.mission_wall_s, r.realtime_factor, r.startup_s, r.shutdown_s, r.total_wall_s
-    );
+    match (r.mission_wall_s, r.realtime_factor) {
+        (Some(m), Some(f)) => println!(
+            "padnav run ({}) — {} samples through 5 processes: mission {m:.3} s wall ({f:.0}× real time); start-up {}, shutdown {}, total {:.2} s",
+            r.mode,
+            r.samples,
+            opt(r.startup_s, 3, " s"),
+            opt(r.shutdown_s, 3, " s"),
+            r.total_wall_s
+        ),
+        _ => println!(
+            "padnav run ({}) — the mission did not finish: {} (total {:.2} s)",
+            r.mode, s.sequence.end, r.total_wall_s
+        ),
+    }
     for l in &r.lost_services {
         println!("warning: {l}; the chain went on without it");
     }
+    for l in &s.sequence.process_faults {
+        println!("process fault: {l}");
+    }
     if s.detections_total == 0 {
-        println!("detections: none (every message of every topic in order, intact and plausible)");
+        println!("detections: none");
     } else {
         println!("detections: {} in all", s.detections_total);
         println!(
@@ -332,41 +547,86 @@ pub fn print(s: &Summary, o: &Outcome, run: &ChainRun) {
             f["detected_by"]
         );
     }
-    if let Some(a) = &s.alignment {
-        println!(
-            "alignment at liftoff (sample {}, estimated − true): roll {:.2}″  pitch {:.2}″  yaw {:.2}″",
-            a.handoff_sample, a.roll_error_arcsec, a.pitch_error_arcsec, a.yaw_error_arcsec
-        );
-        for (who, at) in [
-            ("alignment", a.liftoff_detected_alignment_sample),
-            ("navigation", a.liftoff_detected_navigation_sample),
-        ] {
-            let Some(at) = at else { continue };
-            let order = match a.liftoff_commanded_sample {
-                Some(c) if c <= at => format!("the command (sample {c}) came first"),
-                Some(c) => format!("before the command (sample {c})"),
-                None => "no command was seen".into(),
-            };
-            println!("liftoff confirmed by the {who}'s accelerometers at sample {at}: {order}");
+    match &s.alignment {
+        Some(a) => {
+            match (a.roll_error_arcsec, a.pitch_error_arcsec, a.yaw_error_arcsec) {
+                (Some(r), Some(p), Some(y)) => println!(
+                    "alignment at liftoff (sample {}, estimated − true): roll {r:.2}″  pitch {p:.2}″  yaw {y:.2}″",
+                    a.handoff_sample
+                ),
+                _ => println!(
+                    "alignment handed off at sample {}; its error is unknown: no truth at that sample",
+                    a.handoff_sample
+                ),
+            }
+            for (who, at) in [
+                ("alignment", a.liftoff_detected_alignment_sample),
+                ("navigation", a.liftoff_detected_navigation_sample),
+            ] {
+                let Some(at) = at else { continue };
+                let order = match a.liftoff_commanded_sample {
+                    Some(c) if c <= at => format!("the command (sample {c}) came first"),
+                    Some(c) => format!("before the command (sample {c})"),
+                    None => "no command was seen".into(),
+                };
+                println!("liftoff confirmed by the {who}'s accelerometers at sample {at}: {order}");
+            }
         }
+        None => println!(
+            "no alignment at liftoff: {}",
+            s.reasons
+                .iter()
+                .find(|r| r.check == "alignment")
+                .map_or("no handoff was recorded", |r| r.detail.as_str())
+        ),
     }
-    if let Some(n) = &s.navigation {
-        println!(
-            "navigation integrated samples {}..={} ({} states)",
-            n.first_sample, n.last_sample, n.states
-        );
-        println!(
-            "navigation − truth at separation: position {:.2} m (N {:.2}, E {:.2}, D {:.2}), velocity {:.4} m/s, attitude {:.2}″",
-            n.position_error_m, n.position_error_n_m, n.position_error_e_m, n.position_error_d_m, n.velocity_error_mps, n.attitude_error_arcsec
-        );
+    match &s.navigation {
+        Some(n) => {
+            println!(
+                "navigation integrated samples {}..={} ({} states)",
+                n.first_sample, n.last_sample, n.states
+            );
+            let when = if n.at_separation {
+                format!("at separation (T+{:.2} s)", n.t_since_liftoff_s)
+            } else {
+                format!(
+                    "at its last state, T+{:.2} s — not separation",
+                    n.t_since_liftoff_s
+                )
+            };
+            match (n.position_error_m, n.velocity_error_mps, n.attitude_error_arcsec) {
+                (Some(p), Some(v), Some(a)) => println!(
+                    "navigation − truth {when}: position {p:.2} m (N {}, E {}, D {}), velocity {v:.4} m/s, attitude {a:.2}″",
+                    opt(n.position_error_n_m, 2, ""),
+                    opt(n.position_error_e_m, 2, ""),
+                    opt(n.position_error_d_m, 2, "")
+                ),
+                _ => println!("navigation − truth {when}: unavailable (no truth at that sample)"),
+            }
+        }
+        None if s.reasons.iter().any(|r| r.check == "navigation" && !r.ok) => println!(
+            "navigation: none — {}",
+            s.reasons
+                .iter()
+                .find(|r| r.check == "navigation")
+                .map_or("", |r| r.detail.as_str())
+        ),
+        None => {}
     }
     if let Some(ob) = &s.orbit {
-        println!(
-            "orbit (nav / truth): perigee {:.1} / {:.1} km, apogee {:.1} / {:.1} km, inclination {:.4} / {:.4}°",
-            ob.nav.perigee_km, ob.truth.perigee_km, ob.nav.apogee_km, ob.truth.apogee_km, ob.nav.inclination_deg, ob.truth.inclination_deg
-        );
+        if ob.nav.perigee_km > 0.0 && ob.nav.e < 1.0 {
+            println!(
+                "orbit (nav / truth): perigee {:.1} / {:.1} km, apogee {:.1} / {:.1} km, inclination {:.4} / {:.4}°",
+                ob.nav.perigee_km, ob.truth.perigee_km, ob.nav.apogee_km, ob.truth.apogee_km, ob.nav.inclination_deg, ob.truth.inclination_deg
+            );
+        } else {
+            println!(
+                "no orbit: the state at separation is sub-orbital (perigee {:.1} km below the surface)",
+                -ob.nav.perigee_km
+            );
+        }
     }
-    if let Some(l) = crate::summary::read_latency(&run.dir) {
+    if let Some(l) = read_latency(&run.dir) {
         println!();
         print!("{}", padnav_telemetry::latency::table(&l));
     }
@@ -377,26 +637,53 @@ pub fn print(s: &Summary, o: &Outcome, run: &ChainRun) {
         );
     }
     println!();
-    println!(
-        "sequence accounting (recording {}):",
-        run.dir.join(padnav_telemetry::RECORDING_FILE).display()
-    );
-    print!("{}", o.accounting.table());
+    match o {
+        Some(o) => {
+            println!(
+                "sequence accounting (recording {}):",
+                run.dir.join(padnav_telemetry::RECORDING_FILE).display()
+            );
+            print!("{}", o.accounting.table());
+        }
+        None => println!("sequence accounting: no recording"),
+    }
     println!(
         "summary: {}   report: {}",
-        run.dir.join(crate::summary::SUMMARY_FILE).display(),
-        run.dir.join(crate::summary::REPORT_FILE).display()
+        run.dir.join(SUMMARY_FILE).display(),
+        run.dir.join(REPORT_FILE).display()
     );
+    println!("{}", verdict_line(s));
 }
 
 /// Write `summary.json` and `report.html` of a run into its folder.
-pub fn write(sc: &Scenario, s: &Summary, run: &ChainRun) -> Result<()> {
+pub fn write(sc: &Scenario, s: &Summary, o: Option<&Outcome>, run: &ChainRun) -> Result<()> {
     let v = serde_json::to_value(s).context("encoding the summary")?;
-    let p = run.dir.join(crate::summary::SUMMARY_FILE);
+    let p = run.dir.join(SUMMARY_FILE);
     std::fs::write(&p, serde_json::to_string_pretty(&v)?)
         .with_context(|| format!("writing {}", p.display()))?;
-    let html = crate::report::render(sc, &run.recording, &v).context("rendering the report")?;
-    let p = run.dir.join(crate::summary::REPORT_FILE);
+    let empty;
+    let o = match o {
+        Some(o) => o,
+        None => {
+            empty = Outcome::empty(sc);
+            &empty
+        }
+    };
+    let html = crate::report::render(sc, o, &v).context("rendering the report")?;
+    let p = run.dir.join(REPORT_FILE);
     std::fs::write(&p, html).with_context(|| format!("writing {}", p.display()))?;
     Ok(())
+}
+
+/// A run's products from what it left: its recording read once ([`Outcome::read`]), the
+/// summary with its verdict, `summary.json` and `report.html` written.
+pub fn conclude(
+    sc: &Scenario,
+    scenario_name: &str,
+    run: &ChainRun,
+) -> Result<(Summary, Option<Outcome>)> {
+    let o = Outcome::read(&run.dir, sc)?;
+    let s = build(sc, scenario_name, o.as_ref(), run);
+    write(sc, &s, o.as_ref(), run)?;
+    Ok((s, o))
 }

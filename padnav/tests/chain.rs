@@ -41,11 +41,15 @@ fn processes_threads_and_plain_loop_are_byte_identical() {
     let threads = decode(&run_threads(&sc, Mode::Fast).expect("in-process crossbeam run"));
     let procs = run_processes(&sc, Mode::Fast, scratch.path(), false).expect("multi-process run");
     assert!(
-        procs.recording.truncation.is_none(),
+        procs
+            .recording()
+            .expect("the run's recording")
+            .truncation
+            .is_none(),
         "{:?}",
-        procs.recording.truncation
+        procs.recording().expect("the run's recording").truncation
     );
-    let procs = decode(&procs.recording);
+    let procs = decode(&procs.recording().expect("the run's recording"));
     let n = sc.flight_samples() as usize;
     assert_eq!(plain.nav.len(), n);
     assert_eq!(
@@ -96,7 +100,7 @@ fn handoff_integrity_and_no_sample_skipped() {
     let scratch = Scratch::new("chain");
     let sc = short_mission();
     let run = run_processes(&sc, Mode::Fast, scratch.path(), false).expect("multi-process run");
-    let o = decode(&run.recording);
+    let o = decode(&run.recording().expect("the run's recording"));
     let h = o.handoff.expect("a handoff was recorded");
     assert!(
         padnav_messages::Message::crc_ok(&h),
@@ -139,7 +143,7 @@ fn realtime_run_completes_in_order() {
     sc.run.pad_duration_s = 10.0;
     sc.run.flight_duration_s = 10.0;
     let run = run_processes(&sc, Mode::Realtime, scratch.path(), false).expect("real-time run");
-    let o = decode(&run.recording);
+    let o = decode(&run.recording().expect("the run's recording"));
     let imu = o.accounting.get(Topic::ImuSamples).expect("imu recorded");
     assert_eq!(
         (imu.received, imu.missing, imu.out_of_order),
@@ -156,7 +160,8 @@ fn realtime_run_completes_in_order() {
     use padnav_messages::status::ServiceId;
     use padnav_messages::{AlignState, Heartbeat};
     let align: std::collections::HashMap<u64, AlignState> = run
-        .recording
+        .recording()
+        .expect("the run's recording")
         .records
         .iter()
         .filter_map(|r| r.decode::<AlignState>())
@@ -166,7 +171,8 @@ fn realtime_run_completes_in_order() {
         o.nav.iter().map(|n| (n.header.sample_seq, n)).collect();
     let (mut align_beats, mut nav_beats) = (0, 0);
     for h in run
-        .recording
+        .recording()
+        .expect("the run's recording")
         .records
         .iter()
         .filter_map(|r| r.decode::<Heartbeat>())
@@ -224,12 +230,12 @@ fn a_sigkilled_tree_leaves_nothing_that_blocks_the_next_run() {
     sc.run.flight_duration_s = 20.0;
     let run = run_processes(&sc, Mode::Fast, scratch.path(), false)
         .expect("a new run after the SIGKILLed one");
-    let o = decode(&run.recording);
+    let o = decode(&run.recording().expect("the run's recording"));
     assert_eq!(o.nav.len() as u64, sc.flight_samples());
 }
 
-/// Children of `parent` whose command line names `bin`.
-fn children_named(parent: u32, bin: &str) -> Vec<u32> {
+/// Children of `parent` that run the service `role` (`padnav service <role> …`).
+fn children_named(parent: u32, role: &str) -> Vec<u32> {
     let mut v = Vec::new();
     for e in std::fs::read_dir("/proc").unwrap().flatten() {
         let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
@@ -245,7 +251,8 @@ fn children_named(parent: u32, bin: &str) -> Vec<u32> {
             .and_then(|r| r.split_whitespace().nth(1))
             .and_then(|p| p.parse::<u32>().ok());
         let cmd = std::fs::read_to_string(format!("/proc/{pid}/cmdline")).unwrap_or_default();
-        if ppid == Some(parent) && cmd.split('\0').next().is_some_and(|c| c.ends_with(bin)) {
+        let args: Vec<&str> = cmd.split('\0').collect();
+        if ppid == Some(parent) && args.get(1) == Some(&"service") && args.get(2) == Some(&role) {
             v.push(pid);
         }
     }
@@ -264,13 +271,13 @@ fn spawn_run(dir: &std::path::Path) -> std::process::Child {
         .expect("start padnav run")
 }
 
-fn wait_for_child(parent: u32, bin: &str) -> u32 {
+fn wait_for_child(parent: u32, role: &str) -> u32 {
     let t = std::time::Instant::now();
     loop {
-        if let Some(&p) = children_named(parent, bin).first() {
+        if let Some(&p) = children_named(parent, role).first() {
             return p;
         }
-        assert!(t.elapsed().as_secs() < 30, "{bin} never started");
+        assert!(t.elapsed().as_secs() < 30, "{role} never started");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
 }
@@ -279,7 +286,7 @@ fn wait_for_child(parent: u32, bin: &str) -> u32 {
 fn a_dead_service_is_reported_by_name_and_fails_the_run() {
     let scratch = Scratch::new("chain");
     let run = spawn_run(&scratch.join("dead-child"));
-    let nav = wait_for_child(run.id(), "padnav-nav");
+    let nav = wait_for_child(run.id(), "navigation");
     // let it attach, then kill it hard
     std::thread::sleep(std::time::Duration::from_millis(300));
     unsafe { libc::kill(nav as i32, libc::SIGKILL) };
@@ -287,7 +294,7 @@ fn a_dead_service_is_reported_by_name_and_fails_the_run() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "the run must fail");
     assert!(
-        err.contains("padnav-nav") && err.contains("signal 9"),
+        err.contains("navigation") && err.contains("signal 9"),
         "stderr does not name the dead service and its signal: {err}"
     );
 }
@@ -298,13 +305,13 @@ fn a_dead_service_is_reported_by_name_and_fails_the_run() {
 fn a_service_dead_before_it_attached_is_named() {
     let scratch = Scratch::new("chain");
     let run = spawn_run(&scratch.join("dead-before-attach"));
-    let nav = wait_for_child(run.id(), "padnav-nav");
+    let nav = wait_for_child(run.id(), "navigation");
     unsafe { libc::kill(nav as i32, libc::SIGKILL) };
     let out = run.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "the run must fail");
     assert!(
-        err.contains("padnav-nav") && err.contains("signal 9"),
+        err.contains("navigation") && err.contains("signal 9"),
         "stderr does not name the dead service and its signal: {err}"
     );
 }
@@ -314,15 +321,10 @@ fn sigterm_stops_every_child() {
     let scratch = Scratch::new("chain");
     let run = spawn_run(&scratch.join("sigterm"));
     let pid = run.id();
-    let kids: Vec<u32> = [
-        "padnav-sensor",
-        "padnav-align",
-        "padnav-nav",
-        "padnav-telemetry",
-    ]
-    .iter()
-    .map(|b| wait_for_child(pid, b))
-    .collect();
+    let kids: Vec<u32> = ["sensor", "alignment", "navigation", "telemetry"]
+        .iter()
+        .map(|b| wait_for_child(pid, b))
+        .collect();
     std::thread::sleep(std::time::Duration::from_millis(300));
     unsafe { libc::kill(pid as i32, libc::SIGTERM) };
     let out = run.wait_with_output().unwrap();
@@ -371,9 +373,10 @@ fn udp_downlink_matches_the_recording_with_continuous_counts() {
     std::thread::sleep(std::time::Duration::from_millis(300));
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     let datagrams = ground.join().unwrap();
-    let o = decode(&run.recording);
+    let o = decode(&run.recording().expect("the run's recording"));
     let recorded_imu: std::collections::HashMap<u64, padnav_messages::ImuSample> = run
-        .recording
+        .recording()
+        .expect("the run's recording")
         .records
         .iter()
         .filter_map(|r| r.decode::<padnav_messages::ImuSample>())
@@ -505,16 +508,21 @@ fn killing_telemetry_mid_run_leaves_the_chain_unaffected() {
     let dir = scratch.join(format!("kill-telemetry-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let run = spawn_realtime(&scratch, &sc, "kill-telemetry", &[], &dir);
-    let tlm = wait_for_child(run.id(), "padnav-telemetry");
+    let tlm = wait_for_child(run.id(), "telemetry");
     // services start within ~1 s; the 10 s mission then runs; kill 4 s in
     std::thread::sleep(std::time::Duration::from_millis(4000));
     unsafe { libc::kill(tlm as i32, libc::SIGKILL) };
     let out = run.wait_with_output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "the run must go on: {stderr}");
+    // the flight goes on without its recorder: DEGRADED (exit 4), not FAILED
+    assert_eq!(
+        out.status.code(),
+        Some(4),
+        "the run must go on: {stdout}\n{stderr}"
+    );
     assert!(
-        stdout.contains("padnav-telemetry was killed by signal 9"),
+        stdout.contains("telemetry was killed by signal 9"),
         "the loss is reported: {stdout}"
     );
     let d = run_dir(&dir);
@@ -630,13 +638,14 @@ fn a_crashed_navigation_is_restarted_and_catches_up_exactly() {
     sc.run.restart_crashed = true;
     let dir = scratch.join("crash-navigation");
     let run = spawn_realtime(&scratch, &sc, "crash-navigation", &[], &dir);
-    let nav_pid = wait_for_child(run.id(), "padnav-nav");
+    let nav_pid = wait_for_child(run.id(), "navigation");
     // services start within ~1 s, liftoff 5 s later: kill 7.5 s in, in flight
     std::thread::sleep(std::time::Duration::from_millis(7500));
     unsafe { libc::kill(nav_pid as i32, libc::SIGKILL) };
     let out = run.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "the run goes on: {stderr}");
+    // a crash the plan did not ask for, recovered: the run goes on, DEGRADED (exit 4)
+    assert_eq!(out.status.code(), Some(4), "the run goes on: {stderr}");
     assert!(
         stderr.contains("restarting it"),
         "the restart is reported: {stderr}"
@@ -670,7 +679,7 @@ fn an_operator_switches_a_fault_off_while_the_run_goes_on() {
         &["--fault", "imu/samples:drop:p=0.2"],
         &dir,
     );
-    wait_for_child(run.id(), "padnav-sensor");
+    wait_for_child(run.id(), "sensor");
     std::thread::sleep(std::time::Duration::from_millis(3000));
     let d = run_dir(&dir);
     let sw = std::process::Command::new(exe)
@@ -684,8 +693,10 @@ fn an_operator_switches_a_fault_off_while_the_run_goes_on() {
         String::from_utf8_lossy(&sw.stderr)
     );
     let out = run.wait_with_output().unwrap();
-    assert!(
-        out.status.success(),
+    // the drops before the switch make the run DEGRADED (exit 4), not FAILED
+    assert_eq!(
+        out.status.code(),
+        Some(4),
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );

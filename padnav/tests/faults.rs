@@ -13,7 +13,7 @@ mod common;
 use common::Scratch;
 use nalgebra::{Matrix3, Vector3};
 use padnav::chain::processes::run_processes;
-use padnav::chain::{decode, ChainRun, Outcome};
+use padnav::chain::{decode, ChainRun, Decoded};
 use padnav::faults::{gather, prepare, recording_detections, RunDetections};
 use padnav_config::{Scenario, SwayKind};
 use padnav_messages::status::{self, EventKind};
@@ -33,7 +33,7 @@ fn short_mission() -> Scenario {
 
 struct Run {
     run: ChainRun,
-    out: Outcome,
+    out: Decoded,
     det: RunDetections,
     _scratch: Scratch,
 }
@@ -56,11 +56,11 @@ fn run_on(mut sc: Scenario, faults: &[&str]) -> Run {
     prepare(&mut sc, "test", &specs).expect("faults check");
     let scratch = Scratch::new("faults");
     let run = run_processes(&sc, Mode::Fast, scratch.path(), false).expect("chain run");
-    let out = decode(&run.recording);
+    let out = decode(&run.recording().expect("the run's recording"));
     let det = gather(
         &run.dir,
-        run.timings.detections.as_ref(),
-        &recording_detections(&run.recording),
+        Some(&run.report.detections),
+        &recording_detections(&run.recording().expect("the run's recording")),
     );
     Run {
         run,
@@ -224,7 +224,7 @@ fn corrupted_messages_on_every_topic_are_all_caught_by_their_crc_and_none_is_use
     // copy reached every subscriber) are exactly those no state was computed from
     let mut good = std::collections::BTreeSet::new();
     let mut last = 0;
-    for rec in &r.run.recording.records {
+    for rec in &r.run.recording().expect("the run's recording").records {
         if let Some(s) = rec.decode::<ImuSample>() {
             if s.crc_ok() {
                 good.insert(s.header.seq);
@@ -242,7 +242,7 @@ fn corrupted_messages_on_every_topic_are_all_caught_by_their_crc_and_none_is_use
             n.header.sample_seq
         );
     }
-    for rec in &r.run.recording.records {
+    for rec in &r.run.recording().expect("the run's recording").records {
         if let Some(a) = rec.decode::<AlignState>() {
             if a.crc_ok() && a.header.sample_seq > 0 {
                 assert!(
@@ -283,7 +283,8 @@ fn nan_inf_and_spikes_are_rejected_counted_and_bridged() {
     // the distinct samples changed (a NaN and an Inf may hit the same one), as recorded
     let nonfinite = all
         .run
-        .recording
+        .recording()
+        .expect("the run's recording")
         .records
         .iter()
         .filter_map(|r| r.decode::<ImuSample>())
@@ -398,7 +399,7 @@ fn a_frozen_imu_stream_is_detected_within_a_second_and_flagged() {
     let mut first = None;
     let mut flagged = 0;
     let mut before: Option<AlignState> = None;
-    for rec in &r.run.recording.records {
+    for rec in &r.run.recording().expect("the run's recording").records {
         if let Some(e) = rec.decode::<padnav_messages::SequenceEvent>() {
             if e.kind == EventKind::Frozen as u32 && first.is_none() {
                 first = Some(e.header.sample_seq);
@@ -555,7 +556,8 @@ fn a_killed_alignment_resumes_from_its_last_state() {
     let kill = sample_at(50.0);
     let states: Vec<AlignState> = r
         .run
-        .recording
+        .recording()
+        .expect("the run's recording")
         .records
         .iter()
         .filter_map(|x| x.decode::<AlignState>())
@@ -732,7 +734,8 @@ fn a_stuck_gyro_axis_is_detected_within_a_second_and_flagged() {
     assert_eq!(ev.value, 1.0, "the event names the y axis of S");
     let flagged = r
         .run
-        .recording
+        .recording()
+        .expect("the run's recording")
         .records
         .iter()
         .filter_map(|x| x.decode::<AlignState>())

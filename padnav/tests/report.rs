@@ -2,6 +2,7 @@
 //! summary numbers on the page are the summary JSON's, and the page stands alone.
 
 use padnav::chain::threads::run_threads;
+use padnav::chain::Outcome;
 use padnav::report::{self, data, FIGURE_IDS};
 use padnav_config::{Scenario, SwayKind};
 use padnav_runtime::Mode;
@@ -162,7 +163,8 @@ fn report_has_every_figure_with_data_and_the_summary_numbers() {
     let sc = short_mission();
     let rec = recording(&sc);
     let summary = full_summary();
-    let html = report::render(&sc, &rec, &summary).expect("report renders");
+    let html =
+        report::render(&sc, &Outcome::from_recording(&rec, &sc), &summary).expect("report renders");
     dump(&html, "short");
 
     for id in FIGURE_IDS {
@@ -244,7 +246,8 @@ fn report_has_every_figure_with_data_and_the_summary_numbers() {
 fn missing_summary_keys_leave_the_figures_in_place_saying_no_data() {
     let sc = short_mission();
     let rec = recording(&sc);
-    let html = report::render(&sc, &rec, &json!({})).expect("report renders");
+    let html = report::render(&sc, &Outcome::from_recording(&rec, &sc), &json!({}))
+        .expect("report renders");
     for id in FIGURE_IDS {
         assert!(data_points(&html, id).is_some(), "{id} missing");
     }
@@ -279,14 +282,10 @@ fn the_pad_imu_counts_follow_earth_rate_gravity_and_biases() {
     const BOUND_PULSES: f64 = 1.0 + 1e-6;
     let sc = short_mission();
     let rec = recording(&sc);
-    let x = data::extract(&sc, &rec);
-    let n = x.imu.t_s.len();
-    assert_eq!(
-        n as u64,
-        sc.pad_samples() + 1,
-        "every pad sample, 0..=liftoff"
-    );
-    let t = x.imu.t_s[n - 1] - x.imu.t_s[0];
+    let o = Outcome::from_recording(&rec, &sc);
+    let n = o.imu.samples;
+    assert_eq!(n, sc.pad_samples() + 1, "every pad sample, 0..=liftoff");
+    let t = o.imu.t_last_s - o.imu.t_first_s;
     assert!((t - sc.run.pad_duration_s).abs() < 1e-9);
     // independent of the module: the spec's earth rate and the mounting, by hand
     let lat = sc.site.lat_deg.to_radians();
@@ -299,12 +298,12 @@ fn the_pad_imu_counts_follow_earth_rate_gravity_and_biases() {
     let c_b_s = |v: [f64; 3]| [0, 1, 2].map(|i| (0..3).map(|j| m[j][i] * v[j]).sum::<f64>());
     let rate = c_b_s(w_n);
     let force = c_b_s([-g_n.x, -g_n.y, -g_n.z]);
-    let counts = x.imu.gyro_counts.iter().zip(&x.imu.accel_counts);
-    for (i, (gyro, accel)) in counts.enumerate() {
+    let (gyro_last, accel_last) = o.imu.last_counts;
+    for i in 0..3 {
         let rate = rate[i] + sc.imu.gyro_bias_degph[i] * deg_h;
         let force = force[i] + sc.imu.accel_bias_ug[i] * ug;
-        let g = gyro[n - 1] - rate * t / x.imu.gyro_quantum_rad;
-        let a = accel[n - 1] - force * t / x.imu.accel_quantum_mps;
+        let g = gyro_last[i] as f64 - rate * t / o.imu.gyro_quantum_rad;
+        let a = accel_last[i] as f64 - force * t / o.imu.accel_quantum_mps;
         assert!(
             g.abs() <= BOUND_PULSES,
             "gyro axis {i}: {g} pulses off the earth rate + bias"
@@ -317,12 +316,12 @@ fn the_pad_imu_counts_follow_earth_rate_gravity_and_biases() {
     // the fine-alignment rows: one per fine sample of the pad, each matched with truth
     let fine = sc.pad_samples() - sc.coarse_samples();
     assert!(
-        (x.pad.rows.len() as u64).abs_diff(fine) <= 1,
+        o.pad.vz_mmps.n.abs_diff(fine) <= 1,
         "{} fine rows for {fine} fine samples",
-        x.pad.rows.len()
+        o.pad.vz_mmps.n
     );
     // navigation − truth at every flight state
-    assert_eq!(x.flight.errors.len() as u64, sc.flight_samples());
+    assert_eq!(o.flight.compared, sc.flight_samples());
 }
 
 /// The full default mission's page stays small (97,000 samples, about a second in fast mode).
@@ -330,7 +329,8 @@ fn the_pad_imu_counts_follow_earth_rate_gravity_and_biases() {
 fn full_mission_page_is_under_2_mb() {
     let sc = Scenario::from_toml(padnav::scenario::DEFAULT_MISSION, "built-in").expect("default");
     let rec = recording(&sc);
-    let html = report::render(&sc, &rec, &full_summary()).expect("report renders");
+    let html = report::render(&sc, &Outcome::from_recording(&rec, &sc), &full_summary())
+        .expect("report renders");
     dump(&html, "full");
     for id in FIGURE_IDS {
         assert!(data_points(&html, id).unwrap_or(0) > 0, "{id} has no data");

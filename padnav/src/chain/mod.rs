@@ -9,4 +9,4 @@ pub mod plain;
 pub mod processes;
 pub mod threads;
 
-pub use outcome::{decode, truth_state, ChainRun, Outcome};
+pub use outcome::{decode, truth_state, ChainRun, Decoded, Outcome};

@@ -1,42 +1,682 @@
-//! What a chain run leaves, and its outcome decoded from the recording.
+//! What a chain run leaves, and its outcome read back from the recording — once, as a
+//! stream, in bounded memory.
+//!
+//! [`Outcome::read`] goes through every segment of a run's recording one record at a time
+//! and keeps only what the summary, the verdict and the report need: the handoff and the
+//! truth at its sample, the first and last navigation states and the truth at the last, the
+//! sequence accounting, the events (the first [`MAX_EVENTS`], and the first of each kind
+//! and source), and every time series of the report min/max-decimated into a fixed number
+//! of buckets over the mission's samples ([`Line`]). The truth a navigation or alignment
+//! state is compared with is found in a ring of the most recent truth samples
+//! ([`TRUTH_RING`]), so memory does not grow with the mission's length.
 
+use super::plain::{pad_row, PadRow};
+use crate::compare::{nav_error, NavError};
+use crate::flightctl::SequenceReport;
+use anyhow::{Context, Result};
 use nalgebra::{Matrix3, Vector3};
-use padnav_messages::{AlignHandoff, NavState, Truth};
+use padnav_config::Scenario;
+use padnav_frames::earth::c_n_e;
+use padnav_frames::units::{DEG, UG};
+use padnav_messages::status::AlignPhase;
+use padnav_messages::{
+    AlignHandoff, AlignState, ImuSample, NavState, OpticalAzimuth, SequenceEvent, Topic, Truth,
+};
+use padnav_runtime::Mode;
 use padnav_sensor::truth::TruthState;
 use padnav_telemetry::accounting::Accounting;
+use padnav_telemetry::reader::RecordReader;
 use padnav_telemetry::record::Recording;
-use std::collections::HashMap;
-use std::path::PathBuf;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Points per plotted series at most: 1,000 min/max buckets keep every excursion visible
+/// on a ~900 px wide plot and keep the full 97,000-sample mission's page near 1 MB.
+pub const MAX_POINTS_PER_SERIES: usize = 2000;
+/// Events kept for the report's table (the counts go on past it).
+pub const MAX_EVENTS: usize = 2000;
+/// Truth samples kept to match navigation and alignment states with (the recorder writes a
+/// sample's truth before the states derived from it; in fast mode the chain runs at most a
+/// few subscriber buffers, ~1,500 samples, behind the clock master).
+pub const TRUTH_RING: usize = 8192;
 
 /// What a chain run leaves.
 pub struct ChainRun {
+    /// The run's folder (`<out>/<run-id>/`).
     pub dir: PathBuf,
+    pub mode: Mode,
+    /// Wall time of the whole run (s).
     pub wall_s: f64,
-    pub timings: crate::flightctl::Timings,
-    pub recording: Recording,
+    /// What flightctl saw: how the run ended, each service's fate, the detections.
+    pub report: SequenceReport,
 }
 
-/// Everything the outcome needs, decoded from a recording.
+impl ChainRun {
+    /// Every segment of the run's recording, whole, in memory (tests and tools; a run's
+    /// products stream it with [`Outcome::read`]).
+    pub fn recording(&self) -> Result<Recording> {
+        padnav_telemetry::read_run_recording(&self.dir).map_err(anyhow::Error::msg)
+    }
+}
+
+/// A series min/max-decimated by sample index into a fixed number of buckets over a known
+/// range of samples, in bounded memory: each bucket keeps its lowest and highest point.
+#[derive(Debug, Clone)]
+pub struct Line {
+    k0: u64,
+    span: u64,
+    buckets: Vec<Option<[(u64, f64, f64); 2]>>,
+    /// Points pushed (finite ones).
+    pub n: u64,
+    /// The last point pushed.
+    pub last: Option<(f64, f64)>,
+}
+
+impl Line {
+    /// A line over samples `k0..=k1`.
+    pub fn new(k0: u64, k1: u64) -> Line {
+        Line {
+            k0,
+            span: k1.saturating_sub(k0) + 1,
+            buckets: vec![None; MAX_POINTS_PER_SERIES / 2],
+            n: 0,
+            last: None,
+        }
+    }
+
+    /// Add the point `(x, y)` of sample `k` (non-finite values and samples outside the
+    /// range are left out).
+    pub fn push(&mut self, k: u64, x: f64, y: f64) {
+        if !x.is_finite() || !y.is_finite() || k < self.k0 {
+            return;
+        }
+        let b = ((k - self.k0) as u128 * self.buckets.len() as u128 / self.span as u128) as usize;
+        let Some(slot) = self.buckets.get_mut(b) else {
+            return;
+        };
+        self.n += 1;
+        self.last = Some((x, y));
+        match slot {
+            None => *slot = Some([(k, x, y), (k, x, y)]),
+            Some([lo, hi]) => {
+                if y < lo.2 {
+                    *lo = (k, x, y);
+                }
+                if y > hi.2 {
+                    *hi = (k, x, y);
+                }
+            }
+        }
+    }
+
+    /// The points, in sample order (a bucket's low and high point in the order they came).
+    pub fn points(&self) -> Vec<(f64, f64)> {
+        let mut v = Vec::with_capacity(self.buckets.len() * 2);
+        for [lo, hi] in self.buckets.iter().flatten() {
+            let (a, b) = if lo.0 <= hi.0 { (lo, hi) } else { (hi, lo) };
+            v.push((a.1, a.2));
+            if b.0 != a.0 {
+                v.push((b.1, b.2));
+            }
+        }
+        v
+    }
+
+    /// The x of the first and the last point, if any.
+    pub fn x_range(&self) -> Option<(f64, f64)> {
+        let p = self.points();
+        Some((p.first()?.0, p.last()?.0))
+    }
+}
+
+/// The fine alignment's estimates against the truth on the pad (the paper's Figs. 7–12),
+/// against time since power-on (s).
+#[derive(Debug, Clone)]
+pub struct PadSeries {
+    /// Estimated − true roll, pitch, yaw (arcsec).
+    pub err_arcsec: [Line; 3],
+    /// Gyro bias estimate in S (deg/h).
+    pub bias_gyro_s_degph: [Line; 3],
+    /// The estimator's vertical accelerometer bias (µg).
+    pub vertical_bias_ug: Line,
+    /// Vertical velocity estimate (mm/s).
+    pub vz_mmps: Line,
+    /// The last fine-alignment row.
+    pub last: Option<PadRow>,
+}
+
+/// The IMU's cumulative pulse counts on the pad since its first sample, per S axis (the
+/// paper's Figs. 5–6), against time since power-on (s).
+#[derive(Debug, Clone)]
+pub struct ImuSeries {
+    pub gyro_counts: [Line; 3],
+    pub accel_counts: [Line; 3],
+    pub gyro_quantum_rad: f64,
+    pub accel_quantum_mps: f64,
+    /// Pad samples seen (0..=liftoff, each once).
+    pub samples: u64,
+    /// Times (s since power-on) of the first and the last pad sample.
+    pub t_first_s: f64,
+    pub t_last_s: f64,
+    /// Counts of the last pad sample since the first: gyro, accel per S axis.
+    pub last_counts: ([i64; 3], [i64; 3]),
+}
+
+/// The flight: the true profile and navigation − truth, against time since liftoff (s).
+#[derive(Debug, Clone)]
+pub struct FlightSeries {
+    pub altitude_km: Line,
+    pub speed_mps: Line,
+    /// |specific force| the accelerometers sense (m/s²).
+    pub specific_force_mps2: Line,
+    /// Navigation − truth, N/E/D: position (m), velocity (m/s), attitude (arcsec).
+    pub pos_err_m: [Line; 3],
+    pub vel_err_mps: [Line; 3],
+    pub att_err_arcsec: [Line; 3],
+    /// Navigation states compared with their truth.
+    pub compared: u64,
+    /// The error at the last compared state.
+    pub last_error: Option<NavError>,
+}
+
+/// Everything the summary, the verdict and the report take from a recording.
+#[derive(Debug, Clone)]
 pub struct Outcome {
+    /// The first intact handoff recorded, and how many were recorded.
+    pub handoff: Option<AlignHandoff>,
+    pub handoffs: u64,
+    /// The truth at the handoff's sample.
+    pub truth_at_handoff: Option<Truth>,
+    /// Navigation states: the first and the last (in sample order), how many.
+    pub nav_first: Option<NavState>,
+    pub nav_last: Option<NavState>,
+    pub nav_states: u64,
+    /// Navigation states whose sample does not follow the previous one's (a skipped or
+    /// repeated sample).
+    pub nav_breaks: u64,
+    /// The truth at the last navigation state's sample.
+    pub truth_at_nav_last: Option<Truth>,
+    /// The last alignment state, how many, the sample fine alignment was first seen at.
+    pub align_last: Option<AlignState>,
+    pub align_states: u64,
+    pub fine_from: Option<u64>,
+    /// Theodolite azimuths recorded.
+    pub optical: u64,
+    pub optical_last: Option<OpticalAzimuth>,
+    /// IMU samples recorded (intact ones) and the last one's sequence number.
+    pub imu_samples: u64,
+    pub imu_last: Option<u64>,
+    /// Truth samples recorded.
+    pub truth_samples: u64,
+    /// Events: the first [`MAX_EVENTS`] (sorted by sample), how many in all, the sample of
+    /// the first of each (kind, source).
+    pub events: Vec<SequenceEvent>,
+    pub events_total: u64,
+    pub first_event: BTreeMap<(u32, u32), u64>,
+    pub accounting: Accounting,
+    /// Records read, segments, and what reading found (damage, a truncation).
+    pub records: u64,
+    pub segments: usize,
+    pub truncation: Option<String>,
+    pub trailing_bytes: u64,
+    pub damaged_bytes: u64,
+    /// The telemetry's view of the detections: what a ground station finds decoding the
+    /// recording (CRC, gaps, duplicates, late messages per topic and publisher).
+    pub tlm_detections: padnav_runtime::detect::Detections,
+    /// The report's series.
+    pub pad: PadSeries,
+    pub imu: ImuSeries,
+    pub flight: FlightSeries,
+    pub liftoff_sample: u64,
+    pub dt_s: f64,
+}
+
+fn lines3(k0: u64, k1: u64) -> [Line; 3] {
+    [Line::new(k0, k1), Line::new(k0, k1), Line::new(k0, k1)]
+}
+
+/// States whose truth was not recorded yet kept for when it comes (the recorder may take a
+/// state from one queue before its sample's truth from another); older ones are given up.
+const PENDING: usize = 4096;
+
+/// A fixed ring of the most recent truth samples, by sample number.
+struct TruthRing {
+    slots: Vec<Option<Truth>>,
+}
+
+impl TruthRing {
+    fn new() -> Self {
+        TruthRing {
+            slots: vec![None; TRUTH_RING],
+        }
+    }
+    fn put(&mut self, t: Truth) {
+        let i = (t.header.sample_seq % TRUTH_RING as u64) as usize;
+        self.slots[i] = Some(t);
+    }
+    fn get(&self, k: u64) -> Option<&Truth> {
+        self.slots[(k % TRUTH_RING as u64) as usize]
+            .as_ref()
+            .filter(|t| t.header.sample_seq == k)
+    }
+}
+
+/// The truth message as the truth state the metrics compare with.
+pub fn truth_state(t: &Truth) -> TruthState {
+    TruthState {
+        t_s: t.header.t_sample_ns as f64 * 1e-9,
+        r_e_m: Vector3::from(t.r_e_m),
+        v_e_mps: Vector3::from(t.v_e_mps),
+        a_e_mps2: Vector3::zeros(),
+        c_b_e: Matrix3::from_fn(|i, j| t.c_b_e[i][j]),
+        f_b_mps2: Vector3::from(t.f_b_mps2),
+    }
+}
+
+/// Builds an [`Outcome`] from records fed in file order.
+struct Builder {
+    o: Outcome,
+    ring: TruthRing,
+    site_c_n_e: Matrix3<f64>,
+    c_s_b: Matrix3<f64>,
+    first_imu: Option<ImuSample>,
+    last_pad_imu: Option<u64>,
+    last_truth_flight: Option<u64>,
+    watch: crate::faults::RecordingWatch,
+    pending_nav: std::collections::VecDeque<NavState>,
+    pending_align: std::collections::VecDeque<AlignState>,
+}
+
+impl Builder {
+    /// A navigation state against the truth at its sample.
+    fn compare_nav(&mut self, n: &NavState, t: &Truth) {
+        let o = &mut self.o;
+        let k = n.header.sample_seq;
+        let x = (k as f64 - o.liftoff_sample as f64) * o.dt_s;
+        let e = nav_error(n, &truth_state(t), x);
+        let f = &mut o.flight;
+        for i in 0..3 {
+            f.pos_err_m[i].push(k, x, e.pos_ned_m[i]);
+            f.vel_err_mps[i].push(k, x, e.vel_ned_mps[i]);
+            f.att_err_arcsec[i].push(k, x, e.att_arcsec[i]);
+        }
+        f.compared += 1;
+        if f.last_error.is_none_or(|l| l.t_since_liftoff_s <= x) {
+            f.last_error = Some(e);
+        }
+        if o.nav_last.is_some_and(|l| l.header.sample_seq == k) {
+            o.truth_at_nav_last = Some(*t);
+        }
+    }
+
+    /// A fine-alignment state against the truth at its sample.
+    fn compare_align(&mut self, st: &AlignState, t: &Truth) {
+        let o = &mut self.o;
+        let k = st.header.sample_seq;
+        let t_s = k as f64 * o.dt_s;
+        let row = pad_row(st, &truth_state(t), &self.site_c_n_e, &self.c_s_b, t_s);
+        let p = &mut o.pad;
+        for i in 0..3 {
+            p.err_arcsec[i].push(k, t_s, row.err_arcsec[i]);
+            p.bias_gyro_s_degph[i].push(k, t_s, row.bias_gyro_s_degph[i]);
+        }
+        p.vertical_bias_ug
+            .push(k, t_s, st.bias_accel_vertical_mps2 / UG);
+        p.vz_mmps.push(k, t_s, st.vz_mps * 1e3);
+        if p.last.is_none_or(|l| l.t_s <= t_s) {
+            p.last = Some(row);
+        }
+    }
+
+    fn new(sc: &Scenario) -> Builder {
+        let dt_s = sc.dt_s();
+        let liftoff = sc.pad_samples();
+        let end = liftoff + sc.flight_samples();
+        let fine0 = sc.coarse_samples();
+        Builder {
+            o: Outcome {
+                handoff: None,
+                handoffs: 0,
+                truth_at_handoff: None,
+                nav_first: None,
+                nav_last: None,
+                nav_states: 0,
+                nav_breaks: 0,
+                truth_at_nav_last: None,
+                align_last: None,
+                align_states: 0,
+                fine_from: None,
+                optical: 0,
+                optical_last: None,
+                imu_samples: 0,
+                imu_last: None,
+                truth_samples: 0,
+                events: Vec::new(),
+                events_total: 0,
+                first_event: BTreeMap::new(),
+                accounting: Accounting::new(),
+                records: 0,
+                segments: 0,
+                truncation: None,
+                trailing_bytes: 0,
+                damaged_bytes: 0,
+                tlm_detections: padnav_runtime::detect::Detections::new(
+                    padnav_messages::status::ServiceId::Telemetry,
+                ),
+                pad: PadSeries {
+                    err_arcsec: lines3(fine0, liftoff),
+                    bias_gyro_s_degph: lines3(fine0, liftoff),
+                    vertical_bias_ug: Line::new(fine0, liftoff),
+                    vz_mmps: Line::new(fine0, liftoff),
+                    last: None,
+                },
+                imu: ImuSeries {
+                    gyro_counts: lines3(0, liftoff),
+                    accel_counts: lines3(0, liftoff),
+                    gyro_quantum_rad: 0.0,
+                    accel_quantum_mps: 0.0,
+                    samples: 0,
+                    t_first_s: 0.0,
+                    t_last_s: 0.0,
+                    last_counts: ([0; 3], [0; 3]),
+                },
+                flight: FlightSeries {
+                    altitude_km: Line::new(liftoff + 1, end),
+                    speed_mps: Line::new(liftoff + 1, end),
+                    specific_force_mps2: Line::new(liftoff + 1, end),
+                    pos_err_m: lines3(liftoff + 1, end),
+                    vel_err_mps: lines3(liftoff + 1, end),
+                    att_err_arcsec: lines3(liftoff + 1, end),
+                    compared: 0,
+                    last_error: None,
+                },
+                liftoff_sample: liftoff,
+                dt_s,
+            },
+            ring: TruthRing::new(),
+            site_c_n_e: c_n_e(sc.site.lat_deg * DEG, sc.site.lon_deg * DEG),
+            c_s_b: Matrix3::from_fn(|i, j| sc.imu.mounting[i][j]),
+            first_imu: None,
+            last_pad_imu: None,
+            last_truth_flight: None,
+            watch: crate::faults::RecordingWatch::default(),
+            pending_nav: std::collections::VecDeque::new(),
+            pending_align: std::collections::VecDeque::new(),
+        }
+    }
+
+    fn since_liftoff(&self, k: u64) -> f64 {
+        (k as f64 - self.o.liftoff_sample as f64) * self.o.dt_s
+    }
+
+    fn push(&mut self, topic: Topic, payload: &[u8], rec: &padnav_telemetry::reader::RecordRef) {
+        self.watch.push(topic, payload);
+        let o = &mut self.o;
+        o.records += 1;
+        o.accounting.push_raw(topic, payload);
+        if !padnav_messages::raw_crc_ok(payload) {
+            return;
+        }
+        match topic {
+            Topic::SimTruth => {
+                let Some(t) = rec.decode::<Truth>() else {
+                    return;
+                };
+                o.truth_samples += 1;
+                let k = t.header.sample_seq;
+                if k > o.liftoff_sample && self.last_truth_flight.is_none_or(|l| k > l) {
+                    self.last_truth_flight = Some(k);
+                    let x = self.since_liftoff(k);
+                    let f = &mut self.o.flight;
+                    f.altitude_km.push(k, x, t.h_m / 1e3);
+                    f.speed_mps.push(k, x, Vector3::from(t.v_ned_mps).norm());
+                    f.specific_force_mps2
+                        .push(k, x, Vector3::from(t.f_b_mps2).norm());
+                }
+                self.ring.put(t);
+                if self.pending_nav.iter().any(|n| n.header.sample_seq == k) {
+                    let (now, rest): (Vec<_>, Vec<_>) = self
+                        .pending_nav
+                        .drain(..)
+                        .partition(|n| n.header.sample_seq == k);
+                    self.pending_nav.extend(rest);
+                    for n in now {
+                        self.compare_nav(&n, &t);
+                    }
+                }
+                if self.pending_align.iter().any(|a| a.header.sample_seq == k) {
+                    let (now, rest): (Vec<_>, Vec<_>) = self
+                        .pending_align
+                        .drain(..)
+                        .partition(|a| a.header.sample_seq == k);
+                    self.pending_align.extend(rest);
+                    for a in now {
+                        self.compare_align(&a, &t);
+                    }
+                }
+            }
+            Topic::ImuSamples => {
+                let Some(s) = rec.decode::<ImuSample>() else {
+                    return;
+                };
+                let k = s.header.seq;
+                o.imu_samples += 1;
+                o.imu_last = Some(o.imu_last.map_or(k, |l| l.max(k)));
+                if k > o.liftoff_sample || self.last_pad_imu.is_some_and(|l| k <= l) {
+                    return;
+                }
+                self.last_pad_imu = Some(k);
+                let s0 = *self.first_imu.get_or_insert(s);
+                let t = s.header.t_sample_ns as f64 * 1e-9;
+                let im = &mut o.imu;
+                if im.samples == 0 {
+                    im.t_first_s = t;
+                }
+                im.samples += 1;
+                im.t_last_s = t;
+                let mut g = [0i64; 3];
+                let mut a = [0i64; 3];
+                for i in 0..3 {
+                    g[i] = s.gyro_counts[i].wrapping_sub(s0.gyro_counts[i]);
+                    a[i] = s.accel_counts[i].wrapping_sub(s0.accel_counts[i]);
+                    im.gyro_counts[i].push(k, t, g[i] as f64);
+                    im.accel_counts[i].push(k, t, a[i] as f64);
+                }
+                im.last_counts = (g, a);
+                im.gyro_quantum_rad = s.gyro_quantum_rad;
+                im.accel_quantum_mps = s.accel_quantum_mps;
+            }
+            Topic::AlignState => {
+                let Some(st) = rec.decode::<AlignState>() else {
+                    return;
+                };
+                o.align_states += 1;
+                let k = st.header.sample_seq;
+                if st.phase != AlignPhase::Coarse as u32 && o.fine_from.is_none() {
+                    o.fine_from = Some(k);
+                }
+                o.align_last = Some(st);
+                if st.phase == AlignPhase::Coarse as u32 {
+                    return;
+                }
+                match self.ring.get(k).copied() {
+                    Some(t) => self.compare_align(&st, &t),
+                    None => {
+                        if self.pending_align.len() == PENDING {
+                            self.pending_align.pop_front();
+                        }
+                        self.pending_align.push_back(st);
+                    }
+                }
+            }
+            Topic::AlignHandoff => {
+                let Some(h) = rec.decode::<AlignHandoff>() else {
+                    return;
+                };
+                o.handoffs += 1;
+                if o.handoff.is_none() {
+                    o.truth_at_handoff = self.ring.get(h.header.sample_seq).copied();
+                    o.handoff = Some(h);
+                }
+            }
+            Topic::NavState => {
+                let Some(n) = rec.decode::<NavState>() else {
+                    return;
+                };
+                let k = n.header.sample_seq;
+                match o.nav_last {
+                    // a replacement re-publishes from its checkpoint: not new
+                    Some(l) if k <= l.header.sample_seq => return,
+                    Some(l) if k != l.header.sample_seq + 1 => o.nav_breaks += 1,
+                    _ => {}
+                }
+                o.nav_states += 1;
+                o.nav_first.get_or_insert(n);
+                o.nav_last = Some(n);
+                match self.ring.get(k).copied() {
+                    Some(t) => self.compare_nav(&n, &t),
+                    None => {
+                        if self.pending_nav.len() == PENDING {
+                            self.pending_nav.pop_front();
+                        }
+                        self.pending_nav.push_back(n);
+                    }
+                }
+            }
+            Topic::OpticalAzimuth => {
+                if let Some(m) = rec.decode::<OpticalAzimuth>() {
+                    o.optical += 1;
+                    o.optical_last = Some(m);
+                }
+            }
+            Topic::SequenceEvents => {
+                let Some(e) = rec.decode::<SequenceEvent>() else {
+                    return;
+                };
+                o.events_total += 1;
+                o.first_event
+                    .entry((e.kind, e.source))
+                    .or_insert(e.header.sample_seq);
+                if o.events.len() < MAX_EVENTS {
+                    o.events.push(e);
+                }
+            }
+            Topic::HealthHeartbeat | Topic::ControlCommand => {}
+        }
+    }
+}
+
+impl Outcome {
+    /// An outcome with nothing in it (a run that left no recording).
+    pub fn empty(sc: &Scenario) -> Outcome {
+        Builder::new(sc).o
+    }
+
+    /// The outcome of an in-memory recording (tests, in-process runs).
+    pub fn from_recording(rec: &Recording, sc: &Scenario) -> Outcome {
+        let mut b = Builder::new(sc);
+        b.o.segments = 1;
+        for r in &rec.records {
+            let Some(topic) = Topic::from_id(r.topic) else {
+                continue;
+            };
+            let rr = padnav_telemetry::reader::RecordRef {
+                topic: r.topic,
+                flags: r.flags,
+                t_recv_ns: r.t_recv_ns,
+                payload: &r.payload,
+            };
+            b.push(topic, &r.payload, &rr);
+        }
+        b.o.events
+            .sort_by_key(|e| (e.header.sample_seq, e.header.t_pub_ns));
+        b.o.tlm_detections = b.watch.detections().clone();
+        b.o.truncation = rec.truncation.clone();
+        b.o.trailing_bytes = rec.trailing_bytes as u64;
+        b.o
+    }
+
+    /// Read every segment of the recording in `dir` once and keep what the run's products
+    /// need. `None` when there is no recording at all (the recorder never wrote one).
+    pub fn read(dir: &Path, sc: &Scenario) -> Result<Option<Outcome>> {
+        let n = padnav_telemetry::next_segment(dir);
+        if n == 0 {
+            return Ok(None);
+        }
+        let mut b = Builder::new(sc);
+        let mut notes = Vec::new();
+        for seg in 0..n {
+            let path = dir.join(padnav_telemetry::segment_file(seg));
+            let f = std::fs::File::open(&path)
+                .with_context(|| format!("opening {}", path.display()))?;
+            let mut rd = match RecordReader::new(std::io::BufReader::with_capacity(1 << 16, f)) {
+                Ok(r) => r,
+                Err(e) => {
+                    notes.push(format!("segment {seg} unreadable: {e}"));
+                    continue;
+                }
+            };
+            b.o.segments += 1;
+            while let Some(r) = rd
+                .next_record()
+                .with_context(|| format!("reading {}", path.display()))?
+            {
+                let Some(topic) = Topic::from_id(r.topic) else {
+                    continue;
+                };
+                b.push(topic, r.payload, &r);
+            }
+            let st = rd.stats();
+            b.o.trailing_bytes += st.trailing_bytes;
+            b.o.damaged_bytes += st.skipped_bytes;
+            if st.damaged > 0 {
+                notes.push(format!(
+                    "segment {seg}: {} damaged stretch(es), {} bytes skipped",
+                    st.damaged, st.skipped_bytes
+                ));
+            }
+            if let Some(t) = &st.truncation {
+                if seg + 1 < n {
+                    notes.push(format!(
+                        "segment {seg} ends early (its recorder was killed; segment {} follows): {t}",
+                        seg + 1
+                    ));
+                } else {
+                    notes.push(format!("segment {seg}: {t}"));
+                }
+            }
+        }
+        b.o.events
+            .sort_by_key(|e| (e.header.sample_seq, e.header.t_pub_ns));
+        b.o.tlm_detections = b.watch.detections().clone();
+        b.o.truncation = (!notes.is_empty()).then(|| notes.join("; "));
+        Ok(Some(b.o))
+    }
+}
+
+/// Everything a recording holds, decoded in memory: for tests and tools that look at every
+/// state (the run's products use the bounded [`Outcome::read`]).
+pub struct Decoded {
     pub handoff: Option<AlignHandoff>,
     /// nav/state by IMU sample, in order.
     pub nav: Vec<NavState>,
     /// sim/truth by IMU sample.
-    pub truth: HashMap<u64, Truth>,
-    pub events: Vec<padnav_messages::SequenceEvent>,
+    pub truth: std::collections::HashMap<u64, Truth>,
+    pub events: Vec<SequenceEvent>,
     pub accounting: Accounting,
 }
 
-pub fn decode(rec: &Recording) -> Outcome {
-    let mut o = Outcome {
+/// Decode a whole in-memory recording (tests and tools).
+pub fn decode(rec: &Recording) -> Decoded {
+    let mut o = Decoded {
         handoff: None,
         nav: Vec::new(),
-        truth: HashMap::new(),
+        truth: std::collections::HashMap::new(),
         events: Vec::new(),
         accounting: Accounting::new(),
     };
     for r in &rec.records {
-        let Some(topic) = padnav_telemetry::record::topic_of(r.topic) else {
+        let Some(topic) = Topic::from_id(r.topic) else {
             continue;
         };
         if let Some(h) = r.decode::<AlignHandoff>() {
@@ -45,7 +685,7 @@ pub fn decode(rec: &Recording) -> Outcome {
         if let Some(n) = r.decode::<NavState>() {
             o.nav.push(n);
         }
-        if let Some(e) = r.decode::<padnav_messages::SequenceEvent>() {
+        if let Some(e) = r.decode::<SequenceEvent>() {
             o.events.push(e);
         }
         if let Some(t) = r.decode::<Truth>() {
@@ -56,13 +696,33 @@ pub fn decode(rec: &Recording) -> Outcome {
     o
 }
 
-pub fn truth_state(t: &Truth) -> TruthState {
-    TruthState {
-        t_s: t.header.t_sample_ns as f64 * 1e-9,
-        r_e_m: Vector3::from(t.r_e_m),
-        v_e_mps: Vector3::from(t.v_e_mps),
-        a_e_mps2: Vector3::zeros(),
-        c_b_e: Matrix3::from_fn(|i, j| t.c_b_e[i][j]),
-        f_b_mps2: Vector3::from(t.f_b_mps2),
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decimation_keeps_extremes_order_and_bound() {
+        let n = 97_000u64;
+        let mut line = Line::new(0, n - 1);
+        for k in 0..n {
+            let t = k as f64 * 0.01;
+            let y = match k {
+                12_345 => 50.0, // a one-sample spike must survive
+                80_000 => -50.0,
+                _ => (t * 0.3).sin(),
+            };
+            line.push(k, t, y);
+        }
+        let d = line.points();
+        assert!(d.len() <= MAX_POINTS_PER_SERIES && d.len() >= MAX_POINTS_PER_SERIES / 2);
+        assert!(d.windows(2).all(|w| w[0].0 < w[1].0), "time order kept");
+        assert!(d.contains(&(12_345.0 * 0.01, 50.0)) && d.contains(&(80_000.0 * 0.01, -50.0)));
+        assert_eq!(line.n, n);
+        // short series pass through; non-finite values are dropped
+        let mut short = Line::new(0, 2);
+        for (k, y) in [1.0, f64::NAN, 3.0].into_iter().enumerate() {
+            short.push(k as u64, k as f64, y);
+        }
+        assert_eq!(short.points(), vec![(0.0, 1.0), (2.0, 3.0)]);
     }
 }

@@ -2,7 +2,7 @@
 //! services, each a child process; the recording lands in `<out>/<run-id>/`.
 
 use super::outcome::ChainRun;
-use crate::flightctl::{sequence, Children, Processes};
+use crate::flightctl::{sequence, Children, Launch, Processes, ServiceExe};
 use anyhow::{Context, Result};
 use padnav_bus::{ipc::IpcBus, RunId};
 use padnav_config::Scenario;
@@ -11,24 +11,32 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-/// Run the chain as processes; the recording lands in `<out_root>/<run-id>/`.
+/// Run the chain as processes of this build; the recording lands in
+/// `<out_root>/<run-id>/`.
 pub fn run_processes(
     sc: &Scenario,
     mode: Mode,
     out_root: &Path,
     show_progress: bool,
 ) -> Result<ChainRun> {
-    let kills = padnav_faults::process::ProcessFaults::new(&sc.faults)
+    run_processes_with(sc, mode, out_root, show_progress, ServiceExe::find()?)
+}
+
+/// [`run_processes`] with the services' executable(s) given.
+pub fn run_processes_with(
+    sc: &Scenario,
+    mode: Mode,
+    out_root: &Path,
+    show_progress: bool,
+    exe: ServiceExe,
+) -> Result<ChainRun> {
+    let plan = padnav_faults::process::ProcessFaults::new(&sc.faults)
         .context("the scenario's process faults")?;
-    if mode == Mode::Realtime && !kills.is_empty() {
-        anyhow::bail!(
-            "`kill` faults need fast mode (flightctl holds the sensor's clock while it kills and restarts a service; in real time the clock cannot wait); in real time use `[run] restart_crashed = true` for crashes"
-        );
-    }
+    crate::flightctl::sequencer::check_plan(&plan, mode).map_err(crate::Refused)?;
     let run_id = RunId::unique("run");
     let dir = out_root.join(run_id.as_str());
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let scen = dir.join("scenario.toml");
+    let scen = dir.join(crate::summary::SCENARIO_FILE);
     std::fs::write(
         &scen,
         toml::to_string(sc).context("serializing the scenario")?,
@@ -53,7 +61,13 @@ pub fn run_processes(
         );
     }
     let t0 = std::time::Instant::now();
-    let mut children = Processes::spawn(run_id.as_str(), &scen, mode, &dir)?;
+    let mut children = Processes::spawn(Launch {
+        run_id: run_id.as_str().to_string(),
+        scenario: scen.clone(),
+        mode,
+        out: dir.clone(),
+        exe,
+    })?;
     let total = sc.pad_samples() + sc.flight_samples();
     // fast: a bar (phase, mission time, samples/s); real time: a one-line live status
     let bar = show_progress.then(|| {
@@ -90,6 +104,7 @@ pub fn run_processes(
         &bus,
         sc,
         mode,
+        crate::build_identity(),
         &mut children,
         &|| term.load(Ordering::Relaxed),
         &mut progress,
@@ -97,33 +112,14 @@ pub fn run_processes(
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    let timings = match res {
-        Ok(t) => t,
-        Err(e) => {
-            // a service that died before it attached makes the handshake time out: name it
-            let mut dead = Vec::new();
-            while let Some((_, name, how, ok)) = children.poll_exit() {
-                if !ok {
-                    dead.push(format!("service {name} {how}"));
-                }
-            }
-            children.kill_all();
-            let _ = bus.remove_run_resources();
-            if !dead.is_empty() {
-                return Err(e.context(format!("{} before the run started", dead.join("; "))));
-            }
-            return Err(e);
-        }
-    };
-    let wall_s = t0.elapsed().as_secs_f64();
+    children.kill_all();
     let _ = bus.remove_run_resources();
-    // every segment: a recorder restarted after a kill wrote the next one
-    let recording = padnav_telemetry::read_run_recording(&dir).map_err(anyhow::Error::msg)?;
+    let report = res?;
     Ok(ChainRun {
         dir,
-        wall_s,
-        timings,
-        recording,
+        mode,
+        wall_s: t0.elapsed().as_secs_f64(),
+        report,
     })
 }
 

@@ -1,7 +1,7 @@
 //! The chain as threads of one process on the crossbeam transport: the same nodes, the
 //! same sequencer (the determinism contract's middle term).
 
-use crate::flightctl::{sequence, Threads};
+use crate::flightctl::{sequence, End, ServiceThread, Threads};
 use anyhow::{Context, Result};
 use padnav_bus::{local::LocalBus, RunId};
 use padnav_config::Scenario;
@@ -13,14 +13,13 @@ use padnav_telemetry::record::{read_recording, Recording};
 pub fn run_threads(sc: &Scenario, mode: Mode) -> Result<Recording> {
     let bus = LocalBus::new(RunId::unique("local"));
     let (tx, rx) = std::sync::mpsc::channel::<Vec<u8>>();
-    let mut handles = Vec::new();
+    let mut threads = Vec::new();
     let period_ns = (sc.dt_s() * 1e9).round() as u64;
     {
         let b = bus.clone();
-        handles.push((
-            ServiceId::Telemetry,
-            "telemetry".to_string(),
-            Some(std::thread::spawn(move || {
+        threads.push(ServiceThread {
+            service: ServiceId::Telemetry,
+            handle: Some(std::thread::spawn(move || {
                 let (_, w) = padnav_telemetry::node::run(
                     &b,
                     mode,
@@ -31,38 +30,48 @@ pub fn run_threads(sc: &Scenario, mode: Mode) -> Result<Recording> {
                 .map_err(|e| e.to_string())?;
                 tx.send(w).map_err(|e| e.to_string())
             })),
-            None,
-        ));
+            done: None,
+        });
     }
     type NodeFn = fn(&LocalBus, &Scenario, Mode) -> Result<(), String>;
-    let nodes: [(ServiceId, &str, NodeFn); 3] = [
-        (ServiceId::Navigation, "navigation", |b, s, m| {
+    let nodes: [(ServiceId, NodeFn); 3] = [
+        (ServiceId::Navigation, |b, s, m| {
             padnav_nav::node::run(b, s, m)
                 .map(|_| ())
                 .map_err(|e| e.to_string())
         }),
-        (ServiceId::Alignment, "alignment", |b, s, m| {
+        (ServiceId::Alignment, |b, s, m| {
             padnav_align::node::run(b, s, m)
                 .map(|_| ())
                 .map_err(|e| e.to_string())
         }),
-        (ServiceId::Sensor, "sensor", |b, s, m| {
+        (ServiceId::Sensor, |b, s, m| {
             padnav_sensor::node::run(b, s, m)
                 .map(|_| ())
                 .map_err(|e| e.to_string())
         }),
     ];
-    for (id, name, f) in nodes {
+    for (id, f) in nodes {
         let (s, b) = (sc.clone(), bus.clone());
-        handles.push((
-            id,
-            name.to_string(),
-            Some(std::thread::spawn(move || f(&b, &s, mode))),
-            None,
-        ));
+        threads.push(ServiceThread {
+            service: id,
+            handle: Some(std::thread::spawn(move || f(&b, &s, mode))),
+            done: None,
+        });
     }
-    let mut children = Threads { handles };
-    sequence(&bus, sc, mode, &mut children, &|| false, &mut |_, _, _| {})?;
+    let mut children = Threads { threads };
+    let report = sequence(
+        &bus,
+        sc,
+        mode,
+        padnav_runtime::build::identity(),
+        &mut children,
+        &|| false,
+        &mut |_, _, _| {},
+    )?;
+    if let End::Failed(why) = &report.end {
+        anyhow::bail!("the in-process run failed: {why}");
+    }
     let bytes = rx.recv().context("telemetry thread gave no recording")?;
     Ok(read_recording(&bytes[..])?)
 }

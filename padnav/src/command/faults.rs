@@ -6,15 +6,15 @@ use crate::scenario;
 use anyhow::{Context, Result};
 use std::path::PathBuf;
 
-pub fn run(c: &FaultsCommand) -> Result<()> {
+pub fn run(c: &FaultsCommand) -> Result<i32> {
     let a = match c {
         FaultsCommand::Matrix(a) => a,
         FaultsCommand::Switch(s) => {
             println!("{}", crate::faults::switch(&s.run, s.fault, s.on)?);
-            return Ok(());
+            return Ok(0);
         }
     };
-    matrix(a)
+    matrix(a).map(|()| 0)
 }
 
 fn matrix(a: &MatrixArgs) -> Result<()> {

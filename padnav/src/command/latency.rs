@@ -10,7 +10,6 @@
 //! (`poll`) exactly as the services' `wait_any` does, and returns its HDR histogram.
 
 use crate::bare_hop::{bare_hop, ratio, MAX_FLIGHT_S, MIN_PAD_S};
-use crate::chain::decode;
 use crate::chain::processes::run_processes;
 use crate::cli::{BareHopSubArgs, LatencyArgs};
 use crate::scenario;
@@ -23,7 +22,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-pub fn run(a: &LatencyArgs) -> Result<()> {
+pub fn run(a: &LatencyArgs) -> Result<i32> {
     if !(a.seconds.is_finite() && (MIN_PAD_S + 1.0..=36_000.0).contains(&a.seconds)) {
         bail!(
             "--seconds {}: expected {}..=36000 s (a pad phase of at least {MIN_PAD_S} s and some flight)",
@@ -60,10 +59,8 @@ pub fn run(a: &LatencyArgs) -> Result<()> {
         .map_err(|_| anyhow::anyhow!("the bare hop thread panicked"))?;
     let run = chain?;
     let bare = bare.context("the bare iceoryx2 hop")?;
-    let o = decode(&run.recording);
-    let s = crate::summary::build(&sc, "padnav latency", &o, &run, Mode::Realtime);
-    crate::summary::write(&sc, &s, &run)?;
-    crate::summary::print(&s, &o, &run);
+    let (s, o) = crate::summary::conclude(&sc, "padnav latency", &run)?;
+    crate::summary::print(&s, o.as_ref(), &run);
     let Some(l) = crate::summary::read_latency(&run.dir) else {
         bail!("the telemetry service wrote no latency summary");
     };
@@ -122,7 +119,7 @@ pub fn run(a: &LatencyArgs) -> Result<()> {
     std::fs::write(&p, serde_json::to_string_pretty(&report)?)
         .with_context(|| format!("writing {}", p.display()))?;
     println!("\nwritten: {}", p.display());
-    Ok(())
+    Ok(s.verdict.exit_code())
 }
 
 /// `padnav bare-hop-sub` (hidden): the bare hop's subscriber process.

@@ -8,4 +8,5 @@ pub mod montecarlo;
 pub mod observability;
 pub mod replay;
 pub mod run;
+pub mod service;
 pub mod tlm;

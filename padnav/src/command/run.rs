@@ -1,46 +1,49 @@
-//! `padnav run [--scenario F] [--fast|--realtime] [--out DIR]`: the whole chain as separate
-//! processes on iceoryx2 — pad alignment, liftoff, flight — and its outcome.
+//! `padnav run [--scenario F] [--fast|--realtime] [--out DIR] [--fault SPEC]…`: the whole
+//! chain as separate processes on iceoryx2 — pad alignment, liftoff, flight — its products
+//! and its verdict (the exit status: 0 NOMINAL, 4 DEGRADED, 5 FAILED).
 
-use crate::chain::decode;
-use crate::chain::processes::run_processes;
-use crate::scenario;
+use crate::chain::processes::run_processes_with;
+use crate::cli::RunArgs;
+use crate::flightctl::ServiceExe;
+use crate::{scenario, Refused};
 use anyhow::Result;
 use padnav_runtime::Mode;
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-pub fn run(
-    scenario_path: Option<&Path>,
-    realtime: bool,
-    out: Option<&Path>,
-    faults: &[String],
-) -> Result<()> {
-    let mut sc = scenario::load(scenario_path, scenario::DEFAULT_MISSION, "built-in naro1")?;
-    let origin = scenario_path
+pub fn run(a: &RunArgs) -> Result<i32> {
+    let path = a.scenario.as_deref();
+    let mut sc = scenario::load(path, scenario::DEFAULT_MISSION, "built-in naro1")
+        .map_err(|e| Refused(format!("{e:#}")))?;
+    let origin = path
         .map(|p| p.display().to_string())
         .unwrap_or_else(|| "built-in naro1".into());
     // every fault checked before anything starts
-    crate::faults::prepare(&mut sc, &origin, faults)?;
+    crate::faults::prepare(&mut sc, &origin, &a.faults).map_err(|e| Refused(format!("{e:#}")))?;
+    let exe = ServiceExe::find()?
+        .with_overrides(&a.service_exe)
+        .map_err(|e| Refused(format!("{e:#}")))?;
     if let Some(b) = crate::faults::banner(&sc) {
         println!("{b}");
     }
-    let mode = if realtime { Mode::Realtime } else { Mode::Fast };
-    let root = out
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("out"));
-    let run = run_processes(&sc, mode, &root, std::io::stderr().is_terminal())?;
-    if let Some(t) = &run.recording.truncation {
+    let mode = if a.realtime {
+        Mode::Realtime
+    } else {
+        Mode::Fast
+    };
+    let root = a.out.clone().unwrap_or_else(|| PathBuf::from("out"));
+    let run = run_processes_with(&sc, mode, &root, std::io::stderr().is_terminal(), exe)?;
+    let (s, o) = crate::summary::conclude(&sc, &origin, &run)?;
+    crate::summary::print(&s, o.as_ref(), &run);
+    if s.verdict != crate::verdict::Verdict::Nominal {
+        // for scripts that read stderr: the one line that says what went wrong
         eprintln!(
-            "warning: recording truncated: {t} ({} bytes unreadable)",
-            run.recording.trailing_bytes
+            "padnav: run {}",
+            crate::summary::verdict_line(&s).trim_start_matches("verdict: ")
         );
     }
-    let o = decode(&run.recording);
-    let name = scenario_path
-        .map(|p| p.display().to_string())
-        .unwrap_or_else(|| "built-in naro1".into());
-    let s = crate::summary::build(&sc, &name, &o, &run, mode);
-    crate::summary::write(&sc, &s, &run)?;
-    crate::summary::print(&s, &o, &run);
-    Ok(())
+    if let Some(n) = a.keep {
+        crate::output::retain_runs(&root, n)?;
+    }
+    Ok(s.verdict.exit_code())
 }

@@ -1,10 +1,9 @@
 //! The report's charts: one function per group of figures.
 
-use super::data::{
-    cf_frequencies_hz, cf_response, db, decimate_minmax, Extract, MAX_POINTS_PER_SERIES,
-};
+use super::data::{cf_frequencies_hz, cf_response, db, Extract};
 use super::plot::{Chart, Panel, Series};
 use super::{at, esc, Page};
+use crate::chain::outcome::Line;
 use anyhow::Result;
 use padnav_config::{Scenario, SwayKind};
 use padnav_frames::units::ARCSEC;
@@ -15,8 +14,8 @@ const AXES_NED: [&str; 3] = ["N", "E", "D"];
 const PAD_T: &str = "time since power-on (s)";
 const FLIGHT_T: &str = "time since liftoff (s)";
 
-fn dec(t: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
-    decimate_minmax(t, y, MAX_POINTS_PER_SERIES)
+fn dec(l: &Line) -> Vec<(f64, f64)> {
+    l.points()
 }
 
 fn one_panel(x_desc: &str, y_desc: &str, series: Vec<Series>) -> Chart {
@@ -33,13 +32,10 @@ fn one_panel(x_desc: &str, y_desc: &str, series: Vec<Series>) -> Chart {
 
 /// Figs. 5–6: cumulative pulse counts per S axis on the pad, with the still pad's line.
 pub(super) fn imu(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> {
-    let d = &x.imu;
-    let (t0, t1) = (
-        d.t_s.first().copied().unwrap_or(0.0),
-        d.t_s.last().copied().unwrap_or(0.0),
-    );
-    let chart = |counts: &[Vec<f64>; 3], what: &str, rate: [f64; 3], q: f64| {
-        if d.t_s.len() < 2 || q <= 0.0 {
+    let d = &x.outcome.imu;
+    let (t0, t1) = (d.t_first_s, d.t_last_s);
+    let chart = |counts: &[Line; 3], what: &str, rate: [f64; 3], q: f64| {
+        if d.samples < 2 || q <= 0.0 {
             return Err("no IMU samples on the pad in the recording".to_string());
         }
         Ok(Some(Chart {
@@ -50,7 +46,7 @@ pub(super) fn imu(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> {
                 .map(|i| Panel {
                     y_desc: format!("{what} {} (pulses)", AXES_S[i]),
                     series: vec![
-                        Series::line(AXES_S[i], dec(&d.t_s, &counts[i]), i),
+                        Series::line(AXES_S[i], dec(&counts[i]), i),
                         Series {
                             label: "still pad: sensed rate × t / quantum".into(),
                             points: vec![(t0, 0.0), (t1, rate[i] * (t1 - t0) / q)],
@@ -108,25 +104,18 @@ pub(super) fn imu(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> {
 
 /// Figs. 7–12: the fine alignment's estimates against the truth.
 pub(super) fn alignment(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> {
-    let d = &x.pad;
+    let d = &x.outcome.pad;
     let tr = &x.truths;
-    let (t0, t1) = (
-        d.t_s.first().copied().unwrap_or(0.0),
-        d.t_s.last().copied().unwrap_or(0.0),
-    );
+    let (t0, t1) = d.vz_mmps.x_range().unwrap_or((0.0, 0.0));
     let none = || -> Result<Option<Chart>, String> {
         Err("no fine-alignment states with truth in the recording".into())
     };
-    let col = |f: &dyn Fn(&crate::chain::plain::PadRow) -> f64| -> Vec<f64> {
-        d.rows.iter().map(f).collect()
-    };
-    let have = d.t_s.len() >= 2;
+    let have = d.vz_mmps.n >= 2;
     let fine_note = format!(
         "Fine alignment starts at {} s (<code>run.coarse_duration_s</code>); liftoff at {} s.",
         sc.run.coarse_duration_s, sc.run.pad_duration_s
     );
 
-    let vz_mmps: Vec<f64> = col(&|r| r.vz_mps * 1e3);
     p.figure(
         "fig-vz",
         if have {
@@ -134,7 +123,7 @@ pub(super) fn alignment(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> 
                 PAD_T,
                 "V̂z (mm/s, down positive)",
                 vec![
-                    Series::line("V̂z estimate", dec(&d.t_s, &vz_mmps), 0),
+                    Series::line("V̂z estimate", dec(&d.vz_mmps), 0),
                     Series::reference("±1 mm/s (paper: error after settling)", t0, t1, 1.0),
                     Series::reference("", t0, t1, -1.0),
                 ],
@@ -154,7 +143,7 @@ pub(super) fn alignment(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> 
                 PAD_T,
                 "vertical accel bias (µg)",
                 vec![
-                    Series::line("estimate", dec(&d.t_s, &d.vertical_bias_ug), 0),
+                    Series::line("estimate", dec(&d.vertical_bias_ug), 0),
                     Series::reference("true (scenario)", t0, t1, tr.vertical_accel_bias_ug),
                 ],
             )))
@@ -178,7 +167,6 @@ pub(super) fn alignment(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> 
         ),
         ("fig-roll-error", 10, "roll", 0, tr.unobservable_roll_arcsec),
     ] {
-        let e = col(&|r| r.err_arcsec[i]);
         p.figure(
             id,
             if have {
@@ -186,7 +174,7 @@ pub(super) fn alignment(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> 
                     PAD_T,
                     &format!("{axis} error (arcsec)"),
                     vec![
-                        Series::line("estimated − true", dec(&d.t_s, &e), 0),
+                        Series::line("estimated − true", dec(&d.err_arcsec[i]), 0),
                         Series::reference(
                             "expected offset (unobservable accel bias)",
                             t0,
@@ -206,7 +194,6 @@ pub(super) fn alignment(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> 
         )?;
     }
     for i in 0..3 {
-        let b = col(&|r| r.bias_gyro_s_degph[i]);
         let truth = tr.gyro_bias_s_degph[i];
         p.figure(
             &format!("fig-gyro-bias-{}", ["x", "y", "z"][i]),
@@ -215,7 +202,7 @@ pub(super) fn alignment(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> 
                     PAD_T,
                     &format!("gyro bias {} (deg/h)", AXES_S[i]),
                     vec![
-                        Series::line("estimate", dec(&d.t_s, &b), i),
+                        Series::line("estimate", dec(&d.bias_gyro_s_degph[i]), i),
                         Series::reference("true (scenario)", t0, t1, truth),
                     ],
                 )))
@@ -296,10 +283,10 @@ pub(super) fn complementary_filter(p: &mut Page, sc: &Scenario) -> Result<()> {
 
 /// The flight profile and navigation − truth.
 pub(super) fn flight(p: &mut Page, x: &Extract) -> Result<()> {
-    let d = &x.flight;
+    let d = &x.outcome.flight;
     p.figure(
         "fig-flight-profile",
-        if d.t_s.len() >= 2 {
+        if d.altitude_km.n >= 2 {
             Ok(Some(Chart {
                 x_desc: FLIGHT_T.into(),
                 log_x: false,
@@ -307,21 +294,17 @@ pub(super) fn flight(p: &mut Page, x: &Extract) -> Result<()> {
                 panels: vec![
                     Panel {
                         y_desc: "altitude (km)".into(),
-                        series: vec![Series::line("altitude", dec(&d.t_s, &d.altitude_km), 0)],
+                        series: vec![Series::line("altitude", dec(&d.altitude_km), 0)],
                     },
                     Panel {
                         y_desc: "speed (m/s)".into(),
-                        series: vec![Series::line(
-                            "Earth-relative speed",
-                            dec(&d.t_s, &d.speed_mps),
-                            1,
-                        )],
+                        series: vec![Series::line("Earth-relative speed", dec(&d.speed_mps), 1)],
                     },
                     Panel {
                         y_desc: "|specific force| (m/s²)".into(),
                         series: vec![Series::line(
                             "sensed acceleration",
-                            dec(&d.t_s, &d.specific_force_mps2),
+                            dec(&d.specific_force_mps2),
                             2,
                         )],
                     },
@@ -334,19 +317,14 @@ pub(super) fn flight(p: &mut Page, x: &Extract) -> Result<()> {
          relative to the Earth (m/s), and the magnitude of the specific force the \
          accelerometers sense (m/s²).",
     )?;
-    let e = &d.errors;
-    let t: Vec<f64> = e.iter().map(|e| e.t_since_liftoff_s).collect();
-    let panel = |y_desc: &str, f: &dyn Fn(&crate::compare::NavError, usize) -> f64| Panel {
+    let panel = |y_desc: &str, lines: &[Line; 3]| Panel {
         y_desc: y_desc.into(),
         series: (0..3)
-            .map(|i| {
-                let y: Vec<f64> = e.iter().map(|e| f(e, i)).collect();
-                Series::line(AXES_NED[i], dec(&t, &y), i)
-            })
+            .map(|i| Series::line(AXES_NED[i], dec(&lines[i]), i))
             .collect(),
     };
-    let last = e
-        .last()
+    let last = d
+        .last_error
         .map(|l| {
             format!(
                 " At the last state (T+{:.2} s): position {:.2} m, velocity {:.4} m/s, attitude {:.2}″.",
@@ -356,15 +334,15 @@ pub(super) fn flight(p: &mut Page, x: &Extract) -> Result<()> {
         .unwrap_or_default();
     p.figure(
         "fig-nav-error",
-        if e.len() >= 2 {
+        if d.compared >= 2 {
             Ok(Some(Chart {
                 x_desc: FLIGHT_T.into(),
                 log_x: false,
                 log_y: false,
                 panels: vec![
-                    panel("position error (m)", &|e, i| e.pos_ned_m[i]),
-                    panel("velocity error (m/s)", &|e, i| e.vel_ned_mps[i]),
-                    panel("attitude error (arcsec)", &|e, i| e.att_arcsec[i]),
+                    panel("position error (m)", &d.pos_err_m),
+                    panel("velocity error (m/s)", &d.vel_err_mps),
+                    panel("attitude error (arcsec)", &d.att_err_arcsec),
                 ],
             }))
         } else {

@@ -26,15 +26,11 @@ mod figures;
 pub mod plot;
 mod tables;
 
+use crate::chain::Outcome;
 use anyhow::{Context, Result};
 use padnav_config::Scenario;
-use padnav_telemetry::record::Recording;
 use serde_json::Value;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-
-/// The report's file name inside a run directory.
-pub const REPORT_FILE: &str = "report.html";
 
 /// Element ids of the figures and tables, one per item of issue 5 (stable: tests and users
 /// key on them). The paper's Figs. 11–12 (gyro bias estimates) are one figure per S axis.
@@ -61,10 +57,10 @@ pub const FIGURE_IDS: &[&str] = &[
 
 /// Render the report page for a run: `sc` its scenario, `rec` its recording, `summary` the
 /// summary JSON (its `run.scenario` and `run.mode` name the run in the page's header).
-pub fn render(sc: &Scenario, rec: &Recording, summary: &Value) -> Result<String> {
-    let x = data::extract(sc, rec);
+pub fn render(sc: &Scenario, outcome: &Outcome, summary: &Value) -> Result<String> {
+    let x = data::extract(sc, outcome);
     let mut p = Page::default();
-    header(&mut p, sc, rec, summary);
+    header(&mut p, sc, outcome, summary);
     p.section("Pad alignment");
     figures::imu(&mut p, sc, &x)?;
     figures::alignment(&mut p, sc, &x)?;
@@ -83,14 +79,6 @@ pub fn render(sc: &Scenario, rec: &Recording, summary: &Value) -> Result<String>
     p.section("Summary");
     tables::summary(&mut p, summary);
     Ok(p.finish())
-}
-
-/// Render and write `<dir>/report.html`; returns its path.
-pub fn write(dir: &Path, sc: &Scenario, rec: &Recording, summary: &Value) -> Result<PathBuf> {
-    let html = render(sc, rec, summary)?;
-    let path = dir.join(REPORT_FILE);
-    std::fs::write(&path, html).with_context(|| format!("writing {}", path.display()))?;
-    Ok(path)
 }
 
 /// The element id of a summary value: `sum-` + its dotted path, with whitespace, `%` and
@@ -270,7 +258,7 @@ fn no_data_svg(text: &str) -> String {
     )
 }
 
-fn header(p: &mut Page, sc: &Scenario, rec: &Recording, summary: &Value) {
+fn header(p: &mut Page, sc: &Scenario, o: &Outcome, summary: &Value) {
     let text = |path: &[&str]| at(summary, path).and_then(scalar_text);
     let name = text(&["run", "scenario"]).unwrap_or_else(|| "(unnamed scenario)".into());
     let mode = text(&["run", "mode"]).unwrap_or_else(|| "(mode not given)".into());
@@ -291,7 +279,7 @@ fn header(p: &mut Page, sc: &Scenario, rec: &Recording, summary: &Value) {
         sc.run.flight_duration_s,
         filter,
         sc.imu.rate_hz,
-        rec.records.len()
+        o.records
     ));
     if let Some(Value::Array(f)) = summary.get("faults") {
         if !f.is_empty() {
@@ -307,11 +295,11 @@ fn header(p: &mut Page, sc: &Scenario, rec: &Recording, summary: &Value) {
             ));
         }
     }
-    if let Some(t) = &rec.truncation {
+    if let Some(t) = &o.truncation {
         p.raw(&format!(
-            "<div class=\"banner warn\" id=\"truncation-banner\">recording truncated: {} ({} bytes unreadable)</div>",
+            "<div class=\"banner warn\" id=\"truncation-banner\">recording incomplete: {} ({} bytes unreadable)</div>",
             esc(t),
-            rec.trailing_bytes
+            o.trailing_bytes + o.damaged_bytes
         ));
     }
     p.raw("</header>");

@@ -55,10 +55,9 @@ pub(super) fn orbit(p: &mut Page, x: &Extract, summary: &Value) {
         (None, _) => {
             let last = x
                 .outcome
-                .nav
-                .iter()
-                .rev()
-                .find_map(|n| Some((n, x.outcome.truth.get(&n.header.sample_seq)?)));
+                .nav_last
+                .as_ref()
+                .zip(x.outcome.truth_at_nav_last.as_ref());
             match last {
                 Some((n, t)) => {
                     let ts = truth_state(t);

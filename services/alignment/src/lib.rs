@@ -24,7 +24,12 @@ pub mod node;
 pub mod observability;
 pub mod params;
 mod reference;
+pub mod shell;
 pub mod stuck;
+
+/// The alignment's own account of its handoff in the run folder (`alignment.json`),
+/// written at its end: independent of the recorder.
+pub const HANDOFF_FILE: &str = "alignment.json";
 
 pub use aligner::{
     AlignSnapshot, Aligner, Phase, Quality, RestoreError, MAX_STEP_S, PAD_MAX_RATE_RADPS,

@@ -26,6 +26,7 @@ pub mod node;
 pub mod orbit;
 pub mod params;
 pub mod service;
+pub mod shell;
 
 pub use mechanization::{NavSnapshot, NavSolution, Navigator};
 pub use orbit::{elements_from_ecef, OrbitalElements};

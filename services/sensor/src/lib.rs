@@ -17,6 +17,7 @@ pub mod imu_model;
 pub mod node;
 pub mod pad;
 pub mod replay;
+pub mod shell;
 pub mod truth;
 
 use imu_model::{

@@ -12,13 +12,22 @@ pub const SOURCE_NAMES: [&str; 6] = [
     "flightctl",
 ];
 
+/// Gap ranges an account keeps (the count of missing samples goes on past it): a stream
+/// with thousands of gaps must not hold them all.
+pub const MAX_GAP_RANGES: usize = 64;
+
 /// Accounting of one topic's `seq` stream.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct SeqAccount {
     pub received: u64,
+    /// Messages whose payload CRC failed (their `seq` is not trusted, not accounted).
+    pub corrupt: u64,
+    /// Gap ranges not kept ([`MAX_GAP_RANGES`]).
+    pub gaps_not_listed: u64,
     pub first: Option<u64>,
     pub last: Option<u64>,
-    /// Missing ranges `[from, to]` (inclusive) between received sequence numbers.
+    /// Missing ranges `[from, to]` (inclusive) between received sequence numbers (the first
+    /// [`MAX_GAP_RANGES`]).
     pub gaps: Vec<(u64, u64)>,
     pub missing: u64,
     pub duplicates: u64,
@@ -46,16 +55,22 @@ impl SeqAccount {
                     if seq < b {
                         self.gaps.insert(i + usize::from(a < seq), (seq + 1, b));
                     }
-                    self.missing -= 1;
+                    self.missing = self.missing.saturating_sub(1);
                     self.out_of_order += 1;
                 } else {
                     self.duplicates += 1;
                 }
             }
             Some(last) => {
-                if seq > last + 1 {
-                    self.gaps.push((last + 1, seq - 1));
-                    self.missing += seq - last - 1;
+                // seq > last here, so seq - last ≥ 1 and nothing wraps
+                let skipped = seq - last - 1;
+                if skipped > 0 {
+                    if self.gaps.len() < MAX_GAP_RANGES {
+                        self.gaps.push((last + 1, seq - 1));
+                    } else {
+                        self.gaps_not_listed += 1;
+                    }
+                    self.missing = self.missing.saturating_add(skipped);
                 }
                 self.last = Some(seq);
             }
@@ -99,27 +114,37 @@ impl Accounting {
     }
     /// Account one message of `topic` from `source` with `seq`.
     pub fn push_from(&mut self, topic: Topic, source: u32, seq: u64) {
-        match self
-            .topics
-            .iter_mut()
-            .find(|(t, s, _)| *t == topic && *s == source)
-        {
-            Some((_, _, a)) => a.push(seq),
-            None => {
-                let mut a = SeqAccount::default();
-                a.push(seq);
-                self.topics.push((topic, source, a));
-                self.topics.sort_by_key(|(t, s, _)| (*t, *s));
-            }
-        }
+        self.account(topic, source).push(seq);
     }
-    /// Account a raw payload (seq is the header's first field).
+    /// Account a raw payload (seq is the header's first field). A payload whose CRC fails
+    /// is counted corrupt under its topic: its sequence number and publisher are not
+    /// trusted.
     pub fn push_raw(&mut self, topic: Topic, payload: &[u8]) {
-        let seq = payload
-            .get(0..8)
-            .map(|b| u64::from_le_bytes(b.try_into().unwrap_or_default()))
-            .unwrap_or(0);
+        if !padnav_messages::raw_crc_ok(payload) {
+            self.account(topic, 0).corrupt += 1;
+            return;
+        }
+        let seq = padnav_messages::raw_seq(payload).unwrap_or(0);
         self.push_from(topic, source_of(topic, payload), seq);
+    }
+
+    fn account(&mut self, topic: Topic, source: u32) -> &mut SeqAccount {
+        let i = match self
+            .topics
+            .iter()
+            .position(|(t, s, _)| *t == topic && *s == source)
+        {
+            Some(i) => i,
+            None => {
+                self.topics.push((topic, source, SeqAccount::default()));
+                self.topics.sort_by_key(|(t, s, _)| (*t, *s));
+                self.topics
+                    .iter()
+                    .position(|(t, s, _)| *t == topic && *s == source)
+                    .unwrap_or(0)
+            }
+        };
+        &mut self.topics[i].2
     }
     /// Account a message.
     pub fn push<M: padnav_messages::Message>(&mut self, m: &M) {
@@ -135,11 +160,11 @@ impl Accounting {
     /// A table, one line per topic that carried anything.
     pub fn table(&self) -> String {
         let mut s = format!(
-            "{:<30} {:>9} {:>9} {:>9} {:>6} {:>5} {:>5}\n",
-            "topic", "received", "first", "last", "gaps", "dup", "ooo"
+            "{:<30} {:>9} {:>9} {:>9} {:>6} {:>5} {:>5} {:>7}\n",
+            "topic", "received", "first", "last", "gaps", "dup", "ooo", "corrupt"
         );
         for (t, src, a) in &self.topics {
-            if a.received == 0 {
+            if a.received == 0 && a.corrupt == 0 {
                 continue;
             }
             let name = if *src == 0 {
@@ -151,18 +176,24 @@ impl Accounting {
                     SOURCE_NAMES.get(*src as usize).unwrap_or(&"?")
                 )
             };
+            let opt = |v: Option<u64>| v.map_or_else(|| "-".to_string(), |x| x.to_string());
             s += &format!(
-                "{:<30} {:>9} {:>9} {:>9} {:>6} {:>5} {:>5}\n",
+                "{:<30} {:>9} {:>9} {:>9} {:>6} {:>5} {:>5} {:>7}\n",
                 name,
                 a.received,
-                a.first.unwrap_or(0),
-                a.last.unwrap_or(0),
+                opt(a.first),
+                opt(a.last),
                 a.missing,
                 a.duplicates,
-                a.out_of_order
+                a.out_of_order,
+                a.corrupt
             );
             for (from, to) in a.gaps.iter().take(8) {
                 s += &format!("{:<30}   missing {from}..={to}\n", "");
+            }
+            let more = a.gaps.len().saturating_sub(8) as u64 + a.gaps_not_listed;
+            if more > 0 {
+                s += &format!("{:<30}   … and {more} more gaps\n", "");
             }
         }
         s

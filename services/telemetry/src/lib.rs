@@ -10,7 +10,9 @@ pub mod ccsds;
 pub mod downlink;
 pub mod latency;
 pub mod node;
+pub mod reader;
 pub mod record;
+pub mod shell;
 pub mod xtce;
 
 /// The downlink a scenario's `[telemetry]` section asks for (None when disabled).

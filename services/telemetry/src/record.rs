@@ -1,5 +1,6 @@
-//! The recording file format (version 3: `ControlCommand` gained its `source`; version 2:
-//! the message header gained `t_in_ns`), written by the telemetry service.
+//! The recording file format (version 5: `Heartbeat` gained the build identity; version 3:
+//! `ControlCommand` gained its `source`; version 2: the message header gained `t_in_ns`),
+//! written by the telemetry service.
 //!
 //! ```text
 //! file    := header record*
@@ -15,9 +16,10 @@
 //! A file without the end record was not closed (the recorder was killed or its machine
 //! stopped): the reader reports that as a truncation after the last complete record.
 //! All integers little-endian (the host's payload layout is `#[repr(C)]` on x86-64 /
-//! aarch64, little-endian). A record whose length, topic or CRC does not check ends the
-//! readable part: a killed recorder leaves a file that reads up to its last complete record,
-//! and the reader says how many bytes were left over.
+//! aarch64, little-endian). A record whose length, topic or CRC does not check is skipped:
+//! the reader ([`crate::reader`]) resynchronizes at the next record that checks out and
+//! says what it skipped; a killed recorder leaves a file that reads up to its last complete
+//! record, and the reader says how many bytes were left over.
 
 use padnav_messages::{Message, Topic};
 use std::io::{Read, Write};
@@ -25,7 +27,7 @@ use std::io::{Read, Write};
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"PADNAVTL";
 /// Format version.
-pub const VERSION: u16 = 4;
+pub const VERSION: u16 = 5;
 /// Topic id of the end record (no topic has id 0).
 pub const END_TOPIC: u16 = 0;
 /// Bytes of a record around the payload: len u32 + topic u16 + flags u16 + t_recv u64 + crc u32.
@@ -180,123 +182,36 @@ pub struct Recording {
     pub truncation: Option<String>,
 }
 
-/// Read a whole recording; a damaged tail is reported, not an error.
-pub fn read_recording<R: Read>(mut r: R) -> Result<Recording, RecordError> {
-    let mut all = Vec::new();
-    r.read_to_end(&mut all)?;
-    let mut p = 0usize;
-    let take =
-        |p: &mut usize, n: usize, all: &[u8]| -> Result<std::ops::Range<usize>, RecordError> {
-            if *p + n > all.len() {
-                return Err(RecordError::Header("file ends inside the header".into()));
-            }
-            let r = *p..*p + n;
-            *p += n;
-            Ok(r)
-        };
-    if all.len() < 8 || &all[..8] != MAGIC {
-        return Err(RecordError::BadMagic);
-    }
-    p += 8;
-    let v = u16::from_le_bytes(all[take(&mut p, 2, &all)?].try_into().unwrap_or_default());
-    if v != VERSION {
-        return Err(RecordError::Version(v));
-    }
-    let n = u16::from_le_bytes(all[take(&mut p, 2, &all)?].try_into().unwrap_or_default());
-    let mut topics = Vec::with_capacity(n as usize);
-    for _ in 0..n {
-        let id = u16::from_le_bytes(all[take(&mut p, 2, &all)?].try_into().unwrap_or_default());
-        let payload_len =
-            u32::from_le_bytes(all[take(&mut p, 4, &all)?].try_into().unwrap_or_default());
-        let nl =
-            u16::from_le_bytes(all[take(&mut p, 2, &all)?].try_into().unwrap_or_default()) as usize;
-        let name = String::from_utf8_lossy(&all[take(&mut p, nl, &all)?]).into_owned();
-        let tl =
-            u16::from_le_bytes(all[take(&mut p, 2, &all)?].try_into().unwrap_or_default()) as usize;
-        let type_name = String::from_utf8_lossy(&all[take(&mut p, tl, &all)?]).into_owned();
-        topics.push(TopicEntry {
-            id,
-            payload_len,
-            name,
-            type_name,
-        });
-    }
-    let crc_at = p;
-    let crc = u32::from_le_bytes(all[take(&mut p, 4, &all)?].try_into().unwrap_or_default());
-    if crc32fast::hash(&all[..crc_at]) != crc {
-        return Err(RecordError::Header("header CRC mismatch".into()));
-    }
+/// Read a whole recording into memory (tools and tests; a run's products stream it with
+/// [`crate::reader::RecordReader`]). Damage is skipped and reported, not an error.
+pub fn read_recording<R: Read>(r: R) -> Result<Recording, RecordError> {
+    let mut rd = crate::reader::RecordReader::new(r)?;
+    let topics = rd.topics().to_vec();
     let mut records = Vec::new();
-    let mut truncation = None;
-    let mut closed = false;
-    while p < all.len() {
-        let start = p;
-        if all.len() - p < 4 {
-            truncation = Some(format!("partial record length at byte {start}"));
-            break;
-        }
-        let len = u32::from_le_bytes(all[p..p + 4].try_into().unwrap_or_default()) as usize;
-        if len < 16 || all.len() - p - 4 < len {
-            truncation = Some(format!(
-                "incomplete record at byte {start} (needs {len} bytes, {} left)",
-                all.len() - p - 4
-            ));
-            break;
-        }
-        let body = &all[p + 4..p + 4 + len - 4];
-        let crc = u32::from_le_bytes(all[p + len..p + 4 + len].try_into().unwrap_or_default());
-        if crc32fast::hash(body) != crc {
-            truncation = Some(format!("record CRC mismatch at byte {start}"));
-            break;
-        }
-        let topic = u16::from_le_bytes([body[0], body[1]]);
-        if topic == END_TOPIC && body.len() == 12 + 8 {
-            let n = u64::from_le_bytes(body[12..20].try_into().unwrap_or_default());
-            p += 4 + len;
-            if n != records.len() as u64 || p != all.len() {
-                truncation = Some(format!(
-                    "end record at byte {start} counts {n} records, {} read, {} bytes after it",
-                    records.len(),
-                    all.len() - p
-                ));
-            }
-            closed = true;
-            break;
-        }
-        let expected = topics
-            .iter()
-            .find(|t| t.id == topic)
-            .map(|t| t.payload_len as usize);
-        if expected != Some(body.len() - 12) {
-            truncation = Some(format!(
-                "record at byte {start} has unknown topic {topic} or wrong size"
-            ));
-            break;
-        }
+    while let Some(x) = rd.next_record()? {
         records.push(RawRecord {
-            topic,
-            flags: u16::from_le_bytes([body[2], body[3]]),
-            t_recv_ns: u64::from_le_bytes(body[4..12].try_into().unwrap_or_default()),
-            payload: body[12..].to_vec(),
+            topic: x.topic,
+            flags: x.flags,
+            t_recv_ns: x.t_recv_ns,
+            payload: x.payload.to_vec(),
         });
-        p += 4 + len;
     }
-    let trailing_bytes = if truncation.is_some() {
-        all.len() - p
-    } else {
-        0
-    };
-    if !closed && truncation.is_none() {
-        truncation = Some(format!(
-            "no end record: the recorder stopped without closing the file, after {} complete records",
-            records.len()
+    let st = rd.stats();
+    let mut notes = Vec::new();
+    if st.damaged > 0 {
+        notes.push(format!(
+            "{} damaged stretch(es), {} bytes skipped (the first at byte {})",
+            st.damaged,
+            st.skipped_bytes,
+            st.first_damage_at.unwrap_or(0)
         ));
     }
+    notes.extend(st.truncation.clone());
     Ok(Recording {
         topics,
         records,
-        trailing_bytes,
-        truncation,
+        trailing_bytes: st.trailing_bytes as usize,
+        truncation: (!notes.is_empty()).then(|| notes.join("; ")),
     })
 }
 

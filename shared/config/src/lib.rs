@@ -39,6 +39,10 @@ pub enum ConfigError {
     },
 }
 
+/// Largest scenario file read: 1 MiB (the shipped ones are under 4 kB; a thousand
+/// `[[faults]]` entries fit).
+pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
+
 /// The whole scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -468,11 +472,32 @@ impl Scenario {
         Ok(s)
     }
 
-    /// Read and parse a scenario file.
+    /// Read and parse a scenario file (at most [`MAX_SCENARIO_BYTES`]: a scenario is a few
+    /// kB of TOML; a larger input, `/dev/zero` or a recording by mistake, is refused before
+    /// it is read whole).
     pub fn load(path: &Path) -> Result<Scenario, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        use std::io::Read;
+        let io = |source| ConfigError::Io {
             path: path.display().to_string(),
             source,
+        };
+        let f = std::fs::File::open(path).map_err(io)?;
+        let mut bytes = Vec::new();
+        f.take(MAX_SCENARIO_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(io)?;
+        if bytes.len() as u64 > MAX_SCENARIO_BYTES {
+            return Err(ConfigError::Parse {
+                origin: path.display().to_string(),
+                message: format!(
+                    "larger than {} KiB: not a scenario file",
+                    MAX_SCENARIO_BYTES / 1024
+                ),
+            });
+        }
+        let text = String::from_utf8(bytes).map_err(|e| ConfigError::Parse {
+            origin: path.display().to_string(),
+            message: format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
         })?;
         Scenario::from_toml(&text, &path.display().to_string())
     }

@@ -18,6 +18,8 @@ bit_set! {
         /// The producer's IMU input is faulty now (a frozen stream or a stuck axis); the
         /// state is held on the last good input.
         IMU_FAULT = 5, "imu_fault";
+        /// The alignment's azimuth comes from gyrocompassing: no optical azimuth arrived.
+        AZIMUTH_GYROCOMPASS = 6, "azimuth_gyrocompass";
     }
 }
 

@@ -211,6 +211,10 @@ topics! {
         last_sample_seq: u64, unit "";
         /// Process id.
         pid: u64, unit "";
+        /// The build's version, packed: major × 1,000,000 + minor × 1,000 + patch.
+        build_version: u64, unit "";
+        /// The build's hash (of its sources); flightctl refuses a child of another build.
+        build_hash: u64, unit "";
         /// What the service's last output said, for an operator's live display: alignment =
         /// horizontal filtered attitude error |e_f| (rad) and vertical velocity estimate (m/s,
         /// down positive); navigation = height above the WGS-84 ellipsoid (m) and speed

@@ -12,6 +12,7 @@
 //! subscribers (which wait for their publishers to appear), then waits for its own
 //! subscribers (the handshake) before publishing data.
 
+pub mod build;
 pub mod detect;
 pub mod pacing;
 pub mod plan;
@@ -217,6 +218,8 @@ impl<B: Bus> NodeCtx<B> {
             last_sample_seq: self.last_sample_seq,
             pid: std::process::id() as u64,
             status: self.status,
+            build_version: build::identity().version,
+            build_hash: build::identity().hash,
             ..Default::default()
         };
         h.header.sample_seq = self.last_sample_seq;

@@ -1,7 +1,7 @@
-//! The process shell every service binary shares: arguments, logging, signals, exit codes.
+//! The process shell every service shares: arguments, logging, signals, exit codes.
 //!
 //! ```text
-//! padnav-<service> --run-id ID --scenario FILE [--mode fast|realtime] [--out DIR]
+//! padnav service <service> --run-id ID --scenario FILE [--mode fast|realtime] [--out DIR] [--resume]
 //! ```
 //! Exit codes are distinct so flightctl can tell outcomes apart (STYLE.md):
 //! 0 done, 1 failed (the reason is on stderr), 2 bad arguments or scenario, 3 stopped
@@ -66,13 +66,13 @@ impl Args {
     }
 }
 
-fn parse(service: &str) -> Result<Args, String> {
+fn parse(service: &str, argv: &[String]) -> Result<Args, String> {
     let mut run_id = None;
     let mut scenario = None;
     let mut mode = Mode::Fast;
     let mut out = None;
     let mut resume = false;
-    let mut it = std::env::args().skip(1);
+    let mut it = argv.iter().cloned();
     while let Some(a) = it.next() {
         let mut val = |name: &str| it.next().ok_or_else(|| format!("{name} needs a value"));
         match a.as_str() {
@@ -86,7 +86,7 @@ fn parse(service: &str) -> Result<Args, String> {
             "--out" => out = Some(PathBuf::from(val("--out")?)),
             "--resume" => resume = true,
             "--help" | "-h" => {
-                return Err(format!("usage: padnav-{service} --run-id ID --scenario FILE [--mode fast|realtime] [--out DIR] [--resume]"));
+                return Err(format!("usage: padnav service {service} --run-id ID --scenario FILE [--mode fast|realtime] [--out DIR] [--resume]"));
             }
             other => return Err(format!("unknown argument `{other}`")),
         }
@@ -104,14 +104,28 @@ fn parse(service: &str) -> Result<Args, String> {
     })
 }
 
-/// Run a service: parse, set up logging and signals, call `body`, exit with a distinct code.
-pub fn main(service: &str, body: fn(&Args) -> anyhow::Result<()>) -> ! {
+/// Name the process `padnav-<service>` (`ps -o comm`, `top`; 15 bytes at most).
+fn name_process(service: &str) {
+    let mut name = format!("padnav-{service}").into_bytes();
+    name.truncate(15);
+    name.push(0);
+    // SAFETY: PR_SET_NAME reads a NUL-terminated string of at most 16 bytes from the pointer.
+    unsafe { libc::prctl(libc::PR_SET_NAME, name.as_ptr() as libc::c_ulong, 0, 0, 0) };
+}
+
+/// Run a service with its arguments (`argv`, without the program and service names): set
+/// up logging and signals, call `body`, return the exit code (0 done, 1 failed, 2 bad
+/// arguments or scenario, 3 stopped). Errors are printed once, on stderr.
+pub fn run(service: &str, argv: &[String], body: fn(&Args) -> anyhow::Result<()>) -> i32 {
+    use std::io::IsTerminal;
+    name_process(service);
     let filter = std::env::var("PADNAV_LOG").unwrap_or_else(|_| "warn".into());
     let _ = tracing_subscriber::fmt()
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_new(&filter)
                 .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
         )
+        .with_ansi(std::io::stderr().is_terminal())
         .with_writer(std::io::stderr)
         .try_init();
     let flag = TERMINATE.get_or_init(|| Arc::new(AtomicBool::new(false)));
@@ -120,11 +134,11 @@ pub fn main(service: &str, body: fn(&Args) -> anyhow::Result<()>) -> ! {
             tracing::warn!("padnav-{service}: cannot handle signal {sig}: {e}");
         }
     }
-    let args = match parse(service) {
+    let args = match parse(service, argv) {
         Ok(a) => a,
         Err(e) => {
             eprintln!("padnav-{service}: {e}");
-            std::process::exit(EXIT_USAGE);
+            return EXIT_USAGE;
         }
     };
     padnav_bus::set_wait_mode(match args.scenario.run.wait {
@@ -132,18 +146,17 @@ pub fn main(service: &str, body: fn(&Args) -> anyhow::Result<()>) -> ! {
         padnav_config::WaitStrategy::Poll => padnav_bus::WaitMode::Poll,
     });
     match body(&args) {
-        Ok(()) => std::process::exit(EXIT_OK),
+        Ok(()) => EXIT_OK,
         Err(e) => {
             if matches!(
                 e.downcast_ref::<crate::NodeError>(),
                 Some(crate::NodeError::Stopped)
             ) {
                 eprintln!("padnav-{service}: stopped before the end of the run");
-                std::process::exit(EXIT_STOPPED);
+                return EXIT_STOPPED;
             }
-            tracing::error!("padnav-{service}: {e:#}");
             eprintln!("padnav-{service}: {e:#}");
-            std::process::exit(EXIT_FAILED);
+            EXIT_FAILED
         }
     }
 }

@@ -1,13 +1,11 @@
-//! `padnav-telemetry` — the telemetry process: records every topic to `<out>/recording.pnr`.
+//! `padnav service telemetry` — the telemetry process: records every topic to `<out>/recording.pnr`.
 
 use anyhow::{Context, Result};
 use padnav_runtime::shell;
 
-fn main() {
-    shell::main("telemetry", run);
-}
-
-fn run(args: &shell::Args) -> Result<()> {
+/// The service process's body: `padnav service <name> …` runs it under the common shell
+/// (`padnav_runtime::shell::run`).
+pub fn run(args: &shell::Args) -> Result<()> {
     let t0 = std::time::Instant::now();
     let dir = args
         .out
@@ -16,28 +14,25 @@ fn run(args: &shell::Args) -> Result<()> {
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
     // a restart (after a kill) writes the next segment beside the first one's file
     let segment = if args.resume {
-        padnav_telemetry::next_segment(&dir)
+        crate::next_segment(&dir)
     } else {
         0
     };
-    let path = dir.join(padnav_telemetry::segment_file(segment));
+    let path = dir.join(crate::segment_file(segment));
     let file =
         std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
-    std::fs::write(
-        dir.join(padnav_telemetry::XTCE_FILE),
-        padnav_telemetry::xtce::xtce_document(),
-    )
-    .context("writing the XTCE definition")?;
+    std::fs::write(dir.join(crate::XTCE_FILE), crate::xtce::xtce_document())
+        .context("writing the XTCE definition")?;
     let t = &args.scenario.telemetry;
     let downlink = if args.mode == padnav_runtime::Mode::Fast && !t.downlink_fast {
         None
     } else {
-        padnav_telemetry::downlink_from(t).context("opening the downlink socket")?
+        crate::downlink_from(t).context("opening the downlink socket")?
     };
     let bus = args
         .bus("telemetry")
         .context("creating the iceoryx2 node")?;
-    let (report, mut w) = padnav_telemetry::node::run_with(
+    let (report, mut w) = crate::node::run_with(
         &bus,
         args.mode,
         (args.scenario.dt_s() * 1e9).round() as u64,
@@ -51,13 +46,13 @@ fn run(args: &shell::Args) -> Result<()> {
     let table = report.accounting.table();
     std::fs::write(dir.join("accounting.txt"), &table).context("writing accounting.txt")?;
     std::fs::write(
-        dir.join(padnav_telemetry::LATENCY_FILE),
+        dir.join(crate::LATENCY_FILE),
         serde_json::to_string_pretty(&report.latency).context("encoding the latency summary")?,
     )
     .context("writing latency.json")?;
-    let cpu_s = padnav_telemetry::process_cpu_s();
+    let cpu_s = crate::process_cpu_s();
     let wall_s = t0.elapsed().as_secs_f64();
-    let cost = padnav_telemetry::TelemetryCost {
+    let cost = crate::TelemetryCost {
         records: report.records,
         packets_sent: report.packets_sent,
         send_errors: report.send_errors,
@@ -66,7 +61,7 @@ fn run(args: &shell::Args) -> Result<()> {
         cpu_percent_of_one_core: 100.0 * cpu_s / wall_s,
     };
     std::fs::write(
-        dir.join(padnav_telemetry::COST_FILE),
+        dir.join(crate::COST_FILE),
         serde_json::to_string_pretty(&cost).context("encoding the telemetry cost")?,
     )
     .context("writing telemetry.json")?;

@@ -1,16 +1,14 @@
-//! `padnav-nav` — the navigation process: a thin shell over [`padnav_nav::node`].
+//! `padnav service navigation` — the navigation process: a thin shell over [`crate::node`].
 
 use anyhow::{Context, Result};
 use padnav_runtime::shell;
 
-fn main() {
-    shell::main("nav", run);
-}
-
-fn run(args: &shell::Args) -> Result<()> {
+/// The service process's body: `padnav service <name> …` runs it under the common shell
+/// (`padnav_runtime::shell::run`).
+pub fn run(args: &shell::Args) -> Result<()> {
     let bus = args.bus("nav").context("creating the iceoryx2 node")?;
     let ckpts = args.checkpoints(padnav_messages::status::ServiceId::Navigation);
-    let r = padnav_nav::node::run_with(&bus, &args.scenario, args.mode, &ckpts)?;
+    let r = crate::node::run_with(&bus, &args.scenario, args.mode, &ckpts)?;
     tracing::info!(first = ?r.first_integrated, last = r.last_integrated, "navigation done");
     if let (Some(dir), Some(f)) = (&args.out, &r.faults) {
         f.write(dir)
@@ -32,7 +30,7 @@ fn run(args: &shell::Args) -> Result<()> {
                 "samples_missing": n.samples_missing,
             },
         });
-        let p = dir.join(padnav_nav::FINAL_STATE_FILE);
+        let p = dir.join(crate::FINAL_STATE_FILE);
         std::fs::write(&p, serde_json::to_string_pretty(&v)?)
             .with_context(|| format!("writing {}", p.display()))?;
     }

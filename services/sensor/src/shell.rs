@@ -1,17 +1,15 @@
-//! `padnav-sensor` — the sensor process: a thin shell over [`padnav_sensor::node`].
+//! `padnav service sensor` — the sensor process: a thin shell over [`crate::node`].
 
 use anyhow::{Context, Result};
 use padnav_messages::status::ServiceId;
 use padnav_runtime::detect::{Detections, FaultAccount};
 use padnav_runtime::shell;
 
-fn main() {
-    shell::main("sensor", run);
-}
-
-fn run(args: &shell::Args) -> Result<()> {
+/// The service process's body: `padnav service <name> …` runs it under the common shell
+/// (`padnav_runtime::shell::run`).
+pub fn run(args: &shell::Args) -> Result<()> {
     let bus = args.bus("sensor").context("creating the iceoryx2 node")?;
-    let report = padnav_sensor::node::run(&bus, &args.scenario, args.mode)?;
+    let report = crate::node::run(&bus, &args.scenario, args.mode)?;
     tracing::info!(
         samples = report.samples,
         misses = report.deadline_misses,

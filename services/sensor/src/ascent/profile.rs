@@ -1,39 +1,9 @@
-//! Ascent truth generator: a Naro-1-like flight from liftoff to satellite separation.
-//!
-//! Face of the module:
-//! - [`Ascent::new`] starts from the pad truth at the liftoff sample; [`Ascent::step`] advances
-//!   exactly one IMU interval and returns the true increments `∫ω_ib^B dt`, `∫f^B dt` over it
-//!   and the truth at its end; [`Ascent::events`] is the (open-loop, fixed) event timeline and
-//!   [`Ascent::phase`] the current flight phase.
-//! - [`AscentProfile`] holds every thrust-acceleration and attitude-program number, with the
-//!   Naro-1-like defaults of [`AscentProfile::naro1`] (each number carries its source or reason).
-//!
-//! Dynamics (this module's own; navigation has its own integration and shares only the
-//! `padnav-frames` constants, gravity and frame conversions):
-//! - Translational state in **ECEF** (position, Earth-relative velocity), equations of motion
-//!   `ṙ = v`, `v̇ = C_B^E f^B + g(r) − 2 ω_ie × v` with `g` = WGS-84 J2 gravitation plus the
-//!   centrifugal term ([`padnav_frames::earth::gravity_e`]). No aerodynamic drag or lift: the
-//!   specific force is the thrust acceleration along the nose (`−z_B`) only (a vacuum
-//!   trajectory; Naro-1's dynamic pressure is gone above ~60 km and drag would only change
-//!   the tuning of this open-loop profile, not what the navigation test exercises).
-//! - Attitude: quaternion `q_B^E` integrated from the prescribed body rate `ω_eb^B(t)` of the
-//!   program (relative to the Earth-fixed launch-site frame), `q̇ = ½ q ⊗ ω_eb^B`.
-//! - Both are advanced together with classical RK4 at `flight.truth_rate_hz` (a whole multiple
-//!   of the IMU rate). The IMU increments are two more RK4 states, `θ̇ = ω_ib^B =
-//!   ω_eb^B + C_E^B ω_ie^E` and `u̇ = f^B`, reset at every IMU sample: the quadrature is the
-//!   integrator itself (4th order; Simpson's rule on the substep for the time-only terms).
-//!   `∫ω dt` is what a rate-integrating gyro outputs, not the rotation vector (navigation applies
-//!   coning compensation).
-//! - All program functions (thrust, body rates) are continuous with continuous first derivative
-//!   and every breakpoint of the default profile falls on a truth substep, so RK4 keeps its
-//!   order across them.
-//!
-//! No allocation and no I/O in [`Ascent::step`].
+//! The ascent's program: the event timeline, the thrust-acceleration and attitude-program
+//! functions of time, and the Naro-1-like numbers with their public sources
+//! ([`AscentProfile::naro1`]). Pure functions of time since liftoff; the state propagation
+//! that integrates them is [`super::dynamics`].
 
-use crate::truth::{TrueSample, TruthState};
-use nalgebra::{Matrix3, Vector3};
-use padnav_config::Flight;
-use padnav_frames::earth::{c_n_e, gravity_e, Geodetic, A_M, GM_M3PS2, J2, W_IE_RADPS};
+use nalgebra::Vector3;
 use padnav_frames::rot::wrap_pi;
 use padnav_frames::units::{DEG, G0_MPS2};
 use std::f64::consts::PI;
@@ -87,15 +57,6 @@ pub enum FlightPhase {
     Coast2,
     /// After satellite separation (free flight continues if stepped).
     Done,
-}
-
-/// Gravity model of the translational dynamics.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum GravityModel {
-    /// WGS-84 J2 gravitation + centrifugal (the flight model).
-    J2,
-    /// Point-mass gravitation + centrifugal (only to test against Kepler's closed form).
-    PointMass,
 }
 
 /// A smooth rate pulse about one program axis: rate 0 outside `[t_start, t_end]`, smoothstep
@@ -594,221 +555,24 @@ fn body_rate(yaw_rate: f64, pitch: f64, pitch_rate: f64) -> Vector3<f64> {
 
 /// Thrust along the nose (m/s²) and body rate `ω_eb^B` (rad/s) at one time.
 #[derive(Debug, Clone, Copy)]
-struct Forcing {
-    thrust: f64,
-    w: Vector3<f64>,
+pub(crate) struct Forcing {
+    pub(crate) thrust: f64,
+    pub(crate) w: Vector3<f64>,
 }
 
-/// RK4 state: translational, attitude and the two increment accumulators.
-#[derive(Debug, Clone, Copy)]
-struct State {
-    r: Vector3<f64>,
-    v: Vector3<f64>,
-    /// `q_B^E` = (w, x, y, z), Hamilton, `C_B^E v = q v q*`.
-    q: [f64; 4],
-    /// `∫ ω_ib^B dt` since the last IMU sample.
-    th: Vector3<f64>,
-    /// `∫ f^B dt` since the last IMU sample.
-    u: Vector3<f64>,
-}
-
-impl State {
-    #[inline]
-    fn add(&self, d: &State, h: f64) -> State {
-        State {
-            r: self.r + d.r * h,
-            v: self.v + d.v * h,
-            q: [
-                self.q[0] + d.q[0] * h,
-                self.q[1] + d.q[1] * h,
-                self.q[2] + d.q[2] * h,
-                self.q[3] + d.q[3] * h,
-            ],
-            // the increments do not feed the derivative: stage values are not needed
-            th: self.th,
-            u: self.u,
-        }
-    }
-}
-
-/// `C(q)` for a unit quaternion (w, x, y, z).
-#[inline]
-fn dcm_from_quat(q: &[f64; 4]) -> Matrix3<f64> {
-    let [w, x, y, z] = *q;
-    Matrix3::new(
-        1.0 - 2.0 * (y * y + z * z),
-        2.0 * (x * y - w * z),
-        2.0 * (x * z + w * y),
-        2.0 * (x * y + w * z),
-        1.0 - 2.0 * (x * x + z * z),
-        2.0 * (y * z - w * x),
-        2.0 * (x * z - w * y),
-        2.0 * (y * z + w * x),
-        1.0 - 2.0 * (x * x + y * y),
-    )
-}
-
-/// Unit quaternion of a rotation matrix (Shepperd's method: largest-pivot branch).
-fn quat_from_dcm(c: &Matrix3<f64>) -> [f64; 4] {
-    let tr = c[(0, 0)] + c[(1, 1)] + c[(2, 2)];
-    let q = if tr > c[(0, 0)].max(c[(1, 1)]).max(c[(2, 2)]) {
-        let w = 0.5 * (1.0 + tr).sqrt();
-        let k = 0.25 / w;
-        [
-            w,
-            (c[(2, 1)] - c[(1, 2)]) * k,
-            (c[(0, 2)] - c[(2, 0)]) * k,
-            (c[(1, 0)] - c[(0, 1)]) * k,
-        ]
-    } else if c[(0, 0)] >= c[(1, 1)] && c[(0, 0)] >= c[(2, 2)] {
-        let x = 0.5 * (1.0 + 2.0 * c[(0, 0)] - tr).sqrt();
-        let k = 0.25 / x;
-        [
-            (c[(2, 1)] - c[(1, 2)]) * k,
-            x,
-            (c[(0, 1)] + c[(1, 0)]) * k,
-            (c[(0, 2)] + c[(2, 0)]) * k,
-        ]
-    } else if c[(1, 1)] >= c[(2, 2)] {
-        let y = 0.5 * (1.0 + 2.0 * c[(1, 1)] - tr).sqrt();
-        let k = 0.25 / y;
-        [
-            (c[(0, 2)] - c[(2, 0)]) * k,
-            (c[(0, 1)] + c[(1, 0)]) * k,
-            y,
-            (c[(1, 2)] + c[(2, 1)]) * k,
-        ]
-    } else {
-        let z = 0.5 * (1.0 + 2.0 * c[(2, 2)] - tr).sqrt();
-        let k = 0.25 / z;
-        [
-            (c[(1, 0)] - c[(0, 1)]) * k,
-            (c[(0, 2)] + c[(2, 0)]) * k,
-            (c[(1, 2)] + c[(2, 1)]) * k,
-            z,
-        ]
-    };
-    normalized(q)
-}
-
-#[inline]
-fn normalized(q: [f64; 4]) -> [f64; 4] {
-    let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
-    if n > 0.0 && n.is_finite() {
-        let k = 1.0 / n;
-        [q[0] * k, q[1] * k, q[2] * k, q[3] * k]
-    } else {
-        [1.0, 0.0, 0.0, 0.0]
-    }
-}
-
-/// Gravity (gravitation + centrifugal) in E under the chosen model.
-///
-/// The J2 branch is the model of [`padnav_frames::earth::gravity_e`] (Groves eq. 2.142 plus
-/// the centrifugal term) rearranged to one division and one independent square root per call
-/// (it runs 4× per truth substep); a unit test holds it to the shared function within 4e-15
-/// relative.
-#[inline(always)]
-fn gravity(model: GravityModel, r: &Vector3<f64>) -> Vector3<f64> {
-    let r2 = r.norm_squared();
-    // the division and the square root do not wait for each other
-    let inv_r2 = 1.0 / r2;
-    let inv_r = r2.sqrt() * inv_r2;
-    let c = -GM_M3PS2 * inv_r2 * inv_r;
-    let w2 = W_IE_RADPS * W_IE_RADPS;
-    match model {
-        GravityModel::J2 => {
-            let k = 1.5 * J2 * A_M * A_M * inv_r2;
-            let zr2 = r.z * r.z * inv_r2;
-            let cxy = c * (1.0 + k * (1.0 - 5.0 * zr2));
-            Vector3::new(
-                cxy * r.x + w2 * r.x,
-                cxy * r.y + w2 * r.y,
-                c * r.z * (1.0 + k * (3.0 - 5.0 * zr2)),
-            )
-        }
-        GravityModel::PointMass => Vector3::new(c * r.x + w2 * r.x, c * r.y + w2 * r.y, c * r.z),
-    }
-}
-
-/// The program with its constants precomputed.
+/// The program with its constants precomputed (the per-substep form of an [`AscentProfile`]
+/// whose roll angle is known: it depends on the liftoff attitude).
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Compiled {
+pub(crate) struct Compiled {
     roll: Seg,
     pitch: [Seg; N_PITCH_SEGMENTS],
     stage1: Thr,
     kick: Thr,
 }
 
-/// The truth ascent generator.
-#[derive(Debug, Clone)]
-pub struct Ascent {
-    profile: AscentProfile,
-    /// The profile in its per-substep form.
-    prog: Compiled,
-    gravity: GravityModel,
-    events: [FlightEvent; 5],
-    /// Roll angle to turn (rad): target yaw minus the liftoff yaw in the launch-site N.
-    roll_angle_rad: f64,
-    /// Quaternion of the liftoff attitude `C_B^E(0)` (the program is relative to it).
-    q0: [f64; 4],
-    /// Truth substeps per IMU interval.
-    n_sub: u32,
-    /// Truth substep (s).
-    h_s: f64,
-    dt_imu_s: f64,
-    /// Mission time of liftoff (s since power-on).
-    t0_s: f64,
-    /// IMU samples since liftoff.
-    k: u64,
-    /// Substeps since liftoff.
-    n: u64,
-    x: State,
-    truth: TruthState,
-}
-
-impl Ascent {
-    /// Naro-1-like ascent ([`AscentProfile::naro1`] at `flight.launch_azimuth_deg`) from the pad
-    /// truth at the liftoff sample, truth integrated at `flight.truth_rate_hz`.
-    pub fn new(flight: &Flight, site: &Geodetic, dt_imu_s: f64, liftoff: &TruthState) -> Ascent {
-        let release = gravity_e(&liftoff.r_e_m).norm();
-        let profile = AscentProfile::naro1(flight.launch_azimuth_deg * DEG, release);
-        Ascent::with_profile(
-            profile,
-            GravityModel::J2,
-            site,
-            dt_imu_s,
-            flight.truth_rate_hz,
-            liftoff,
-        )
-    }
-
-    /// Any profile and gravity model. `truth_rate_hz` is rounded to a whole multiple of the IMU
-    /// rate (at least one substep per interval); the configuration already enforces this.
-    /// The roll program's angle is the profile's target yaw minus the yaw of `liftoff.c_b_e` in
-    /// the NED frame at `site`.
-    pub fn with_profile(
-        profile: AscentProfile,
-        gravity: GravityModel,
-        site: &Geodetic,
-        dt_imu_s: f64,
-        truth_rate_hz: f64,
-        liftoff: &TruthState,
-    ) -> Ascent {
-        let ratio = (truth_rate_hz * dt_imu_s).round();
-        let n_sub = if ratio.is_finite() && ratio >= 1.0 {
-            ratio.min(1.0e6) as u32
-        } else {
-            1
-        };
-        let c_b_n0 = c_n_e(site.lat_rad, site.lon_rad).transpose() * liftoff.c_b_e;
-        let yaw0 = c_b_n0[(1, 0)].atan2(c_b_n0[(0, 0)]);
-        let roll_angle_rad = match profile.roll {
-            Some(r) => wrap_pi(r.target_yaw_rad - yaw0),
-            None => 0.0,
-        };
-        let q0 = quat_from_dcm(&liftoff.c_b_e);
-        let events = profile.events();
+impl Compiled {
+    /// `profile` with its roll program turning `roll_angle_rad`.
+    pub(crate) fn new(profile: &AscentProfile, roll_angle_rad: f64) -> Compiled {
         let roll = match profile.roll {
             Some(r) => Seg::new(&RateSegment {
                 t_start_s: r.t_start_s,
@@ -818,74 +582,17 @@ impl Ascent {
             }),
             None => Seg::new(&RateSegment::NONE),
         };
-        let prog = Compiled {
+        Compiled {
             roll,
             pitch: profile.pitch.map(|s| Seg::new(&s)),
             stage1: Thr::new(&profile.stage1),
             kick: Thr::new(&profile.kick),
-        };
-        let mut a = Ascent {
-            profile,
-            prog,
-            gravity,
-            events,
-            roll_angle_rad,
-            q0,
-            n_sub,
-            h_s: dt_imu_s / n_sub as f64,
-            dt_imu_s,
-            t0_s: liftoff.t_s,
-            k: 0,
-            n: 0,
-            x: State {
-                r: liftoff.r_e_m,
-                v: liftoff.v_e_mps,
-                q: q0,
-                th: Vector3::zeros(),
-                u: Vector3::zeros(),
-            },
-            truth: *liftoff,
-        };
-        a.truth = a.truth_now();
-        a
-    }
-
-    /// The profile in use.
-    pub fn profile(&self) -> &AscentProfile {
-        &self.profile
-    }
-    /// The event timeline (fixed by the open-loop profile; known from liftoff).
-    pub fn events(&self) -> &[FlightEvent] {
-        &self.events
-    }
-    /// Phase at the current time.
-    pub fn phase(&self) -> FlightPhase {
-        self.profile.phase_at(self.t_since_liftoff_s())
-    }
-    /// Time since liftoff of the current state (s).
-    pub fn t_since_liftoff_s(&self) -> f64 {
-        self.n as f64 * self.h_s
-    }
-    /// Truth at the current time.
-    pub fn truth(&self) -> &TruthState {
-        &self.truth
-    }
-    /// Truth substeps per IMU interval.
-    pub fn substeps_per_sample(&self) -> u32 {
-        self.n_sub
-    }
-    /// Roll angle the roll program turns (rad).
-    pub fn roll_angle_rad(&self) -> f64 {
-        self.roll_angle_rad
-    }
-    /// Quaternion `q_B^E` of the liftoff attitude (w, x, y, z).
-    pub fn liftoff_quaternion(&self) -> [f64; 4] {
-        self.q0
+        }
     }
 
     /// Program angles, body rate and thrust at `t` (s after liftoff).
-    pub fn program(&self, t: f64) -> ProgramState {
-        let p = &self.prog;
+    pub(crate) fn program(&self, t: f64) -> ProgramState {
+        let p = self;
         let (yaw, yaw_rate) = p.roll.eval(t);
         let mut pitch = 0.0;
         let mut pitch_rate = 0.0;
@@ -902,10 +609,11 @@ impl Ascent {
         }
     }
 
-    /// The program's thrust and body rate at `t` (the per-substep part of [`Ascent::program`]).
+    /// The program's thrust and body rate at `t` (the per-substep part of
+    /// [`Compiled::program`]).
     #[inline(always)]
-    fn forcing(&self, t: f64) -> Forcing {
-        let p = &self.prog;
+    pub(crate) fn forcing(&self, t: f64) -> Forcing {
+        let p = self;
         let yaw_rate = p.roll.rate(t);
         let mut pitch_rate = 0.0;
         for s in &p.pitch {
@@ -920,105 +628,6 @@ impl Ascent {
         Forcing {
             thrust: p.stage1.accel(t) + p.kick.accel(t),
             w: body_rate(yaw_rate, pitch, pitch_rate),
-        }
-    }
-
-    /// Closed-form program attitude `C_B^E(0) R_z(ψ(t)) R_y(θ(t))` (what the integrated
-    /// quaternion must follow).
-    pub fn program_c_b_e(&self, t: f64) -> Matrix3<f64> {
-        let p = self.program(t);
-        let (sy, cy) = p.yaw_rad.sin_cos();
-        let (sp, cp) = p.pitch_rad.sin_cos();
-        let rz = Matrix3::new(cy, -sy, 0.0, sy, cy, 0.0, 0.0, 0.0, 1.0);
-        let ry = Matrix3::new(cp, 0.0, sp, 0.0, 1.0, 0.0, -sp, 0.0, cp);
-        dcm_from_quat(&self.q0) * rz * ry
-    }
-
-    /// State derivative for a given thrust and body rate.
-    #[inline(always)]
-    fn deriv(&self, x: &State, thrust: f64, w: &Vector3<f64>) -> State {
-        let [qw, qx, qy, qz] = x.q;
-        // nose (−z_B) in E: −third column of C_B^E
-        let nose = Vector3::new(
-            -2.0 * (qx * qz + qw * qy),
-            -2.0 * (qy * qz - qw * qx),
-            -(1.0 - 2.0 * (qx * qx + qy * qy)),
-        );
-        // C_E^B e_z: third row of C_B^E
-        let ez_b = Vector3::new(
-            2.0 * (qx * qz - qw * qy),
-            2.0 * (qy * qz + qw * qx),
-            1.0 - 2.0 * (qx * qx + qy * qy),
-        );
-        let cor = Vector3::new(2.0 * W_IE_RADPS * x.v.y, -2.0 * W_IE_RADPS * x.v.x, 0.0);
-        State {
-            r: x.v,
-            v: nose * thrust + gravity(self.gravity, &x.r) + cor,
-            q: [
-                -0.5 * (qx * w.x + qy * w.y + qz * w.z),
-                0.5 * (qw * w.x + qy * w.z - qz * w.y),
-                0.5 * (qw * w.y + qz * w.x - qx * w.z),
-                0.5 * (qw * w.z + qx * w.y - qy * w.x),
-            ],
-            th: w + ez_b * W_IE_RADPS,
-            u: Vector3::new(0.0, 0.0, -thrust),
-        }
-    }
-
-    /// The truth of the current state.
-    fn truth_now(&self) -> TruthState {
-        let t = self.t_since_liftoff_s();
-        let p = self.program(t);
-        let c = dcm_from_quat(&self.x.q);
-        let d = self.deriv(&self.x, p.thrust_mps2, &p.w_eb_b_radps);
-        TruthState {
-            t_s: self.t0_s + self.k as f64 * self.dt_imu_s,
-            r_e_m: self.x.r,
-            v_e_mps: self.x.v,
-            a_e_mps2: d.v,
-            c_b_e: c,
-            f_b_mps2: Vector3::new(0.0, 0.0, -p.thrust_mps2),
-        }
-    }
-
-    /// Advance exactly one IMU interval `(t_{k-1}, t_k]`: the true increments over it and the
-    /// truth at its end.
-    pub fn step(&mut self) -> TrueSample {
-        self.x.th = Vector3::zeros();
-        self.x.u = Vector3::zeros();
-        let h = self.h_s;
-        let mut pa = self.forcing(self.n as f64 * h);
-        for _ in 0..self.n_sub {
-            let pm = self.forcing((self.n as f64 + 0.5) * h);
-            let pb = self.forcing((self.n + 1) as f64 * h);
-            let x = &self.x;
-            let k1 = self.deriv(x, pa.thrust, &pa.w);
-            let k2 = self.deriv(&x.add(&k1, 0.5 * h), pm.thrust, &pm.w);
-            let k3 = self.deriv(&x.add(&k2, 0.5 * h), pm.thrust, &pm.w);
-            let k4 = self.deriv(&x.add(&k3, h), pb.thrust, &pb.w);
-            let h6 = h / 6.0;
-            let mut y = State {
-                r: x.r + (k1.r + (k2.r + k3.r) * 2.0 + k4.r) * h6,
-                v: x.v + (k1.v + (k2.v + k3.v) * 2.0 + k4.v) * h6,
-                q: [0.0; 4],
-                th: x.th + (k1.th + (k2.th + k3.th) * 2.0 + k4.th) * h6,
-                u: x.u + (k1.u + (k2.u + k3.u) * 2.0 + k4.u) * h6,
-            };
-            for i in 0..4 {
-                y.q[i] = x.q[i] + (k1.q[i] + 2.0 * (k2.q[i] + k3.q[i]) + k4.q[i]) * h6;
-            }
-            self.x = y;
-            self.n += 1;
-            pa = pb;
-        }
-        // RK4 keeps |q| to O((ωh)^6) per substep plus roundoff, so once per sample suffices
-        self.x.q = normalized(self.x.q);
-        self.k += 1;
-        self.truth = self.truth_now();
-        TrueSample {
-            dtheta_b_rad: self.x.th,
-            dv_b_mps: self.x.u,
-            truth: self.truth,
         }
     }
 }
@@ -1092,42 +701,6 @@ mod tests {
                     "t {t}"
                 );
             }
-        }
-    }
-
-    #[test]
-    fn quaternion_dcm_roundtrip() {
-        use padnav_frames::rot::dcm_from_euler321;
-        for (r, p, y) in [
-            (0.1, 0.2, 0.3),
-            (3.0, -1.2, -2.9),
-            (0.0, 1.5, 3.1),
-            (-3.1, 0.0, 0.0),
-        ] {
-            let c = dcm_from_euler321(r, p, y);
-            let back = dcm_from_quat(&quat_from_dcm(&c));
-            assert!((back - c).norm() < 1e-15 * 10.0);
-        }
-    }
-
-    #[test]
-    fn own_gravity_matches_the_shared_model() {
-        use padnav_frames::earth::{geodetic_to_ecef, gravity_e};
-        for (lat, h) in [
-            (34.43, 0.0),
-            (0.0, 300e3),
-            (80.0, 1.5e6),
-            (-60.0, 700e3),
-            (89.9, 10.0),
-        ] {
-            let r = geodetic_to_ecef(&Geodetic {
-                lat_rad: lat * DEG,
-                lon_rad: 2.2,
-                h_m: h,
-            });
-            let (a, b) = (gravity(GravityModel::J2, &r), gravity_e(&r));
-            // same formula, different rounding: a few ulps of |g|
-            assert!((a - b).norm() < 1e-15 * b.norm() * 4.0, "{a:?} vs {b:?}");
         }
     }
 

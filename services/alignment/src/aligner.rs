@@ -52,7 +52,7 @@ pub struct AlignSnapshot {
     pub bias_accel_vertical_mps2: f64,
     /// Vertical velocity estimate (m/s, down positive).
     pub vz_mps: f64,
-    /// Filtered error `e_f` (PI) or the last measured error `e` (KF), N (rad).
+    /// Filtered error `e_f` (PI) or the last filtered measurement (KF), N (rad).
     pub err_filtered_rad: Vector3<f64>,
     /// Increments consumed since power-on, and the nominal intervals they spanned.
     pub samples_used: u64,
@@ -250,6 +250,11 @@ impl Aligner {
         }
         match self.phase {
             Phase::Coarse => {
+                if self.filter == FilterKind::Kf && self.window.full() {
+                    // the KF's measurement LPF runs from here (kf.rs)
+                    let a = self.alpha(n);
+                    self.kf.prefilter_reference(&self.window.sum().0, a);
+                }
                 self.coarse.add(dtheta_b_rad, dv_b_mps, n);
                 if self.coarse.intervals >= self.coarse_samples {
                     self.finish_coarse();
@@ -296,6 +301,15 @@ impl Aligner {
         self.est = Estimate::zero();
         self.est.c_b_n = dcm_from_euler321(r + d.x, p + d.y, y + d.z);
         self.kf.reset();
+        if let Some(level) = self
+            .kf
+            .prefiltered_reference()
+            .and_then(|dv| level_from_specific_force(&dv))
+        {
+            // the KF's measurement LPF carries on from the coarse phase (kf.rs)
+            let e0 = attitude_error_fast(&self.frame.c_ref(&level), &self.est.c_b_n);
+            self.kf.start_attitude_filter(&e0);
+        }
         self.coarse_report = Some(report);
         self.phase = Phase::Fine;
         self.fine_intervals = 0;
@@ -379,14 +393,17 @@ impl Aligner {
         // zero-velocity measurement (the pad does not move vertically)
         self.kf.update(0, self.est.vz, &mut x);
         if let Some(c_ref) = c_ref {
+            // the reference error through the PI loop's LPF (kf.rs: the sway-aware measurement)
             let e = attitude_error_fast(&c_ref, &c);
-            self.kf.update(1, e.x, &mut x);
-            self.kf.update(2, e.y, &mut x);
-            self.kf.update(3, e.z, &mut x);
-            self.est.e_f = e;
+            let z = self.kf.filtered_attitude_error(&e, self.alpha(n));
+            self.kf.update(1, z.x, &mut x);
+            self.kf.update(2, z.y, &mut x);
+            self.kf.update(3, z.z, &mut x);
+            self.est.e_f = z;
         }
         // closed-loop feedback; the error state returns to zero
         let (dvz, gamma, dbg, dba) = kf::split(&x);
+        self.kf.follow_feedback(&gamma);
         self.est.vz -= dvz;
         self.est.c_b_n = orthonormalize(&(exp_so3(&gamma) * c));
         self.est.bias_gyro_b += dbg;

@@ -14,6 +14,27 @@
 //! a symmetric rank-one downdate `P ← P − u uᵀ`, `u = P_{:,i}/√s`, which keeps `P` exactly
 //! symmetric. Every sample, no allocation. The brief suggested nalgebra's `SMatrix`; a plain
 //! `[[f64; 10]; 10]` measured faster here (whole-row loops, no index arithmetic).
+//!
+//! The attitude measurement is the reference error `e` passed through the PI loop's own
+//! first-order LPF (ALGORITHMS.md step 3, `α = 1 − exp(−T/τ)`, `[alignment] lpf_tau_s`), so
+//! the two estimators see the same input ([`Kf::filtered_attitude_error`]). The 1 s tilt
+//! window nulls a 1 Hz sway but not another frequency: 1.5 cm at 0.8 Hz leaves a window-mean
+//! tilt ripple of `A(2πf)² · sinc(πfT_w) / g` ≈ 1,900″ at 0.8 Hz, which an unfiltered KF takes
+//! as measurement (issue 20: its steady roll then sat 1.5″ from the PI loop's and wandered by
+//! ±5″). The LPF divides that ripple by `√(1 + (2πfτ)²)` ≈ 10. Because the filter runs
+//! closed loop, the LPF's state is kept relative to the current estimate: every feedback
+//! `Ĉ ← exp([γ̂×]) Ĉ` lowers every past error by γ̂, so the state is shifted by −γ̂ too
+//! ([`Kf::follow_feedback`]); the measurement is then the current error plus the filtered
+//! reference noise, lagged only by what the true error does within τ (`τ·|γ̇|` ≈ 0.04″ for
+//! 0.02 deg/h of bias error) — no loop-delay pole as in the PI loop's `τs³ + s² + K1 s + K2`.
+//! The LPF runs from the first full tilt window of coarse alignment, on the reference itself
+//! (there is no estimate yet; B holds still on the pad), and at fine start its state becomes
+//! the error of that filtered reference against the estimate ([`Kf::start_attitude_filter`]):
+//! starting it on one raw sample would put up to the whole ripple (1,900″ in the case above)
+//! into the first, highest-gain updates — measured, the steady roll then sat 5.3″ off — and
+//! starting it from zero would feed them a 2 s ramp instead of the initial error (0.5″ off).
+//! A unity-DC-gain LPF leaves the low-frequency noise density, which is what `R·T` stands
+//! for, unchanged, so `R` is not rescaled.
 
 use crate::params::KfParams;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
@@ -41,6 +62,11 @@ pub(crate) struct Kf {
     q_v: f64,
     q_att: f64,
     p0: [f64; KF_STATES],
+    /// LPF state of the attitude measurement, relative to the current estimate (rad, N);
+    /// `None` until the first reference error of this fine alignment.
+    e_f: Option<Vector3<f64>>,
+    /// The same LPF on the tilt window's summed Δv during coarse alignment (m/s, B).
+    dv_ref_f: Option<Vector3<f64>>,
 }
 
 fn diag(d: &[f64; KF_STATES]) -> [[f64; KF_STATES]; KF_STATES] {
@@ -70,18 +96,71 @@ impl Kf {
             q_v: k.q_vrw_mps_per_rts.powi(2),
             q_att: k.q_arw_rad_per_rts.powi(2),
             p0,
+            e_f: None,
+            dv_ref_f: None,
         }
     }
 
-    /// Back to the initial covariance (start of fine alignment).
+    /// Back to the initial covariance (start of fine alignment); the measurement LPF restarts.
     pub(crate) fn reset(&mut self) {
         self.p = diag(&self.p0);
+        self.e_f = None;
     }
 
     /// Covariance from a diagonal (restore after a restart; correlations are rebuilt by
-    /// the filter within its own time constants).
+    /// the filter within its own time constants). The measurement LPF restarts on the first
+    /// reference error after the restore (the tilt window refills first).
     pub(crate) fn set_diagonal(&mut self, d: &[f64; KF_STATES]) {
         self.p = diag(d);
+        self.e_f = None;
+    }
+
+    /// The attitude measurement of this sample: the reference error `e` (rad, N) through the
+    /// first-order LPF `e_f ← e_f + α (e − e_f)` (the PI loop's step 3; `alpha` = 1 passes `e`
+    /// through). Without a started filter (a coarse phase shorter than the tilt window, a
+    /// restore) the first error starts it.
+    #[inline]
+    pub(crate) fn filtered_attitude_error(&mut self, e: &Vector3<f64>, alpha: f64) -> Vector3<f64> {
+        let f = match self.e_f {
+            Some(f) => f + (e - f) * alpha,
+            None => *e,
+        };
+        self.e_f = Some(f);
+        f
+    }
+
+    /// Coarse alignment, every sample with a full tilt window: the same LPF on the window's
+    /// summed specific force in B (`dv_window_b_mps`), so the measurement filter has its
+    /// state at fine start ([`Kf::start_attitude_filter`]) instead of starting on one raw
+    /// sample or from zero. (On the pad B holds still to within the sway, so filtering the
+    /// reference itself is filtering the error against a fixed estimate.)
+    #[inline]
+    pub(crate) fn prefilter_reference(&mut self, dv_window_b_mps: &Vector3<f64>, alpha: f64) {
+        self.dv_ref_f = Some(match self.dv_ref_f {
+            Some(f) => f + (dv_window_b_mps - f) * alpha,
+            None => *dv_window_b_mps,
+        });
+    }
+
+    /// The coarse phase's filtered window sum of Δv (m/s, B), if the window ever filled.
+    pub(crate) fn prefiltered_reference(&self) -> Option<Vector3<f64>> {
+        self.dv_ref_f
+    }
+
+    /// Start the measurement LPF at fine start on `e0_rad`, the error between the reference
+    /// built from [`Kf::prefiltered_reference`] and the estimate.
+    pub(crate) fn start_attitude_filter(&mut self, e0_rad: &Vector3<f64>) {
+        self.e_f = Some(*e0_rad);
+    }
+
+    /// Keep the LPF state relative to the estimate after the feedback `Ĉ ← exp([γ̂×]) Ĉ`:
+    /// every error it holds is lowered by `γ̂` (to first order; the second-order remainder
+    /// `|e_f||γ̂|` is below 1e-7 rad even in the first corrections).
+    #[inline]
+    pub(crate) fn follow_feedback(&mut self, gamma_rad: &Vector3<f64>) {
+        if let Some(f) = &mut self.e_f {
+            *f -= gamma_rad;
+        }
     }
 
     pub(crate) fn diagonal(&self) -> [f64; KF_STATES] {

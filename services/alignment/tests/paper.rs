@@ -123,6 +123,60 @@ fn kalman_baseline_reaches_the_same_means_and_settles_no_later() {
     }
 }
 
+/// Issue 20: the Kalman baseline on a mid-latitude pad (45° N) swaying 1.5 cm east at 0.8 Hz,
+/// a frequency the 1 s tilt window does not null. The window-mean specific force keeps a
+/// horizontal ripple `A(2πf)² · sin(πfT_w)/(πfT_w)` = 0.379 m/s² · 0.234 = 0.089 m/s², a tilt
+/// ripple of 0.089/9.81 rad ≈ 1,870″ at 0.8 Hz about north (roll), zero-mean. The PI loop
+/// meets it through its LPF (τ = 2 s divides it by √(1 + (2πfτ)²) ≈ 10); before this issue
+/// the KF took it raw and its steady roll sat 1.54″ from the PI loop's, wandering ±5″ (std
+/// 4.7″, "within 4″ of final" only at 399.6 s). With the same LPF on its measurement
+/// (kf.rs) both must end on the same steady means: within 0.3″ per axis (the issue's bound;
+/// the means' own resolution is the ±1.2″ quantization ripple averaged over 150 s), and both
+/// on the offsets the accelerometer biases predict (the independent model) within the paper
+/// tests' 0.3″.
+#[test]
+fn kalman_baseline_under_off_window_sway_ends_on_the_pi_loops_steady_means() {
+    let case = |filter| {
+        let mut sc = paper(SwayKind::Translation, SwayAxis::East, filter);
+        sc.site.lat_deg = 45.0;
+        sc.pad.sway.amplitude_m = 0.015;
+        sc.pad.sway.frequency_hz = 0.8;
+        sc
+    };
+    let pi = run_pad(&case(FilterKind::Pi));
+    let kf = run_pad(&case(FilterKind::Kf));
+    print_run("45° 0.8 Hz east PI", &pi);
+    print_run("45° 0.8 Hz east KF", &kf);
+    let (mp, mk) = (
+        pi.mean_err(STEADY.0, STEADY.1),
+        kf.mean_err(STEADY.0, STEADY.1),
+    );
+    println!(
+        "KF − PI steady means: {:+.3} {:+.3} {:+.3}″",
+        mk[0] - mp[0],
+        mk[1] - mp[1],
+        mk[2] - mp[2]
+    );
+    for k in 0..3 {
+        assert!(
+            (mk[k] - mp[k]).abs() < 0.3,
+            "axis {k}: KF {} vs PI {}",
+            mk[k],
+            mp[k]
+        );
+    }
+    for (label, r, m) in [("PI", &pi, mp), ("KF", &kf, mk)] {
+        assert!((m[0] - r.offsets.0).abs() < 0.3, "{label} roll {}", m[0]);
+        assert!((m[1] - r.offsets.1).abs() < 0.3, "{label} pitch {}", m[1]);
+    }
+    // and the KF settles: inside the 4″ band of its final value before the steady window
+    assert!(
+        kf.attitude_settling(4.0) < STEADY.0,
+        "KF settles at {} s",
+        kf.attitude_settling(4.0)
+    );
+}
+
 /// Ideal sensors (no bias, no quantization, no sway), no initial error, exact optical
 /// azimuth: the loop has no bias of its own, every error stays below 0.5″.
 #[test]

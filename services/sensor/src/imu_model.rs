@@ -150,41 +150,54 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
+    /// An arbitrary rate history: per-sample increments from a thousandth of a quantum to ten
+    /// thousand quanta, either sign, mixed in one record (slow drift, fast slews, reversals).
+    fn increments() -> impl Strategy<Value = Vec<f64>> {
+        proptest::collection::vec(
+            prop_oneof![-1e-3f64..1e-3, -2.0f64..2.0, -50.0f64..50.0, -1e4f64..1e4],
+            1..400,
+        )
+    }
+
     proptest! {
-        /// Summed differenced counts equal floor(total/q); the error stays below one quantum
-        /// for any rate history; a dropped sample loses no integrated quantity.
+        /// The AF converter's two properties (ALGORITHMS.md "IMU and AF converter"), for any
+        /// rate history:
+        /// - error bound: at every sample the output `counts·q` is the true integrated
+        ///   quantity Θ floored, `0 ≤ Θ − counts·q < q` (up to the f64 rounding of the sums);
+        /// - no loss: over any span of samples, with any samples lost in between, the
+        ///   difference of the two counts received at its ends, times `q`, is the true
+        ///   increment over the whole span within one quantum — the error does not grow with
+        ///   the span or with the number lost (a per-sample quantizer would lose up to one
+        ///   quantum per sample).
         #[test]
-        fn quantizer_is_cumulative(incs in proptest::collection::vec(-50.0f64..50.0, 1..400), drop in 0usize..400) {
+        fn quantizer_error_is_bounded_and_nothing_is_lost(
+            incs in increments(),
+            lost in proptest::collection::vec(any::<bool>(), 400),
+        ) {
             let q = 2.0 * ARCSEC;
             let mut qz = CumulativeQuantizer::new(q);
-            let mut total = 0.0;
-            let mut counts = Vec::with_capacity(incs.len());
-            for d in &incs {
-                let d = d * q; // up to ±50 quanta per sample
-                total += d;
-                counts.push(qz.push(d));
+            // the rounding of the two running sums (the test's Θ, the converter's residual):
+            // at most ε per addition of each increment's size
+            let tol = 1e-9 * q + f64::EPSILON * incs.iter().map(|d| d.abs() * q).sum::<f64>();
+            // (true Θ, counts) at every sample, Θ summed the way the converter sees it
+            let mut theta = 0.0;
+            let mut received = vec![(0.0, 0i64)];
+            for (k, d) in incs.iter().enumerate() {
+                theta += d * q;
+                let c = qz.push(d * q);
+                let err = theta - c as f64 * q;
+                prop_assert!(
+                    (-tol..q + tol).contains(&err),
+                    "sample {k}: Θ − counts·q = {} q", err / q
+                );
+                if !lost[k] || k + 1 == incs.len() {
+                    received.push((theta, c));
+                }
             }
-            let last = *counts.last().unwrap();
-            // floor(total/q), allowing for the f64 rounding of `total` itself at a boundary
-            let exact = (total / q).floor() as i64;
-            prop_assert!((last - exact).abs() <= 1 && (last as f64 * q - total).abs() < q * (1.0 + 1e-9));
-            prop_assert!(last as f64 * q <= total + 1e-9 * q && total < (last + 1) as f64 * q + 1e-9 * q);
-            // differencing consecutive counts and summing them gives back the last count
-            let mut prev = 0i64;
-            let mut sum = 0i64;
-            for (i, c) in counts.iter().enumerate() {
-                if i == drop { continue; } // a lost message: the next difference spans it
-                sum += c - prev;
-                prev = *c;
-            }
-            if drop + 1 == counts.len() { sum += last - prev; }
-            prop_assert_eq!(sum, last);
-            // the error of the output against the true quantity is below one quantum at every sample
-            let mut t = 0.0;
-            for (d, c) in incs.iter().zip(&counts) {
-                t += d * q;
-                let err = t - *c as f64 * q;
-                prop_assert!((-1e-9 * q..q * (1.0 + 1e-9)).contains(&err));
+            for w in received.windows(2) {
+                let ((t0, c0), (t1, c1)) = (w[0], w[1]);
+                let span_err = (t1 - t0) - (c1 - c0) as f64 * q;
+                prop_assert!(span_err.abs() < q + 2.0 * tol, "span error {} q", span_err / q);
             }
         }
     }

@@ -8,7 +8,7 @@ use nalgebra::{Matrix3, Vector3};
 use padnav::command::fly::{budget, separation_error, synthetic_handoff};
 use padnav::command::replay::replay_rows;
 use padnav::pipeline::{nav_error, nav_row_msg, run_mission, HandoffSource};
-use padnav_config::{Scenario, SwayKind};
+use padnav_config::{Scenario, SwayKind, TruthGravity};
 use padnav_frames::earth::{c_n_e, ecef_to_geodetic};
 use padnav_frames::rot::dcm_from_euler321;
 use padnav_frames::units::ARCSEC;
@@ -46,7 +46,10 @@ fn perfect_handoff(sc: &Scenario) -> padnav_messages::AlignHandoff {
 
 #[test]
 fn ideal_sensors_and_perfect_handoff_follow_the_truth() {
-    let sc = ideal(mission());
+    // the mechanization's own error: the truth in the navigation's own J2 field (the
+    // default truth's richer field is the budget's "gravity model" row)
+    let mut sc = ideal(mission());
+    sc.truth.gravity = TruthGravity::Wgs84J2;
     let h = perfect_handoff(&sc);
     let out = run_mission(&sc, HandoffSource::Given(Box::new(h)), false).unwrap();
     assert_eq!(out.nav.len() as u64, sc.flight_samples());

@@ -7,7 +7,7 @@ mod common;
 use common::{paper, paper_cases, run_pad, PadRun};
 use nalgebra::{Matrix3, Vector3};
 use padnav_align::FilterKind;
-use padnav_config::{SwayAxis, SwayKind};
+use padnav_config::{SwayAxis, SwayKind, TruthGravity};
 use padnav_frames::rot::skew;
 use padnav_frames::units::{ARCSEC, DEGPH};
 
@@ -40,10 +40,18 @@ fn pi_loop_reproduces_the_paper_with_and_without_sway() {
         assert!((r.t_end() - 400.0).abs() < 0.02, "fine phase lasts 400 s");
         let m = r.mean_err(STEADY.0, STEADY.1);
         // ALGORITHMS.md: +8.26″ roll, +10.32″ pitch (±0.3″, issue 2), and our own
-        // prediction from the biases agrees with those digits
+        // prediction from the biases agrees with those digits. The paper's world had one
+        // gravity for truth and model; ours has the truth's plumb line 0.135″ north of the
+        // model's at Naro (common::deflection_arcsec: pitch −δg_N/g), removed here by its
+        // closed form before the paper's numbers are compared
         assert!((r.offsets.0 - 8.26).abs() < 0.01 && (r.offsets.1 - 10.32).abs() < 0.01);
-        assert!((m[0] - 8.26).abs() < 0.3, "{label}: roll {}", m[0]);
-        assert!((m[1] - 10.32).abs() < 0.3, "{label}: pitch {}", m[1]);
+        let (d_roll, d_pitch) = r.deflection;
+        assert!((m[0] - d_roll - 8.26).abs() < 0.3, "{label}: roll {}", m[0]);
+        assert!(
+            (m[1] - d_pitch - 10.32).abs() < 0.3,
+            "{label}: pitch {}",
+            m[1]
+        );
         assert!(
             (m[2] - r.optical_err_arcsec).abs() < 2.0,
             "{label}: yaw {} vs optical {}",
@@ -166,8 +174,19 @@ fn kalman_baseline_under_off_window_sway_ends_on_the_pi_loops_steady_means() {
         );
     }
     for (label, r, m) in [("PI", &pi, mp), ("KF", &kf, mk)] {
-        assert!((m[0] - r.offsets.0).abs() < 0.3, "{label} roll {}", m[0]);
-        assert!((m[1] - r.offsets.1).abs() < 0.3, "{label} pitch {}", m[1]);
+        // offsets from the biases plus the truth's plumb line against the model's (1.2″ in
+        // pitch at 45° N for the zonal field: common::deflection_arcsec)
+        let (d_roll, d_pitch) = r.deflection;
+        assert!(
+            (m[0] - r.offsets.0 - d_roll).abs() < 0.3,
+            "{label} roll {}",
+            m[0]
+        );
+        assert!(
+            (m[1] - r.offsets.1 - d_pitch).abs() < 0.3,
+            "{label} pitch {}",
+            m[1]
+        );
     }
     // and the KF settles: inside the 4″ band of its final value before the steady window
     assert!(
@@ -189,6 +208,9 @@ fn ideal_sensors_and_no_initial_error_stay_below_half_an_arcsec() {
         sc.imu.accel_quantum_mps = 0.0;
         sc.optical.azimuth_sigma_arcsec = 0.0;
         sc.alignment.initial_error_arcsec = [0.0; 3];
+        // and the truth's gravity the alignment's own model: no world error either (the
+        // zonal field's 0.135″ deflection is the next test's)
+        sc.truth.gravity = TruthGravity::Wgs84J2;
         let r = run_pad(&sc);
         let worst = r.err.iter().flatten().fold(0.0, |m: f64, v| m.max(v.abs()));
         // the coarse estimate itself (t = 0 of fine) is included
@@ -196,6 +218,59 @@ fn ideal_sensors_and_no_initial_error_stay_below_half_an_arcsec() {
             r.max_vz(0.0), r.max_bg_err(0.0));
         assert!(worst < 0.5, "{filter:?}: {worst}″");
     }
+}
+
+/// The truth's gravity field against the alignment's model (issue 20): the paper's case flown
+/// in the truth's EGM2008 zonal field and in the alignment's own WGS-84 J2 field, every other
+/// input the same. On a still pad an accelerometer bias and a gravity-model error enter the
+/// vertical channel alike, `V̇_z = f_z + g_model − b̂_av`, so the vertical bias estimate moves
+/// by `g_model,D − |g_true|` (+8.14 µg at Naro: true gravity 8.0e-5 m/s² weaker than J2's);
+/// the tilt reference levels on the true plumb line, so pitch moves by `−δg_N/g` (−0.135″;
+/// common::deflection_arcsec). Bounds: 0.3 µg on the steady mean of the vertical bias (its
+/// steady ripple is ±0.15 µg) and 0.02″ on the steady means (two runs with the same
+/// quantization history agree to 0.01″, the sway test's resolution; the deflection moves the
+/// converter's phases a little).
+#[test]
+fn the_truth_s_richer_gravity_moves_the_vertical_bias_and_the_tilt_by_its_closed_form() {
+    let zonal_sc = paper(SwayKind::Translation, SwayAxis::North, FilterKind::Pi);
+    let mut j2_sc = zonal_sc.clone();
+    j2_sc.truth.gravity = TruthGravity::Wgs84J2;
+    let (zonal, j2) = (run_pad(&zonal_sc), run_pad(&j2_sc));
+    // the J2 truth is the model (to the rounding of two implementations)
+    assert!(j2.gravity_model_error_ug.abs() < 1e-9);
+    assert!(j2.deflection.0.abs() < 1e-9 && j2.deflection.1.abs() < 1e-9);
+    let mean = |v: &[f64], t: &[f64]| {
+        let w: Vec<f64> = v
+            .iter()
+            .zip(t)
+            .filter(|(_, &t)| (STEADY.0..=STEADY.1).contains(&t))
+            .map(|(v, _)| *v)
+            .collect();
+        w.iter().sum::<f64>() / w.len() as f64
+    };
+    // bav_err is against the effective bias: add the model error back for the raw estimate
+    let shift_ug =
+        (mean(&zonal.bav_err, &zonal.t) + zonal.gravity_model_error_ug) - mean(&j2.bav_err, &j2.t);
+    let (mz, mj) = (
+        zonal.mean_err(STEADY.0, STEADY.1),
+        j2.mean_err(STEADY.0, STEADY.1),
+    );
+    println!(
+        "vertical bias estimate zonal − J2 truth {shift_ug:+.3} µg (closed form {:+.3} µg); \
+         roll {:+.4}″ pitch {:+.4}″ yaw {:+.4}″ (closed form {:+.4} {:+.4}″)",
+        zonal.gravity_model_error_ug,
+        mz[0] - mj[0],
+        mz[1] - mj[1],
+        mz[2] - mj[2],
+        zonal.deflection.0,
+        zonal.deflection.1
+    );
+    // the effect is real (beyond the paper's 2 µg band) and it is the closed form
+    assert!(zonal.gravity_model_error_ug.abs() > 2.0);
+    assert!((shift_ug - zonal.gravity_model_error_ug).abs() < 0.3);
+    assert!((mz[0] - mj[0] - zonal.deflection.0).abs() < 0.02);
+    assert!((mz[1] - mj[1] - zonal.deflection.1).abs() < 0.02);
+    assert!((mz[2] - mj[2]).abs() < 0.02);
 }
 
 /// Bias integrator off: single-axis theory says the type-1 loop settles at `ε = b/K1` per

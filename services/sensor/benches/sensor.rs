@@ -1,5 +1,6 @@
 //! criterion: one sensor-sim step on the pad (truth with sway, error model, quantization,
-//! optical) and in flight (1 kHz ascent truth, increments, error model, quantization).
+//! optical) and in flight (1 kHz ascent truth, increments, error model, quantization), the
+//! truth in its default EGM2008 zonal field and in the navigation's J2 field.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use padnav_config::Scenario;
@@ -20,15 +21,23 @@ fn bench(c: &mut Criterion) {
             black_box(sim.next_sample())
         })
     });
-    c.bench_function("sensor sim step (flight, 1 kHz truth)", |b| {
-        let mut sim = SensorSim::new(&sc).unwrap();
+    flight(c, "sensor sim step (flight, 1 kHz truth)", &sc);
+    // the truth in the navigation's own J2 field (before issue 20: the cost of the richer field)
+    let mut j2 = sc.clone();
+    j2.truth.gravity = padnav_config::TruthGravity::Wgs84J2;
+    flight(c, "sensor sim step (flight, 1 kHz truth, J2 field)", &j2);
+}
+
+fn flight(c: &mut Criterion, name: &str, sc: &Scenario) {
+    c.bench_function(name, |b| {
+        let mut sim = SensorSim::new(sc).unwrap();
         for _ in 0..=sc.pad_samples() {
             sim.next_sample();
         }
         let mut left = sc.flight_samples();
         b.iter(|| {
             if left == 0 {
-                sim = SensorSim::new(&sc).unwrap();
+                sim = SensorSim::new(sc).unwrap();
                 for _ in 0..=sc.pad_samples() {
                     sim.next_sample();
                 }

@@ -4,7 +4,9 @@
 //! - publishes `imu/samples` ([`ImuSample`], cumulative AF-converter counts, 100 Hz),
 //!   `optical/azimuth` ([`OpticalAzimuth`], on the pad), `sim/truth` ([`Truth`], sim only);
 //! - `sim` source: pad truth with sway ([`pad`]), then the Naro-1-like ascent ([`ascent`]),
-//!   through the IMU error model and quantization ([`imu_model`]);
+//!   both in the truth's own gravity field ([`gravity`]: `[truth] gravity`, EGM2008 zonal by
+//!   default, richer than the navigation's J2), through the IMU error model and quantization
+//!   ([`imu_model`]);
 //! - `replay` source: a user's recorded IMU increments ([`replay`]).
 //!
 //! Sample numbering: sample `k` is at mission time `t_k = k·T` (T = 1/rate) and carries the
@@ -13,6 +15,7 @@
 //! flight samples are `n_pad+1 ..= n_pad+n_flight`.
 
 pub mod ascent;
+pub mod gravity;
 pub mod imu_model;
 pub mod node;
 pub mod pad;
@@ -76,6 +79,8 @@ pub struct SensorSim {
     pad: pad::PadTruth,
     flight: Option<ascent::Ascent>,
     flight_cfg: padnav_config::Flight,
+    /// The truth's gravity field (pad and flight).
+    gravity: gravity::GravityModel,
     model: ImuErrorModel,
     qg: [CumulativeQuantizer; 3],
     qa: [CumulativeQuantizer; 3],
@@ -112,7 +117,8 @@ impl SensorSim {
         let mut rng = ChaCha8Rng::seed_from_u64(sc.run.seed ^ STREAM_OPTICAL);
         let n: f64 = StandardNormal.sample(&mut rng);
         let optical_sigma_rad = sc.optical.azimuth_sigma_arcsec * ARCSEC;
-        let pad = pad::PadTruth::new(site, &sc.pad.sway, dt_s);
+        let gravity = gravity::GravityModel::from(sc.truth.gravity);
+        let pad = pad::PadTruth::new(site, &sc.pad.sway, gravity, dt_s);
         let last_truth = pad.truth_at(0.0);
         let imu_faults = padnav_faults::ImuFaults::new(&sc.faults)
             .map_err(|e| SensorError::Scenario(e.to_string()))?;
@@ -128,6 +134,7 @@ impl SensorSim {
             pad,
             flight: None,
             flight_cfg: sc.flight.clone(),
+            gravity,
             model: ImuErrorModel::new(&sc.imu, sc.run.seed ^ STREAM_NOISE),
             qg: [CumulativeQuantizer::new(qg); 3],
             qa: [CumulativeQuantizer::new(qa); 3],
@@ -146,6 +153,14 @@ impl SensorSim {
     /// Nominal mounting `C_S^B`.
     pub fn c_s_b(&self) -> Matrix3<f64> {
         self.c_s_b
+    }
+    /// The truth's gravity field (pad and flight).
+    pub fn gravity_model(&self) -> gravity::GravityModel {
+        self.gravity
+    }
+    /// The truth's gravity at the pad, in N (m/s²).
+    pub fn pad_gravity_n(&self) -> Vector3<f64> {
+        *self.pad.gravity_n()
     }
     /// The pad survey point.
     pub fn site(&self) -> Geodetic {
@@ -207,6 +222,7 @@ impl SensorSim {
             if self.flight.is_none() {
                 self.flight = Some(ascent::Ascent::new(
                     &self.flight_cfg,
+                    self.gravity,
                     &self.site,
                     self.dt_s,
                     &self.last_truth,

@@ -1,11 +1,22 @@
 //! Pad truth: the vehicle standing on the pad at the survey point, on the rotating Earth,
 //! with the wind-induced sway of ALGORITHMS.md (translation, or rigid rocking about the
 //! pad base). The true attitude is B = N apart from the rocking angle.
+//!
+//! Gravity on the pad is the truth's field ([`crate::gravity`]), the same Earth the ascent
+//! flies in: EGM2008's zonal field by default, whose gravity at the Naro pad is 8.0e-5 m/s²
+//! (8.1 µg) weaker than the WGS-84 J2 model the alignment carries, and 6.4e-6 m/s² more to the
+//! north (0.13″). A still pad cannot tell a vertical accelerometer bias from a gravity-model
+//! error: the alignment's vertical channel balances `f_z + g_model − b̂_av`, so its estimate
+//! settles on `b_av + (g_model − g_true)_D` (+8.1 µg here) — the effective bias that, handed to
+//! the navigation, cancels the model's error at the pad (and only there). The tilt reference
+//! levels on the true plumb line, 0.13″ north of the model's (pitch moves by that much). A
+//! real pad would carry a surveyed gravity and deflection for both.
 
+use crate::gravity::{Field, GravityModel};
 use crate::truth::{TrueSample, TruthState};
 use nalgebra::{Matrix3, Vector3};
 use padnav_config::{Sway, SwayAxis, SwayKind};
-use padnav_frames::earth::{c_n_e, geodetic_to_ecef, gravity_n, w_ie_n, Geodetic};
+use padnav_frames::earth::{c_n_e, geodetic_to_ecef, w_ie_n, Geodetic};
 use padnav_frames::rot::exp_so3;
 use padnav_frames::units::DEG;
 use std::f64::consts::TAU;
@@ -58,7 +69,10 @@ pub struct PadTruth {
 }
 
 impl PadTruth {
-    pub fn new(site: Geodetic, sway: &Sway, dt_s: f64) -> Self {
+    /// The pad at `site` in the `gravity` field.
+    pub fn new(site: Geodetic, sway: &Sway, gravity: GravityModel, dt_s: f64) -> Self {
+        let r0_e = geodetic_to_ecef(&site);
+        let c_n_e = c_n_e(site.lat_rad, site.lon_rad);
         let (dir_n, rock_axis_n) = match sway.axis {
             // displacement north ⇒ rotation about east by −d/H (nose tips north)
             SwayAxis::North => (Vector3::x(), -Vector3::y()),
@@ -67,9 +81,9 @@ impl PadTruth {
         };
         PadTruth {
             site,
-            r0_e: geodetic_to_ecef(&site),
-            c_n_e: c_n_e(site.lat_rad, site.lon_rad),
-            g_n: gravity_n(&site),
+            r0_e,
+            c_n_e,
+            g_n: c_n_e.transpose() * Field::new(gravity).gravity_e(&r0_e),
             w_ie_n: w_ie_n(site.lat_rad),
             sway: sway.clone(),
             omega: TAU * sway.frequency_hz,
@@ -86,7 +100,7 @@ impl PadTruth {
         &self.site
     }
 
-    /// Gravity at the pad in N (m/s²).
+    /// The truth's gravity at the pad in N (m/s²).
     pub fn gravity_n(&self) -> &Vector3<f64> {
         &self.g_n
     }
@@ -180,6 +194,7 @@ impl PadTruth {
 mod tests {
     use super::*;
     use padnav_config::Scenario;
+    use padnav_frames::earth::gravity_n;
 
     fn site() -> Geodetic {
         let s = Scenario::default().site;
@@ -196,7 +211,7 @@ mod tests {
             kind: SwayKind::None,
             ..Default::default()
         };
-        let mut p = PadTruth::new(site(), &sway, 0.01);
+        let mut p = PadTruth::new(site(), &sway, GravityModel::J2, 0.01);
         let s = p.step();
         let w = w_ie_n(site().lat_rad) * 0.01;
         assert!((s.dtheta_b_rad - w).norm() < 1e-18);
@@ -209,8 +224,8 @@ mod tests {
             kind: SwayKind::Translation,
             ..Default::default()
         };
-        let mut p = PadTruth::new(site(), &sway, 0.01);
-        let g = gravity_n(&site());
+        let mut p = PadTruth::new(site(), &sway, GravityModel::Egm2008Zonal, 0.01);
+        let g = *p.gravity_n();
         let w_ie = w_ie_n(site().lat_rad);
         let mut sum_dv = Vector3::zeros();
         for _ in 0..137 {
@@ -237,7 +252,7 @@ mod tests {
             axis: SwayAxis::East,
             ..Default::default()
         };
-        let p = PadTruth::new(site(), &sway, 0.01);
+        let p = PadTruth::new(site(), &sway, GravityModel::Egm2008Zonal, 0.01);
         let t = 0.25; // sin(2π·0.25) = 1: maximum displacement east
         let k = p.kinematics(t);
         assert!((k.p_n.y - sway.amplitude_m).abs() < 1e-6);

@@ -1,7 +1,8 @@
 //! Tests of the ascent truth generator, each independent of navigation.
 //!
 //! (a) closed-form checks of the integrator: a hovering point on the rotating Earth, the Jacobi
-//!     integral of a J2 free coast, a point-mass coast against Kepler's equation;
+//!     integral of a J2 and of an EGM2008-zonal free coast (each with the test's own
+//!     potential), a point-mass coast against Kepler's equation;
 //! (b) the IMU increments against the truth (per-interval rotation vector, whole-flight
 //!     reconstruction with the test's own integrator), the attitude against its closed form;
 //! (c) the Naro-1 timeline and trajectory targets; the orbit at separation is printed
@@ -17,6 +18,7 @@ use padnav_frames::units::{DEG, G0_MPS2};
 use padnav_sensor::ascent::{
     Ascent, AscentProfile, FlightEventKind, FlightPhase, GravityModel, ThrustStage,
 };
+use padnav_sensor::gravity::{Field, EGM2008_A_M, EGM2008_CBAR_N0, EGM2008_GM_M3PS2};
 use padnav_sensor::truth::{TrueSample, TruthState};
 
 /// IMU interval (s) — ALGORITHMS.md 100 Hz.
@@ -35,21 +37,31 @@ fn site() -> Geodetic {
     }
 }
 
+/// The truth's default gravity (`[truth] gravity = "egm2008-zonal"`).
+const TRUTH_GRAVITY: GravityModel = GravityModel::Egm2008Zonal;
+
 /// The vehicle at rest on the pad, B = N.
 fn pad_liftoff() -> TruthState {
     let s = site();
+    let r = geodetic_to_ecef(&s);
     TruthState {
         t_s: T_LIFTOFF_S,
-        r_e_m: geodetic_to_ecef(&s),
+        r_e_m: r,
         v_e_mps: Vector3::zeros(),
         a_e_mps2: Vector3::zeros(),
         c_b_e: c_n_e(s.lat_rad, s.lon_rad),
-        f_b_mps2: Vector3::new(0.0, 0.0, -gravity_e(&geodetic_to_ecef(&s)).norm()),
+        f_b_mps2: Vector3::new(0.0, 0.0, -Field::new(TRUTH_GRAVITY).gravity_e(&r).norm()),
     }
 }
 
 fn naro1() -> Ascent {
-    Ascent::new(&Flight::default(), &site(), T_S, &pad_liftoff())
+    Ascent::new(
+        &Flight::default(),
+        TRUTH_GRAVITY,
+        &site(),
+        T_S,
+        &pad_liftoff(),
+    )
 }
 
 /// The whole 540 s flight, one sample per IMU interval.
@@ -139,19 +151,68 @@ fn u_j2(r: &Vector3<f64>) -> f64 {
     GM_M3PS2 / rn * (1.0 - 0.5 * J2 * (A_M / rn).powi(2) * (3.0 * s2 - 1.0))
 }
 
-/// The test's own J2 gravitation, `∇U` in vector form:
-/// `−GM r/r³ + (3/2) GM J2 a²/r⁵ [(5 z²/r² − 1) r − 2 z e_z]`.
-fn gravitation_test(r: &Vector3<f64>) -> Vector3<f64> {
-    let rn = r.norm();
-    let r2 = rn * rn;
-    let k = 1.5 * GM_M3PS2 * J2 * A_M * A_M / (r2 * r2 * rn);
-    -r * (GM_M3PS2 / (r2 * rn))
-        + (r * (5.0 * r.z * r.z / r2 - 1.0) - Vector3::z() * (2.0 * r.z)) * k
+/// Legendre polynomial `P_n(s)` and its derivative, n = 2..=6, written out.
+fn legendre(n: usize, s: f64) -> (f64, f64) {
+    let s2 = s * s;
+    match n {
+        2 => ((3.0 * s2 - 1.0) / 2.0, 3.0 * s),
+        3 => ((5.0 * s2 - 3.0) * s / 2.0, (15.0 * s2 - 3.0) / 2.0),
+        4 => (
+            (35.0 * s2 * s2 - 30.0 * s2 + 3.0) / 8.0,
+            (35.0 * s2 - 15.0) * s / 2.0,
+        ),
+        5 => (
+            (63.0 * s2 * s2 - 70.0 * s2 + 15.0) * s / 8.0,
+            (315.0 * s2 * s2 - 210.0 * s2 + 15.0) / 8.0,
+        ),
+        6 => (
+            (231.0 * s2 * s2 * s2 - 315.0 * s2 * s2 + 105.0 * s2 - 5.0) / 16.0,
+            (1386.0 * s2 * s2 - 1260.0 * s2 + 210.0) * s / 16.0,
+        ),
+        _ => unreachable!("degrees 2..=6"),
+    }
 }
 
-/// Jacobi integral in the rotating frame.
-fn jacobi(r: &Vector3<f64>, v: &Vector3<f64>) -> f64 {
-    0.5 * v.norm_squared() - u_j2(r) - 0.5 * W_IE_RADPS * W_IE_RADPS * (r.x * r.x + r.y * r.y)
+/// `J_n` of the EGM2008 zonal field, `−√(2n+1) C̄n0`.
+fn j_egm(n: usize) -> f64 {
+    -((2 * n + 1) as f64).sqrt() * EGM2008_CBAR_N0[n - 2]
+}
+
+/// The test's own zonal potential `U = GM/r [1 − Σ_{n=2}^{6} J_n (a/r)^n P_n(z/r)]` (EGM2008).
+fn u_zonal(r: &Vector3<f64>) -> f64 {
+    let rn = r.norm();
+    let s = r.z / rn;
+    let sum: f64 = (2..=6)
+        .map(|n| j_egm(n) * (EGM2008_A_M / rn).powi(n as i32) * legendre(n, s).0)
+        .sum();
+    EGM2008_GM_M3PS2 / rn * (1.0 - sum)
+}
+
+/// Its gradient by the chain rule, term by term:
+/// `∇(r^{−(n+1)} P_n(z/r)) = −(n+1) r^{−(n+3)} P_n r + r^{−(n+1)} P_n' (e_z/r − z r/r³)`.
+fn gravitation_zonal_test(r: &Vector3<f64>) -> Vector3<f64> {
+    let rn = r.norm();
+    let s = r.z / rn;
+    let ds = Vector3::z() / rn - r * (r.z / rn.powi(3));
+    let mut g = -r * (EGM2008_GM_M3PS2 / rn.powi(3));
+    for n in 2..=6 {
+        let k = -EGM2008_GM_M3PS2 * j_egm(n) * EGM2008_A_M.powi(n as i32);
+        let (p, dp) = legendre(n, s);
+        g += (r * (-((n + 1) as f64) * rn.powi(-(n as i32) - 3) * p)
+            + ds * (rn.powi(-(n as i32) - 1) * dp))
+            * k;
+    }
+    g
+}
+
+/// The test's own gravitation of the truth's default field.
+fn gravitation_test(r: &Vector3<f64>) -> Vector3<f64> {
+    gravitation_zonal_test(r)
+}
+
+/// Jacobi integral in the rotating frame for the potential `u`.
+fn jacobi(u: fn(&Vector3<f64>) -> f64, r: &Vector3<f64>, v: &Vector3<f64>) -> f64 {
+    0.5 * v.norm_squared() - u(r) - 0.5 * W_IE_RADPS * W_IE_RADPS * (r.x * r.x + r.y * r.y)
 }
 
 /// Rotation vector of a DCM (log map).
@@ -270,33 +331,41 @@ fn hover_on_the_rotating_earth_stays_at_rest() {
     assert!(max_att < 1e-13, "attitude drift {max_att:e} rad");
 }
 
-/// A free coast under J2 gravity conserves the Jacobi integral
-/// `J = ½|v_e|² − U_J2(r) − ½ω²(x² + y²)` exactly (Coriolis does no work).
+/// A free coast under a static field conserves the Jacobi integral
+/// `J = ½|v_e|² − U(r) − ½ω²(x² + y²)` exactly (Coriolis does no work): the J2 field and the
+/// truth's EGM2008 zonal field, each against the test's own potential (the zonal one checks
+/// the field's recursion against explicit Legendre polynomials: a wrong term would move J by
+/// ~|δg|·Δr ≈ 1e-5 m/s² · 1e7 m = 1e2 m²/s² over this arc).
 #[test]
-fn j2_coast_conserves_the_jacobi_integral() {
-    let (r, v) = orbit_state();
-    let mut a = coast_from(r, v, GravityModel::J2);
-    let j0 = jacobi(&r, &v);
-    let n = 200_000; // 2000 s, a third of an orbit, 2e6 RK4 substeps
-    let mut max_dj = 0.0f64;
-    let mut max_h = 0.0f64;
-    for _ in 0..n {
-        let s = a.step();
-        max_dj = max_dj.max((jacobi(&s.truth.r_e_m, &s.truth.v_e_mps) - j0).abs());
-        max_h = max_h.max(ecef_to_geodetic(&s.truth.r_e_m).h_m);
+fn free_coasts_conserve_the_jacobi_integral() {
+    for (gravity, u, name) in [
+        (GravityModel::J2, u_j2 as fn(&Vector3<f64>) -> f64, "J2"),
+        (GravityModel::Egm2008Zonal, u_zonal, "EGM2008 zonal"),
+    ] {
+        let (r, v) = orbit_state();
+        let mut a = coast_from(r, v, gravity);
+        let j0 = jacobi(u, &r, &v);
+        let n = 200_000; // 2000 s, a third of an orbit, 2e6 RK4 substeps
+        let mut max_dj = 0.0f64;
+        let mut max_h = 0.0f64;
+        for _ in 0..n {
+            let s = a.step();
+            max_dj = max_dj.max((jacobi(u, &s.truth.r_e_m, &s.truth.v_e_mps) - j0).abs());
+            max_h = max_h.max(ecef_to_geodetic(&s.truth.r_e_m).h_m);
+        }
+        // Truncation: RK4's energy error per step is O((n h)^5)|J| with n h ≈ 1.2e-6 — nil.
+        // Roundoff: each substep rounds r (|r| ≈ 6.7e6 m) and v (≈ 7.6e3 m/s) to half an ulp;
+        // the energy error per step is about |g|·ε|r| + |v|·ε|v| ≈ 1.3e-8 m²/s² and unbiased,
+        // so it walks as √N: √2e6 · 1.3e-8 ≈ 1.9e-5 m²/s². Bound: 10σ. (A centrifugal term off
+        // by its own size would move J by ~ω²ρ·Δρ ≈ 1e3 m²/s² over this arc.)
+        let sigma = (2.0e6f64).sqrt() * (9.0 * EPS * 6.7e6 + EPS * 7.6e3 * 7.6e3);
+        println!(
+            "Jacobi ({name}): J0 = {j0:.6e} m²/s², max |ΔJ| = {max_dj:.3e} m²/s² (bound {:.1e}), max h {:.0} km",
+            10.0 * sigma,
+            max_h / 1e3
+        );
+        assert!(max_dj < 10.0 * sigma, "{name}: Jacobi drift {max_dj:e}");
     }
-    // Truncation: RK4's energy error per step is O((n h)^5)|J| with n h ≈ 1.2e-6 — nil.
-    // Roundoff: each substep rounds r (|r| ≈ 6.7e6 m) and v (≈ 7.6e3 m/s) to half an ulp;
-    // the energy error per step is about |g|·ε|r| + |v|·ε|v| ≈ 1.3e-8 m²/s² and unbiased, so
-    // it walks as √N: √2e6 · 1.3e-8 ≈ 1.9e-5 m²/s². Bound: 10σ. (A centrifugal term off by
-    // its own size would move J by ~ω²ρ·Δρ ≈ 1e3 m²/s² over this arc.)
-    let sigma = (2.0e6f64).sqrt() * (9.0 * EPS * 6.7e6 + EPS * 7.6e3 * 7.6e3);
-    println!(
-        "Jacobi: J0 = {j0:.6e} m²/s², max |ΔJ| = {max_dj:.3e} m²/s² (bound {:.1e}), max h {:.0} km",
-        10.0 * sigma,
-        max_h / 1e3
-    );
-    assert!(max_dj < 10.0 * sigma, "Jacobi drift {max_dj:e}");
 }
 
 /// With J2 off, the coast is a Kepler orbit: propagate it in closed form in the inertial frame
@@ -390,7 +459,8 @@ fn gyro_increments_match_the_attitude_change_per_interval() {
 
 /// Strapdown reconstruction by the test's own high-order method: ω(t) and f(t) as derivatives
 /// of cubic interpolants of the cumulative increments, RK4 at the IMU rate on the quaternion,
-/// velocity and position with the test's own J2 gravity, centrifugal and Coriolis terms.
+/// velocity and position with the test's own gravity (the truth's zonal field), centrifugal
+/// and Coriolis terms.
 #[test]
 fn imu_increments_reconstruct_the_flight() {
     let (_, samples) = fly_naro1();
@@ -534,7 +604,8 @@ fn truth_fields_are_consistent() {
         e_lat = e_lat.max(t.f_b_mps2.x.abs().max(t.f_b_mps2.y.abs()));
     }
     println!("a_e vs own model {e_model:.2e} m/s²; central-difference excess {e_fd_excess:.2e}");
-    // two J2 formulas agree to ~10 ε |g|
+    // two zonal formulas (recursion and identity; explicit polynomials and the chain rule)
+    // agree to ~10 ε |g|; a wrong degree-3…6 term would differ by ≥ 1e-7 m/s²
     assert!(e_model < 1e-12, "a_e vs model {e_model:e}");
     assert!(e_fd_excess <= 0.0, "a_e vs d v_e/dt {e_fd_excess:e}");
     assert_eq!(
@@ -752,12 +823,12 @@ fn liftoff_is_continuous_with_the_pad() {
     let mut lo = pad_liftoff();
     // 1 cm, 1 Hz sway north at a velocity maximum: 2π·0.01 m/s
     lo.v_e_mps = c_n_e(site().lat_rad, site().lon_rad) * Vector3::new(0.0628, 0.0, 0.0);
-    let mut a = Ascent::new(&Flight::default(), &site(), T_S, &lo);
+    let mut a = Ascent::new(&Flight::default(), TRUTH_GRAVITY, &site(), T_S, &lo);
     assert_eq!(a.truth().r_e_m, lo.r_e_m);
     assert_eq!(a.truth().v_e_mps, lo.v_e_mps);
     assert_eq!(a.truth().t_s, lo.t_s);
     let s = a.step();
-    let g = gravity_e(&lo.r_e_m).norm();
+    let g = Field::new(TRUTH_GRAVITY).gravity_e(&lo.r_e_m).norm();
     // the first interval's mean specific force: weight plus the start of the smoothstep
     // build-up, (a0 − g)·(T/1 s)² ≈ 4e-4 m/s² above g
     let f_mean = s.dv_b_mps.norm() / T_S;

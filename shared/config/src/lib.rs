@@ -50,6 +50,7 @@ pub struct Scenario {
     pub optical: Optical,
     pub alignment: Alignment,
     pub flight: Flight,
+    pub truth: TruthWorld,
     pub navigation: Navigation,
     pub telemetry: Telemetry,
     pub montecarlo: MonteCarlo,
@@ -400,6 +401,30 @@ impl Default for Flight {
             truth_rate_hz: 1000.0,
         }
     }
+}
+
+/// `[truth]`: physics of the simulated world that the flight software does not share (read
+/// by the sensor's simulator alone, on the pad and in flight).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct TruthWorld {
+    /// The Earth's gravity field of the truth.
+    pub gravity: TruthGravity,
+}
+
+/// `[truth] gravity`: the truth's gravity field. The navigation and the alignment always
+/// carry their own WGS-84 J2 model; a truth richer than that model makes the model's error
+/// part of every flight error (issue 20).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum TruthGravity {
+    /// EGM2008's zonal harmonics to degree 6 (the longitude-independent part of the field).
+    #[default]
+    #[serde(rename = "egm2008-zonal")]
+    Egm2008Zonal,
+    /// The navigation's own WGS-84 J2 model: truth and model agree (the mechanization's own
+    /// error, the paper's world).
+    #[serde(rename = "wgs84-j2")]
+    Wgs84J2,
 }
 
 /// `[navigation]`.

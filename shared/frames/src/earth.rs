@@ -1,7 +1,10 @@
 //! WGS-84 earth model: ellipsoid, geodetic ↔ ECEF, local NED frame, J2 gravity.
 //!
-//! One gravity model serves truth and navigation alike (ALGORITHMS.md): J2 gravitation
-//! plus the centrifugal term, expressed in the Earth-fixed frame.
+//! The gravity model here is the flight software's (alignment and navigation): J2
+//! gravitation plus the centrifugal term, expressed in the Earth-fixed frame. Since issue 20
+//! the simulator's truth has its own, richer field (`padnav-sensor`'s `gravity`: EGM2008 zonal
+//! harmonics to degree 6), so this model's truncation is part of every simulated error;
+//! ALGORITHMS.md's "one model for truth and navigation alike" is `[truth] gravity = "wgs84-j2"`.
 
 use nalgebra::{Matrix3, Vector3};
 

@@ -48,7 +48,8 @@ pub struct PadRun {
     pub err: Vec<[f64; 3]>,
     /// Gyro bias estimate − truth, B (deg/h).
     pub bg_err: Vec<[f64; 3]>,
-    /// Vertical accel bias estimate − truth (µg).
+    /// Vertical accel bias estimate − the vertical bias the pad can observe (µg): the
+    /// accelerometer's own plus the alignment's gravity-model error, see `gravity_model_error_ug`.
     pub bav_err: Vec<f64>,
     /// V̂z (m/s).
     pub vz: Vec<f64>,
@@ -57,12 +58,30 @@ pub struct PadRun {
     pub prediction: CoarsePrediction,
     /// Coarse estimate errors (roll, pitch, optical yaw, gyrocompass yaw), arcsec, vs truth.
     pub coarse_err: [f64; 4],
-    /// Predicted unobservable roll/pitch offsets (arcsec).
+    /// Predicted unobservable roll/pitch offsets (arcsec), from the accelerometer biases alone.
     pub offsets: (f64, f64),
+    /// Roll/pitch shift (arcsec) from the truth's plumb line against the alignment's model
+    /// gravity direction (0 when the truth's field is the model's), see [`deflection_arcsec`].
+    pub deflection: (f64, f64),
+    /// `g_model,D (1 − |g_true|/|g_model|)` ≈ `g_model,D − g_true,D` at the pad (µg): what a
+    /// still pad's vertical channel cannot tell
+    /// from an accelerometer bias, so the vertical bias estimate carries it (0 when the
+    /// truth's field is the model's).
+    pub gravity_model_error_ug: f64,
     pub handoff: AlignHandoff,
     pub last_state: AlignState,
     pub states: u64,
     pub samples: u64,
+}
+
+/// The tilt error the truth's gravity direction leaves against the model's, roll and pitch
+/// (arcsec, estimated − true, B = N on the pad): the alignment levels the estimate so that
+/// the measured specific force, which lies along the true plumb line `ĝ_t`, is antiparallel
+/// to its model `ĝ_m`, i.e. it turns the estimate by `ε = ĝ_t × ĝ_m`; for `ĝ_m = e_D` and
+/// `ĝ_t = e_D + (δg_N, δg_E, 0)/g` that is roll `+δg_E/g`, pitch `−δg_N/g`.
+pub fn deflection_arcsec(g_true_n: &Vector3<f64>, g_model_n: &Vector3<f64>) -> (f64, f64) {
+    let e = g_true_n.normalize().cross(&g_model_n.normalize());
+    (e.x / ARCSEC, e.y / ARCSEC)
 }
 
 fn euler_err(c_est: &Matrix3<f64>, c_true: &Matrix3<f64>) -> [f64; 3] {
@@ -87,6 +106,12 @@ pub fn run_pad(sc: &Scenario) -> PadRun {
     let ba_true = c_s_b * sim.model().bias_accel_s_mps2;
     let optical_err = sim.optical_error_rad();
     let n_pad = sc.pad_samples();
+    // the truth's gravity at the pad against the alignment's model (pad.rs, sensor): the
+    // estimate turns the measured specific force (|g_true|) onto the model's direction, so its
+    // vertical channel reads f̂_z = −|g_true| ĝ_m,D against the model's g_m,D
+    let g_true_n = sim.pad_gravity_n();
+    let g_m = params.g_n_mps2;
+    let gravity_model_error = g_m.z * (1.0 - g_true_n.norm() / g_m.norm());
     let mut out = PadRun {
         params: params.clone(),
         t: Vec::new(),
@@ -106,6 +131,8 @@ pub fn run_pad(sc: &Scenario) -> PadRun {
             );
             (r / ARCSEC, p / ARCSEC)
         },
+        deflection: deflection_arcsec(&g_true_n, &params.g_n_mps2),
+        gravity_model_error_ug: gravity_model_error / UG,
         handoff: AlignHandoff::default(),
         last_state: AlignState::default(),
         states: 0,
@@ -148,7 +175,7 @@ pub fn run_pad(sc: &Scenario) -> PadRun {
             out.err.push(euler_err(&c_est, &c_true));
             let bg = (Vector3::from(st.bias_gyro_b_radps) - bg_true) / DEGPH;
             out.bg_err.push([bg.x, bg.y, bg.z]);
-            let bav_true = (c_true * ba_true).z;
+            let bav_true = (c_true * ba_true).z + gravity_model_error;
             out.bav_err
                 .push((st.bias_accel_vertical_mps2 - bav_true) / UG);
             out.vz.push(st.vz_mps);

@@ -3,21 +3,13 @@
 //! [`super::profile`] (see the parent module for the equations of motion).
 
 use super::profile::{AscentProfile, Compiled, FlightEvent, FlightPhase, Forcing, ProgramState};
+use crate::gravity::{Field, GravityModel};
 use crate::truth::{TrueSample, TruthState};
 use nalgebra::{Matrix3, Vector3};
 use padnav_config::Flight;
-use padnav_frames::earth::{c_n_e, gravity_e, Geodetic, A_M, GM_M3PS2, J2, W_IE_RADPS};
+use padnav_frames::earth::{c_n_e, Geodetic, W_IE_RADPS};
 use padnav_frames::rot::wrap_pi;
 use padnav_frames::units::DEG;
-
-/// Gravity model of the translational dynamics.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum GravityModel {
-    /// WGS-84 J2 gravitation + centrifugal (the flight model).
-    J2,
-    /// Point-mass gravitation + centrifugal (only to test against Kepler's closed form).
-    PointMass,
-}
 
 /// RK4 state: translational, attitude and the two increment accumulators.
 #[derive(Debug, Clone, Copy)]
@@ -122,42 +114,14 @@ fn normalized(q: [f64; 4]) -> [f64; 4] {
     }
 }
 
-/// Gravity (gravitation + centrifugal) in E under the chosen model.
-///
-/// The J2 branch is the model of [`padnav_frames::earth::gravity_e`] (Groves eq. 2.142 plus
-/// the centrifugal term) rearranged to one division and one independent square root per call
-/// (it runs 4× per truth substep); a unit test holds it to the shared function within 4e-15
-/// relative.
-#[inline(always)]
-fn gravity(model: GravityModel, r: &Vector3<f64>) -> Vector3<f64> {
-    let r2 = r.norm_squared();
-    // the division and the square root do not wait for each other
-    let inv_r2 = 1.0 / r2;
-    let inv_r = r2.sqrt() * inv_r2;
-    let c = -GM_M3PS2 * inv_r2 * inv_r;
-    let w2 = W_IE_RADPS * W_IE_RADPS;
-    match model {
-        GravityModel::J2 => {
-            let k = 1.5 * J2 * A_M * A_M * inv_r2;
-            let zr2 = r.z * r.z * inv_r2;
-            let cxy = c * (1.0 + k * (1.0 - 5.0 * zr2));
-            Vector3::new(
-                cxy * r.x + w2 * r.x,
-                cxy * r.y + w2 * r.y,
-                c * r.z * (1.0 + k * (3.0 - 5.0 * zr2)),
-            )
-        }
-        GravityModel::PointMass => Vector3::new(c * r.x + w2 * r.x, c * r.y + w2 * r.y, c * r.z),
-    }
-}
-
 /// The truth ascent generator.
 #[derive(Debug, Clone)]
 pub struct Ascent {
     profile: AscentProfile,
     /// The profile in its per-substep form.
     prog: Compiled,
-    gravity: GravityModel,
+    /// The truth's gravity field.
+    gravity: Field,
     events: [FlightEvent; 5],
     /// Roll angle to turn (rad): target yaw minus the liftoff yaw in the launch-site N.
     roll_angle_rad: f64,
@@ -180,13 +144,20 @@ pub struct Ascent {
 
 impl Ascent {
     /// Naro-1-like ascent ([`AscentProfile::naro1`] at `flight.launch_azimuth_deg`) from the pad
-    /// truth at the liftoff sample, truth integrated at `flight.truth_rate_hz`.
-    pub fn new(flight: &Flight, site: &Geodetic, dt_imu_s: f64, liftoff: &TruthState) -> Ascent {
-        let release = gravity_e(&liftoff.r_e_m).norm();
+    /// truth at the liftoff sample, truth integrated at `flight.truth_rate_hz` in the `gravity`
+    /// field (the pad's: the thrust at release equals the weight in the same field).
+    pub fn new(
+        flight: &Flight,
+        gravity: GravityModel,
+        site: &Geodetic,
+        dt_imu_s: f64,
+        liftoff: &TruthState,
+    ) -> Ascent {
+        let release = Field::new(gravity).gravity_e(&liftoff.r_e_m).norm();
         let profile = AscentProfile::naro1(flight.launch_azimuth_deg * DEG, release);
         Ascent::with_profile(
             profile,
-            GravityModel::J2,
+            gravity,
             site,
             dt_imu_s,
             flight.truth_rate_hz,
@@ -224,7 +195,7 @@ impl Ascent {
         let mut a = Ascent {
             profile,
             prog,
-            gravity,
+            gravity: Field::new(gravity),
             events,
             roll_angle_rad,
             q0,
@@ -247,6 +218,10 @@ impl Ascent {
         a
     }
 
+    /// The truth's gravity field.
+    pub fn gravity(&self) -> &Field {
+        &self.gravity
+    }
     /// The profile in use.
     pub fn profile(&self) -> &AscentProfile {
         &self.profile
@@ -321,7 +296,7 @@ impl Ascent {
         let cor = Vector3::new(2.0 * W_IE_RADPS * x.v.y, -2.0 * W_IE_RADPS * x.v.x, 0.0);
         State {
             r: x.v,
-            v: nose * thrust + gravity(self.gravity, &x.r) + cor,
+            v: nose * thrust + self.gravity.gravity_e(&x.r) + cor,
             q: [
                 -0.5 * (qx * w.x + qy * w.y + qz * w.z),
                 0.5 * (qw * w.x + qy * w.z - qz * w.y),
@@ -407,27 +382,6 @@ mod tests {
             let c = dcm_from_euler321(r, p, y);
             let back = dcm_from_quat(&quat_from_dcm(&c));
             assert!((back - c).norm() < 1e-15 * 10.0);
-        }
-    }
-
-    #[test]
-    fn own_gravity_matches_the_shared_model() {
-        use padnav_frames::earth::{geodetic_to_ecef, gravity_e};
-        for (lat, h) in [
-            (34.43, 0.0),
-            (0.0, 300e3),
-            (80.0, 1.5e6),
-            (-60.0, 700e3),
-            (89.9, 10.0),
-        ] {
-            let r = geodetic_to_ecef(&Geodetic {
-                lat_rad: lat * DEG,
-                lon_rad: 2.2,
-                h_m: h,
-            });
-            let (a, b) = (gravity(GravityModel::J2, &r), gravity_e(&r));
-            // same formula, different rounding: a few ulps of |g|
-            assert!((a - b).norm() < 1e-15 * b.norm() * 4.0, "{a:?} vs {b:?}");
         }
     }
 }

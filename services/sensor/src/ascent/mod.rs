@@ -9,11 +9,12 @@
 //! - [`AscentProfile`] holds every thrust-acceleration and attitude-program number, with the
 //!   Naro-1-like defaults of [`AscentProfile::naro1`] (each number carries its source or reason).
 //!
-//! Dynamics (this module's own; navigation has its own integration and shares only the
-//! `padnav-frames` constants, gravity and frame conversions):
+//! Dynamics (this module's own; navigation has its own integration and gravity model and
+//! shares only the `padnav-frames` constants and frame conversions):
 //! - Translational state in **ECEF** (position, Earth-relative velocity), equations of motion
-//!   `ṙ = v`, `v̇ = C_B^E f^B + g(r) − 2 ω_ie × v` with `g` = WGS-84 J2 gravitation plus the
-//!   centrifugal term ([`padnav_frames::earth::gravity_e`]). No aerodynamic drag or lift: the
+//!   `ṙ = v`, `v̇ = C_B^E f^B + g(r) − 2 ω_ie × v` with `g` the truth's own field
+//!   ([`crate::gravity`]: EGM2008 zonal harmonics to degree 6 plus the centrifugal term by
+//!   default, richer than the navigation's WGS-84 J2). No aerodynamic drag or lift: the
 //!   specific force is the thrust acceleration along the nose (`−z_B`) only (a vacuum
 //!   trajectory; Naro-1's dynamic pressure is gone above ~60 km and drag would only change
 //!   the tuning of this open-loop profile, not what the navigation test exercises).
@@ -34,7 +35,8 @@
 pub mod dynamics;
 pub mod profile;
 
-pub use dynamics::{Ascent, GravityModel};
+pub use crate::gravity::GravityModel;
+pub use dynamics::Ascent;
 pub use profile::{
     AscentProfile, FlightEvent, FlightEventKind, FlightPhase, ProgramState, RateSegment,
     RollProgram, ThrustStage, N_PITCH_SEGMENTS,

@@ -1,6 +1,7 @@
 //! Flight: ideal-sensor mechanization accuracy, the error budget's linearity and its
-//! physics (cross-range velocity and inclination from the azimuth error), and the replay
-//! path reproducing `fly`.
+//! physics (the gravity-model and gyro-bias rows against the first-order error model,
+//! cross-range velocity and inclination from the azimuth error), and the replay path
+//! reproducing `fly`.
 
 mod common;
 use common::Scratch;
@@ -9,9 +10,11 @@ use padnav::command::fly::{budget, separation_error, synthetic_handoff};
 use padnav::command::replay::replay_rows;
 use padnav::pipeline::{nav_error, nav_row_msg, run_mission, HandoffSource};
 use padnav_config::{Scenario, SwayKind, TruthGravity};
-use padnav_frames::earth::{c_n_e, ecef_to_geodetic};
+use padnav_frames::earth::{c_n_e, ecef_to_geodetic, gravity_e, w_ie_e};
 use padnav_frames::rot::dcm_from_euler321;
 use padnav_frames::units::ARCSEC;
+use padnav_sensor::gravity::{Field, GravityModel};
+use padnav_sensor::truth::TruthState;
 
 fn ideal(mut sc: Scenario) -> Scenario {
     sc.imu.gyro_bias_degph = [0.0; 3];
@@ -47,7 +50,7 @@ fn perfect_handoff(sc: &Scenario) -> padnav_messages::AlignHandoff {
 #[test]
 fn ideal_sensors_and_perfect_handoff_follow_the_truth() {
     // the mechanization's own error: the truth in the navigation's own J2 field (the
-    // default truth's richer field is the budget's "gravity model" row)
+    // default truth's richer field is the budget's "gravity model" row, tested below)
     let mut sc = ideal(mission());
     sc.truth.gravity = TruthGravity::Wgs84J2;
     let h = perfect_handoff(&sc);
@@ -70,8 +73,117 @@ fn ideal_sensors_and_perfect_handoff_follow_the_truth() {
     );
 }
 
+/// The navigation's first-order error model along the flown truth (Titterton & Weston §12.3 in
+/// the Earth frame, written out here): with the estimate `Ĉ_B^E = (I + [φ×]) C_B^E`, an
+/// uncompensated gyro bias `δb^B` (true − estimated) and a gravity-model error
+/// `δg = g_model(r) − g_true(r)`,
+/// `φ̇ = C_B^E δb − ω_ie × φ`, `δv̇ = φ × (C_B^E f^B) + G δr − 2 ω_ie × δv + δg`, `δṙ = δv`,
+/// `G = ∂g_model/∂r` (J2 + centrifugal, by central differences). Integrated by Heun's method
+/// on the 100 Hz truth from the liftoff state (zero error there: a perfect handoff); returns
+/// δr and δv at the last sample in its NED frame (the budget's frame). On a still pad
+/// (`f = −g`, φ growing as δb·t) the velocity row reduces to `g δb t²/2` and the position
+/// to `g δb t³/6` (ALGORITHMS.md: velocity ∝ a·b_g·t², position ∝ t³); in flight `f` is the
+/// thrust and the products are integrated along it.
+fn linear_error(
+    liftoff: &TruthState,
+    truth: &[TruthState],
+    dt_s: f64,
+    db_b_radps: &Vector3<f64>,
+    dg: impl Fn(&Vector3<f64>) -> Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let w = w_ie_e();
+    let grad = |r: &Vector3<f64>| {
+        let h = 10.0;
+        let cols: Vec<Vector3<f64>> = (0..3)
+            .map(|i| {
+                let mut e = Vector3::zeros();
+                e[i] = h;
+                (gravity_e(&(r + e)) - gravity_e(&(r - e))) / (2.0 * h)
+            })
+            .collect();
+        Matrix3::from_columns(&cols)
+    };
+    let f = |t: &TruthState, x: &[Vector3<f64>; 3]| -> [Vector3<f64>; 3] {
+        let [phi, dv, dr] = x;
+        [
+            t.c_b_e * db_b_radps - w.cross(phi),
+            phi.cross(&(t.c_b_e * t.f_b_mps2)) + grad(&t.r_e_m) * dr - 2.0 * w.cross(dv)
+                + dg(&t.r_e_m),
+            *dv,
+        ]
+    };
+    let add = |x: &[Vector3<f64>; 3], d: &[Vector3<f64>; 3], h: f64| {
+        [x[0] + d[0] * h, x[1] + d[1] * h, x[2] + d[2] * h]
+    };
+    let mut x = [Vector3::zeros(); 3];
+    let mut prev = liftoff;
+    for t in truth {
+        let k1 = f(prev, &x);
+        let k2 = f(t, &add(&x, &k1, dt_s));
+        x = add(&add(&x, &k1, 0.5 * dt_s), &k2, 0.5 * dt_s);
+        prev = t;
+    }
+    let g = ecef_to_geodetic(&prev.r_e_m);
+    let c_e_n = c_n_e(g.lat_rad, g.lon_rad).transpose();
+    (c_e_n * x[2], c_e_n * x[1])
+}
+
+/// The error model on a still pad against the closed form (ALGORITHMS.md: a gyro bias gives
+/// velocity ∝ g·b_g·t², position ∝ g·b_g·t³): a north-axis bias δb tilts the estimate by
+/// φ_N = δb·t, gravity's reaction then leaks east, `δv̇_E = g φ_N − ω_s² δp_E`, so with the
+/// Schuler term `δv_E = g δb (1 − cos ω_s t)/ω_s²` and `δp_E = g δb (t/ω_s² − sin(ω_s t)/ω_s³)`
+/// (`ω_s² = g/r`), which are `g δb t²/2` and `g δb t³/6` for `ω_s t ≪ 1` (0.96 and 0.98 of them
+/// at 540 s). What the closed form leaves out — the earth-rate turn of φ and Coriolis move
+/// `Ω sin L · t ≈ 2 %` into the other axes, and back into east only at second order,
+/// (Ω sin L · t)² ≈ 5e-4 — bounds it: 1 %.
 #[test]
-fn error_budget_adds_up_and_the_azimuth_error_acts_as_theory_says() {
+fn error_model_on_a_still_pad_is_the_gyro_bias_closed_form() {
+    let sc = mission();
+    let site = padnav_frames::earth::Geodetic {
+        lat_rad: sc.site.lat_deg.to_radians(),
+        lon_rad: sc.site.lon_deg.to_radians(),
+        h_m: sc.site.height_m,
+    };
+    let r = padnav_frames::earth::geodetic_to_ecef(&site);
+    let c_b_e = c_n_e(site.lat_rad, site.lon_rad);
+    let still = TruthState {
+        t_s: 0.0,
+        r_e_m: r,
+        v_e_mps: Vector3::zeros(),
+        a_e_mps2: Vector3::zeros(),
+        c_b_e,
+        f_b_mps2: -(c_b_e.transpose() * gravity_e(&r)),
+    };
+    let (dt, t) = (0.01, 540.0);
+    let truth = vec![still; (t / dt) as usize];
+    let db = 0.01 * padnav_frames::units::DEGPH;
+    let (p, v) = linear_error(&still, &truth, dt, &Vector3::new(db, 0.0, 0.0), |_| {
+        Vector3::zeros()
+    });
+    let g = gravity_e(&r).norm();
+    let ws = (g / r.norm()).sqrt();
+    let x = ws * t;
+    let v_cf = g * db * (1.0 - x.cos()) / (ws * ws);
+    let p_cf = g * db * (t / (ws * ws) - x.sin() / (ws * ws * ws));
+    println!(
+        "still pad, 0.01 deg/h north: δv_E {:.5} m/s vs {:.5} (g b t²/2 = {:.5}); δp_E {:.3} m vs {:.3} (g b t³/6 = {:.3}); other axes {:.1e} m/s, {:.1e} m",
+        v.y, v_cf, g * db * t * t / 2.0, p.y, p_cf, g * db * t.powi(3) / 6.0,
+        v.x.hypot(v.z), p.x.hypot(p.z)
+    );
+    assert!(
+        (v.y / v_cf - 1.0).abs() < 0.01,
+        "velocity {} vs {v_cf}",
+        v.y
+    );
+    assert!(
+        (p.y / p_cf - 1.0).abs() < 0.01,
+        "position {} vs {p_cf}",
+        p.y
+    );
+}
+
+#[test]
+fn error_budget_adds_up_and_its_rows_follow_the_linear_error_model() {
     let sc = mission();
     let full = run_mission(&sc, HandoffSource::Alignment, false).unwrap();
     let rows = budget(&sc, &full).unwrap();
@@ -102,6 +214,51 @@ fn error_budget_adds_up_and_the_azimuth_error_acts_as_theory_says() {
         (si - ti).abs() <= 0.1 * ti.abs(),
         "inclination: sum {si} vs total {ti} deg"
     );
+
+    // Two rows against the first-order error model flown along the same truth: the gravity
+    // model row (issue 20: the navigation's J2 against the truth's EGM2008 zonal field) and
+    // the residual gyro bias row. The model is exact to first order; what it leaves out —
+    // second-order terms (|δr|/R ≈ 2e-6, |φ|² ≈ 1e-12), Heun's O(h²) and the mechanization's
+    // own error, which both rows difference away — is of order 1e-6 relative; bound 0.1 % of
+    // the row (the rows are 10 m / 0.04 m/s and 7 m / 0.03 m/s: a missing term, a wrong sign
+    // or a factor of two is 50–100 %).
+    let row = |name: &str| {
+        rows.iter()
+            .find(|r| r.source.starts_with(name))
+            .unwrap_or_else(|| panic!("no {name} row"))
+    };
+    let pad = full.pad.as_ref().unwrap();
+    let truth_field = Field::new(GravityModel::Egm2008Zonal);
+    let zero = Vector3::zeros();
+    let db = pad.facts.bias_gyro_b_radps - Vector3::from(full.handoff.bias_gyro_b_radps);
+    for (name, db, with_dg) in [
+        ("gravity model", zero, true),
+        ("residual gyro bias", db, false),
+    ] {
+        let (p, v) = linear_error(&pad.truth_at_liftoff, &full.truth, full.dt_s, &db, |r| {
+            if with_dg {
+                gravity_e(r) - truth_field.gravity_e(r)
+            } else {
+                Vector3::zeros()
+            }
+        });
+        let r = row(name);
+        let (rp, rv) = (Vector3::from(r.pos_ned_m), Vector3::from(r.vel_ned_mps));
+        println!(
+            "{name}: row pos {rp:.3?} vel {rv:.4?}; linear model pos {p:.3?} vel {v:.4?} \
+             (|Δ| {:.2e} m, {:.2e} m/s)",
+            (rp - p).norm(),
+            (rv - v).norm()
+        );
+        assert!(
+            (rp - p).norm() <= 1e-3 * p.norm(),
+            "{name}: position {rp:?} vs {p:?}"
+        );
+        assert!(
+            (rv - v).norm() <= 1e-3 * v.norm(),
+            "{name}: velocity {rv:?} vs {v:?}"
+        );
+    }
 }
 
 #[test]

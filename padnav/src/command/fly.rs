@@ -9,7 +9,7 @@ use crate::pipeline::{
 use crate::scenario;
 use anyhow::{Context, Result};
 use nalgebra::{Matrix3, Vector3};
-use padnav_config::{Scenario, SwayKind};
+use padnav_config::{Scenario, SwayKind, TruthGravity};
 use padnav_frames::rot::dcm_from_euler321;
 use padnav_frames::units::{ARCSEC, DEGPH, UG};
 use padnav_messages::{AlignHandoff, Message};
@@ -137,6 +137,51 @@ fn ideal(sc: &Scenario) -> Scenario {
     s
 }
 
+/// Position error NED (m), velocity error NED (m/s) and inclination error (deg) at separation.
+type SeparationError = (Vector3<f64>, Vector3<f64>, f64);
+
+/// The budget's first two rows (issue 20), both with ideal sensors and a perfect handoff:
+/// "mechanization", flown in the navigation's own WGS-84 J2 field, is the algorithm's own
+/// error; "gravity model" is the same flight in the scenario's truth field (`[truth]
+/// gravity`) minus that one: the error of the navigation's gravity model alone. Returns the
+/// rows and the second flight, the baseline every later row is differenced against (so none
+/// of them carries the gravity error, and the rows still add up to the total).
+fn reference_rows(
+    sc: &Scenario,
+    base_sc: &Scenario,
+    run: impl Fn(&Scenario) -> Result<SeparationError>,
+) -> Result<(Vec<BudgetRow>, SeparationError)> {
+    let mut j2_sc = base_sc.clone();
+    j2_sc.truth.gravity = TruthGravity::Wgs84J2;
+    let mech = run(&j2_sc)?;
+    let base = if base_sc.truth.gravity == TruthGravity::Wgs84J2 {
+        mech
+    } else {
+        run(base_sc)?
+    };
+    let row = |source: &str, p: Vector3<f64>, v: Vector3<f64>, i: f64| BudgetRow {
+        source: source.into(),
+        pos_ned_m: p.into(),
+        vel_ned_mps: v.into(),
+        incl_deg: i,
+    };
+    let mech_name = if sc.pad.sway.kind == SwayKind::None {
+        "mechanization (ideal sensors, perfect handoff)"
+    } else {
+        "mechanization + pad sway at liftoff"
+    };
+    let rows = vec![
+        row(mech_name, mech.0, mech.1, mech.2),
+        row(
+            "gravity model (truth's field − navigation's J2)",
+            base.0 - mech.0,
+            base.1 - mech.1,
+            base.2 - mech.2,
+        ),
+    ];
+    Ok((rows, base))
+}
+
 /// The error budget: each source alone against an ideal baseline run with the same truth.
 pub fn budget(sc: &Scenario, full: &MissionOutcome) -> Result<Vec<BudgetRow>> {
     let pad = full
@@ -171,17 +216,7 @@ pub fn budget(sc: &Scenario, full: &MissionOutcome) -> Result<Vec<BudgetRow>> {
         )?;
         separation_error(&o).context("no flight")
     };
-    let base = run(&base_sc, c_true, zero, zero)?;
-    let mut rows = vec![BudgetRow {
-        source: if sc.pad.sway.kind == SwayKind::None {
-            "mechanization (ideal sensors, perfect handoff)".into()
-        } else {
-            "mechanization + pad sway at liftoff".into()
-        },
-        pos_ned_m: base.0.into(),
-        vel_ned_mps: base.1.into(),
-        incl_deg: base.2,
-    }];
+    let (mut rows, base) = reference_rows(sc, &base_sc, |s| run(s, c_true, zero, zero))?;
     let push = |rows: &mut Vec<BudgetRow>, name: &str, r: (Vector3<f64>, Vector3<f64>, f64)| {
         rows.push(BudgetRow {
             source: name.into(),

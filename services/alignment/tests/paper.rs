@@ -18,11 +18,11 @@ fn print_run(label: &str, r: &PadRun) {
     let s = r.std_err(STEADY.0, STEADY.1);
     println!(
         "{label:>11}: mean roll {:+.3}″ pitch {:+.3}″ yaw {:+.3}″ (optical err {:+.3}″) | std {:.2} {:.2} {:.2}″ | \
-         settle(4″) {:.1} s | max dev from final after 200 s {:.2}″ | bg settle(0.01) {:.1} s, max |bg err| after 400 s {:.4} deg/h | \
+         settle(4″) {:.1} s | max dev from final after 200 s {:.2}″ | bg settle(0.02) {:.1} s, (0.01) {:.1} s, max |bg err| after 400 s {:.4} deg/h | \
          bav settle(2µg) {:.1} s, max |bav err| {:.3} µg | Vz settle(1mm/s) {:.1} s, max |Vz| after 250 s {:.3} mm/s",
         m[0], m[1], m[2], r.optical_err_arcsec, s[0], s[1], s[2],
         r.attitude_settling(4.0), r.max_dev_from_final(200.0),
-        r.gyro_bias_settling(0.01), r.max_bg_err(400.0),
+        r.gyro_bias_settling(0.02), r.gyro_bias_settling(0.01), r.max_bg_err(400.0),
         r.bav_settling(2.0), r.max_bav_err(STEADY.0, STEADY.1),
         r.vz_settling(1e-3), r.max_vz(250.0) * 1e3,
     );
@@ -52,17 +52,38 @@ fn pi_loop_reproduces_the_paper_with_and_without_sway() {
             "{label}: pitch {}",
             m[1]
         );
+        // yaw ends on the optical reference it is steered to: the loop is type 2, so a
+        // constant reference leaves no steady error; what remains is the mean of the 2″ gyro
+        // pulse sawtooth (std q/√12 = 0.58″) over the 150 s window. The yaw channel (z_S) sees
+        // only its 0.5 deg/h bias (no earth rate east), one pulse per 4 s, ~37 sawtooth periods:
+        // the mean of a sawtooth over a non-whole number of periods is off by at most
+        // q/(2·37) = 0.03″. Bound 0.1″ (the previous 2″ was the optical σ itself).
         assert!(
-            (m[2] - r.optical_err_arcsec).abs() < 2.0,
+            (m[2] - r.optical_err_arcsec).abs() < 0.1,
             "{label}: yaw {} vs optical {}",
             m[2],
             r.optical_err_arcsec
         );
         assert!(r.max_dev_from_final(200.0) < 4.0, "{label}");
+        // the independent model (ALGORITHMS.md): attitude inside 4″ of final after 105–130 s;
+        // ±10 % for the quantization ripple's phase on the band's edge
+        let settle = r.attitude_settling(4.0);
+        assert!(
+            (0.9 * 105.0..=1.1 * 130.0).contains(&settle),
+            "{label}: {settle} s"
+        );
         assert!(
             r.max_bg_err(400.0) < 0.01,
             "{label}: {}",
             r.max_bg_err(400.0)
+        );
+        // ... and gyro biases within 0.02 deg/h after about 210 s, held to the end (checked
+        // over time, not at the last sample): the last exit from the band is at most 10 %
+        // after the model's 210 s
+        let bg_settle = r.gyro_bias_settling(0.02);
+        assert!(
+            bg_settle <= 1.1 * 210.0,
+            "{label}: gyro bias settles at {bg_settle} s"
         );
         assert!(r.max_bav_err(STEADY.0, STEADY.1) < 2.0, "{label}");
         assert!(r.max_vz(250.0) < 1e-3, "{label}: {}", r.max_vz(250.0));
@@ -71,12 +92,15 @@ fn pi_loop_reproduces_the_paper_with_and_without_sway() {
         assert_eq!(r.states, 43_001);
         assert_eq!(r.last_state.samples_rejected, 0);
     }
+    // sway north, sway east and no sway within 0.01″ of each other (ALGORITHMS.md's
+    // independent model): the 1 s window nulls a 1 Hz sway exactly (whole periods), so the
+    // sway reaches the steady state only through the quantization's changed phases
     let no_sway = runs[2].1.mean_err(STEADY.0, STEADY.1);
     for (label, r) in &runs[..2] {
         let m = r.mean_err(STEADY.0, STEADY.1);
         for k in 0..3 {
             assert!(
-                (m[k] - no_sway[k]).abs() < 1.0,
+                (m[k] - no_sway[k]).abs() < 0.01,
                 "{label} axis {k}: {} vs no sway {}",
                 m[k],
                 no_sway[k]
@@ -91,10 +115,14 @@ fn pi_loop_reproduces_the_paper_with_and_without_sway() {
     }
 }
 
-/// The Kalman baseline on the same runs: same steady means within 1″, attitude settled no
-/// later than the PI loop.
+/// The Kalman baseline on the same runs: the same steady means (both end on the offsets the
+/// unobservable accelerometer biases set; 0.3″ is the issue's resolution of a steady mean),
+/// its bias estimates and V̂z on the truth within the paper's bands, and settled at least twice
+/// as fast as the PI loop (ALGORITHMS.md's independent model: a well-tuned KF reaches the same
+/// steady state 2–8 times sooner; with the LPF'd measurement this one is faster still:
+/// 9.5/1.5/9.5 s against 130/127/127 s).
 #[test]
-fn kalman_baseline_reaches_the_same_means_and_settles_no_later() {
+fn kalman_baseline_reaches_the_same_means_on_the_truth_and_settles_twice_as_fast() {
     for ((label, pi_sc), (_, kf_sc)) in paper_cases(FilterKind::Pi)
         .into_iter()
         .zip(paper_cases(FilterKind::Kf))
@@ -109,15 +137,43 @@ fn kalman_baseline_reaches_the_same_means_and_settles_no_later() {
         );
         for k in 0..3 {
             assert!(
-                (mp[k] - mk[k]).abs() < 1.0,
+                (mp[k] - mk[k]).abs() < 0.3,
                 "{label} axis {k}: PI {} KF {}",
                 mp[k],
                 mk[k]
             );
         }
         assert!(
-            kf.attitude_settling(4.0) <= pi.attitude_settling(4.0),
-            "{label}"
+            kf.attitude_settling(4.0) <= 0.5 * pi.attitude_settling(4.0),
+            "{label}: KF {} s, PI {} s",
+            kf.attitude_settling(4.0),
+            pi.attitude_settling(4.0)
+        );
+        // the KF's own estimates against the truth, in the PI loop's bands (ALGORITHMS.md:
+        // "gyro bias and vertical accel bias estimates converge to their true values"; V̂z
+        // below 1 mm/s; the vertical bias against what the pad can observe, common::PadRun)
+        assert!(
+            kf.max_bg_err(400.0) < 0.01,
+            "{label}: {}",
+            kf.max_bg_err(400.0)
+        );
+        assert!(
+            kf.gyro_bias_settling(0.02) <= pi.gyro_bias_settling(0.02),
+            "{label}: KF gyro bias {} s, PI {} s",
+            kf.gyro_bias_settling(0.02),
+            pi.gyro_bias_settling(0.02)
+        );
+        assert!(
+            kf.max_bav_err(STEADY.0, STEADY.1) < 2.0,
+            "{label}: {} µg",
+            kf.max_bav_err(STEADY.0, STEADY.1)
+        );
+        assert!(kf.max_vz(250.0) < 1e-3, "{label}: {}", kf.max_vz(250.0));
+        // and the yaw on the optical reference as the PI loop's (0.1″, see above)
+        assert!(
+            (mk[2] - kf.optical_err_arcsec).abs() < 0.1,
+            "{label}: yaw {}",
+            mk[2]
         );
         println!(
             "{label}: settling (4″) PI {:.1} s, KF {:.1} s (ratio {:.1}); gyro bias (0.01 deg/h) PI {:.1} s, KF {:.1} s; \

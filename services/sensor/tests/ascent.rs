@@ -739,7 +739,30 @@ fn timeline_and_orbit_meet_the_naro1_targets() {
         "inclination {}°",
         el.i_rad / DEG
     );
-    assert!(el.perigee_alt_m > 150e3, "perigee {} m", el.perigee_alt_m);
+    // perigee against the mission's 300 km target (ALGORITHMS.md: 300 × 1500 km). The kick
+    // burn is near-horizontal (the coast re-orientation holds the nose ~6° below the local
+    // horizontal against the residual climb), so the orbit's low point is where the burn
+    // happened: the perigee radius lies within the radii the burn spans (ignition to
+    // burnout, ±5 km) and, through the timeline's "ignition at ~303 km", the perigee within
+    // 10 km of the target
+    // (radii, as the perigee altitude is counted from the equatorial radius)
+    let (r395, r453) = (at(395.0).r_e_m.norm(), at(453.0).r_e_m.norm());
+    let r_perigee = el.a_m * (1.0 - el.e);
+    println!(
+        "perigee radius {:.1} km; the burn from {:.1} to {:.1} km",
+        r_perigee / 1e3,
+        r395 / 1e3,
+        r453 / 1e3
+    );
+    assert!(
+        (el.perigee_alt_m - 300e3).abs() < 10e3,
+        "perigee {} m vs the 300 km target",
+        el.perigee_alt_m
+    );
+    assert!(
+        r_perigee > r395.min(r453) - 5e3 && r_perigee < r395.max(r453) + 5e3,
+        "perigee radius {r_perigee} m outside the burn's {r395}–{r453} m"
+    );
     assert!(
         (el.apogee_alt_m - 1500e3).abs() < 300e3,
         "apogee {} m",

@@ -63,6 +63,15 @@ fn imu_with_errors() -> Imu {
     }
 }
 
+/// An hour on a still pad (no sway), pad phase only: 360,000 samples, cheap on the pad truth.
+fn still_pad_hour() -> Scenario {
+    let mut sc = Scenario::default();
+    sc.pad.sway.kind = SwayKind::None;
+    sc.run.pad_duration_s = 3600.0;
+    sc.run.flight_duration_s = 0.0;
+    sc
+}
+
 /// One increment of a known rotation (≈ 1.2 rad/s about a skew axis) and a known specific
 /// force (gravity's reaction plus 0.5 g sideways) through the model, against the closed form.
 /// The misalignment (≤ 90″, 4.4e-4 rad) moves the outputs by up to 1e-5 rad and 4e-5 m/s, the
@@ -151,10 +160,7 @@ fn misalignment_and_scale_factor_signs() {
 /// 35 km/s of Δv onto the other channels by 5–15 m/s, 3,000–9,000 accelerometer pulses.
 #[test]
 fn whole_sensor_counts_follow_the_closed_form_on_a_still_pad() {
-    let mut sc = Scenario::default();
-    sc.pad.sway.kind = SwayKind::None;
-    sc.run.pad_duration_s = 3600.0;
-    sc.run.flight_duration_s = 0.0;
+    let mut sc = still_pad_hour();
     sc.imu = Imu {
         gyro_bias_degph: [0.0; 3],
         accel_bias_ug: [0.0; 3],
@@ -230,10 +236,7 @@ fn overlapping_adev(x: &[f64], tau0: f64, m: usize) -> f64 {
 /// 10 s (σ ≈ 3 % at 10 s) is good to ±0.007, held to ±0.05.
 #[test]
 fn allan_deviation_recovers_arw_and_vrw() {
-    let mut sc = Scenario::default();
-    sc.pad.sway.kind = SwayKind::None;
-    sc.run.pad_duration_s = 3600.0;
-    sc.run.flight_duration_s = 0.0;
+    let mut sc = still_pad_hour();
     sc.imu.gyro_quantum_arcsec = 0.0;
     sc.imu.accel_quantum_mps = 0.0;
     sc.imu.gyro_arw_deg_per_rthr = 0.01;

@@ -292,7 +292,9 @@ fn the_pad_imu_counts_follow_earth_rate_gravity_and_biases() {
     let lat = sc.site.lat_deg.to_radians();
     let w_ie = 7.292115e-5; // rad/s, ALGORITHMS.md
     let w_n = [w_ie * lat.cos(), 0.0, -w_ie * lat.sin()];
-    let g_n = padnav_align::params::AlignParams::from_scenario(&sc).g_n_mps2;
+    // the accelerometers sense the truth's gravity (`[truth] gravity`, the sensor's own
+    // field), which is not the alignment's J2 model: 8e-5 m/s² apart at Naro, 4.7 pulses in 100 s
+    let g_n = padnav_sensor::SensorSim::new(&sc).unwrap().pad_gravity_n();
     let m = sc.imu.mounting; // C_S^B; C_B^S = mᵀ
     let deg_h = std::f64::consts::PI / 180.0 / 3600.0;
     let ug = 9.80665e-6;

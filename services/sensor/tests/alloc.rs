@@ -1,25 +1,38 @@
-//! The sensor's 100 Hz step allocates nothing (a counting global allocator).
+//! The sensor's 100 Hz step allocates nothing: a counting global allocator, per thread (the
+//! test harness's main thread allocates when it parks waiting for a slow test — a loaded
+//! machine made a process-wide counter see 4 of those in about one run in ten).
 
 use padnav_config::Scenario;
 use padnav_sensor::SensorSim;
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
+
+thread_local! {
+    static ALLOCS: Cell<u64> = const { Cell::new(0) };
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         unsafe { System.dealloc(p, l) }
     }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(p, l, n) }
+    }
 }
 
 #[global_allocator]
 static A: Counting = Counting;
+
+fn allocs() -> u64 {
+    ALLOCS.with(|c| c.get())
+}
 
 #[test]
 fn sensor_steps_allocate_nothing_on_the_pad_or_in_flight() {
@@ -33,14 +46,14 @@ fn sensor_steps_allocate_nothing_on_the_pad_or_in_flight() {
     }
     let mut sim2 = SensorSim::new(&sc).unwrap();
     sim2.next_sample();
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = allocs();
     for _ in 0..sc.pad_samples() - 1 {
         std::hint::black_box(sim2.next_sample());
     }
     while let Some(s) = sim.next_sample() {
         std::hint::black_box(s);
     }
-    let n = ALLOCS.load(Ordering::Relaxed) - before;
+    let n = allocs() - before;
     assert_eq!(
         n,
         0,

@@ -10,8 +10,10 @@ use std::path::Path;
 
 pub mod faults;
 mod montecarlo;
+pub mod realtime;
 pub use faults::{Fault, FaultKind, FaultParam, FaultSpec, FaultTarget};
 pub use montecarlo::{MonteCarlo, Spread};
+pub use realtime::{Realtime, SchedPolicy};
 
 /// A configuration error: names the file, the key and what is allowed.
 #[derive(Debug, thiserror::Error)]
@@ -121,6 +123,9 @@ pub struct Run {
     /// checkpoint, within flightctl's restart budget; off: a crash ends the run (the
     /// recorder's: the flight goes on without it).
     pub restart_crashed: bool,
+    /// `[run.realtime]`: scheduling policy, priorities, memory lock and CPUs of the services
+    /// in real time (see [`realtime`]).
+    pub realtime: Realtime,
 }
 
 /// `[run] wait`: how a service waits for its next sample.
@@ -151,6 +156,7 @@ impl Default for Run {
             flight_duration_s: 540.0,
             wait: WaitStrategy::Event,
             restart_crashed: false,
+            realtime: Realtime::default(),
         }
     }
 }
@@ -522,6 +528,7 @@ impl Scenario {
             3_000.0,
             "s",
         )?;
+        r.realtime.validate(o, r.wait)?;
         let s = &self.site;
         range(
             o,

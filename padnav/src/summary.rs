@@ -132,6 +132,8 @@ pub struct Summary {
     pub detections_total: u64,
     /// Per service, its named counts (samples accepted, rejected, missing, …).
     pub service_counts: BTreeMap<String, BTreeMap<String, u64>>,
+    /// Real time: each service's scheduling as the kernel granted it, and what it refused.
+    pub realtime: Option<padnav_runtime::realtime::RunScheduling>,
 }
 
 /// Read a JSON file the telemetry service wrote, if it is there and sound.
@@ -290,6 +292,7 @@ pub fn build(
         detections: crate::faults::detection_rows(&det),
         detections_total: det.total(),
         service_counts: det.service_counts,
+        realtime: padnav_runtime::realtime::RunScheduling::read(&run.dir, mode),
     }
 }
 
@@ -300,6 +303,9 @@ pub fn print(s: &Summary, o: &Outcome, run: &ChainRun) {
         "padnav run ({}) — {} samples through 5 processes: mission {:.3} s wall ({:.0}× real time); start-up {:.3} s, shutdown {:.3} s, total {:.2} s",
         r.mode, r.samples, r.mission_wall_s, r.realtime_factor, r.startup_s, r.shutdown_s, r.total_wall_s
     );
+    s.realtime
+        .iter()
+        .for_each(|r| println!("{}", r.lines().join("\n")));
     for l in &r.lost_services {
         println!("warning: {l}; the chain went on without it");
     }

@@ -6,7 +6,9 @@
 //!   kills or restarts, the bus limits of the run (who publishes and subscribes each topic is
 //!   in the topic declarations, `padnav_messages::Topic::publishers`);
 //! - [`NodeCtx`]: heartbeats, control commands and the port configurations of a node;
-//! - [`pacing`]: absolute-deadline sleeps and timer slack.
+//! - [`pacing`]: absolute-deadline sleeps and timer slack;
+//! - [`realtime`]: each service's scheduling policy, priority, memory lock and CPU in real
+//!   time, and the record of what the kernel granted.
 //!
 //! Start-up rule (no circular waits): a node creates **all its publishers first**, then its
 //! subscribers (which wait for their publishers to appear), then waits for its own
@@ -15,6 +17,7 @@
 pub mod detect;
 pub mod pacing;
 pub mod plan;
+pub mod realtime;
 pub mod restart;
 pub mod shell;
 

@@ -104,6 +104,38 @@ fn parse(service: &str) -> Result<Args, String> {
     })
 }
 
+/// Real time: apply the service's `[run.realtime]` settings before it creates any port, log
+/// what the kernel granted (a warning for each refusal: the service goes on with what it
+/// has) and write the record into the run folder. Fast mode applies nothing: a fast run is
+/// CPU-bound, and at a real-time priority it would hold its cores for the whole run.
+fn apply_realtime(role: &str, args: &Args) -> anyhow::Result<()> {
+    if args.mode != Mode::Realtime {
+        return Ok(());
+    }
+    // the service's name (`alignment`) from its binary's (`padnav-align`)
+    use padnav_messages::status::ServiceId;
+    let Some(service) = (match role {
+        "align" => Some(ServiceId::Alignment),
+        "nav" => Some(ServiceId::Navigation),
+        r => ServiceId::named(r),
+    })
+    .map(ServiceId::name) else {
+        anyhow::bail!("no [run.realtime] settings for a service named {role}");
+    };
+    let req = crate::realtime::Request::for_service(&args.scenario.run.realtime, service);
+    let granted = crate::realtime::apply(service, &req);
+    granted.log();
+    if let Some(dir) = &args.out {
+        granted.write(dir).map_err(|e| {
+            anyhow::anyhow!(
+                "writing {}: {e}",
+                dir.join(crate::realtime::file_name(service)).display()
+            )
+        })?;
+    }
+    Ok(())
+}
+
 /// Run a service: parse, set up logging and signals, call `body`, exit with a distinct code.
 pub fn main(service: &str, body: fn(&Args) -> anyhow::Result<()>) -> ! {
     let filter = std::env::var("PADNAV_LOG").unwrap_or_else(|_| "warn".into());
@@ -131,6 +163,10 @@ pub fn main(service: &str, body: fn(&Args) -> anyhow::Result<()>) -> ! {
         padnav_config::WaitStrategy::Event => padnav_bus::WaitMode::Event,
         padnav_config::WaitStrategy::Poll => padnav_bus::WaitMode::Poll,
     });
+    if let Err(e) = apply_realtime(service, &args) {
+        eprintln!("padnav-{service}: {e:#}");
+        std::process::exit(EXIT_FAILED);
+    }
     match body(&args) {
         Ok(()) => std::process::exit(EXIT_OK),
         Err(e) => {

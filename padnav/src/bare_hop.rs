@@ -6,12 +6,18 @@
 //! subscriber is `padnav bare-hop-sub`, which waits on an iceoryx2 event listener (`event`)
 //! or spins on `receive` with `sched_yield` (`poll`) exactly as the services' `wait_any`
 //! does, and returns its HDR histogram.
+//!
+//! It is scheduled like the hop it is compared with: the publisher thread takes the
+//! sensor's `[run.realtime]` settings, the subscriber process the navigation's (the memory
+//! lock only there: it is process-wide, and the publisher's process also decodes the
+//! recording).
 
 use crate::cli::{BareHopSubArgs, WaitArg};
 use anyhow::{bail, Context, Result};
 use iceoryx2::prelude::*;
 use padnav_messages::ImuSample;
 use padnav_runtime::pacing;
+use padnav_runtime::realtime::{self, Granted, Request};
 use padnav_telemetry::latency::{percentiles, Percentiles};
 use std::io::BufRead;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -31,6 +37,41 @@ pub const MIN_PAD_S: f64 = 10.0;
 /// `seq` of the bare hop's last sample: tells the subscriber to report and exit.
 const STOP_SEQ: u64 = u64::MAX;
 
+/// What the subscriber prints when it ends: its hop and its scheduling.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+struct SubReport {
+    hop: Percentiles,
+    granted: Granted,
+}
+
+/// The bare hop's outcome: the hop, and what each side was granted.
+pub struct Bare {
+    pub hop: Percentiles,
+    pub publisher: Granted,
+    pub subscriber: Granted,
+}
+
+impl Bare {
+    /// `bare hop scheduling …: publisher thread fifo 50, CPUs 0-1; subscriber process …`,
+    /// then a warning line for each refusal.
+    pub fn scheduling_lines(&self) -> Vec<String> {
+        let mut v = vec![format!(
+            "bare hop scheduling (as the kernel reports it): publisher thread {}; subscriber process {}",
+            self.publisher.describe(),
+            self.subscriber.describe()
+        )];
+        for g in [&self.publisher, &self.subscriber] {
+            for r in &g.refused {
+                v.push(format!(
+                    "warning: {}: {} refused — {}",
+                    g.service, r.what, r.reason
+                ));
+            }
+        }
+        v
+    }
+}
+
 fn service_name(s: &str) -> Result<ServiceName> {
     ServiceName::new(s).map_err(|e| anyhow::anyhow!("bare hop service name {s}: {e:?}"))
 }
@@ -46,6 +87,10 @@ fn node() -> Result<Node<ipc::Service>> {
 
 /// `padnav bare-hop-sub`: receive until the stop sample, print the hop's percentiles (JSON).
 pub fn bare_hop_sub(a: &BareHopSubArgs) -> Result<()> {
+    let req: Request = serde_json::from_str(&a.scheduling)
+        .with_context(|| format!("--scheduling `{}`", a.scheduling))?;
+    let granted = realtime::apply("bare hop subscriber", &req);
+    granted.log();
     let node = node()?;
     let name = service_name(&a.service)?;
     let svc = node
@@ -83,8 +128,8 @@ pub fn bare_hop_sub(a: &BareHopSubArgs) -> Result<()> {
             got = true;
             let m = *s.payload();
             if m.header.seq == STOP_SEQ {
-                let p = percentiles(&h, 0);
-                println!("{}", serde_json::to_string(&p)?);
+                let hop = percentiles(&h, 0);
+                println!("{}", serde_json::to_string(&SubReport { hop, granted })?);
                 return Ok(());
             }
             h.saturating_record(t_recv.saturating_sub(m.header.t_pub_ns).max(1));
@@ -95,8 +140,14 @@ pub fn bare_hop_sub(a: &BareHopSubArgs) -> Result<()> {
     }
 }
 
-/// The publisher side: spawn the subscriber, pace 100 Hz until `stop`, return its report.
-pub fn bare_hop(wait: WaitArg, stop: Arc<AtomicBool>) -> Result<Percentiles> {
+/// The publisher side: spawn the subscriber (scheduled as `sub_req`), take `pub_req` for this
+/// thread, pace 100 Hz until `stop`, return the hop and both sides' scheduling.
+pub fn bare_hop(
+    wait: WaitArg,
+    pub_req: Request,
+    sub_req: Request,
+    stop: Arc<AtomicBool>,
+) -> Result<Bare> {
     let node = node()?;
     let svc_name = format!("padnav-bare/{}", padnav_bus::RunId::unique("hop").as_str());
     let name = service_name(&svc_name)?;
@@ -125,6 +176,8 @@ pub fn bare_hop(wait: WaitArg, stop: Arc<AtomicBool>) -> Result<Percentiles> {
             WaitArg::Event => "event",
             WaitArg::Poll => "poll",
         })
+        .arg("--scheduling")
+        .arg(serde_json::to_string(&sub_req)?)
         .stdin(std::process::Stdio::null())
         .stdout(std::process::Stdio::piped())
         .spawn()
@@ -140,8 +193,10 @@ pub fn bare_hop(wait: WaitArg, stop: Arc<AtomicBool>) -> Result<Percentiles> {
         }
         std::thread::sleep(Duration::from_millis(1));
     }
-    // as the sensor: 1 ns timer slack, absolute deadlines
-    pacing::reduce_timer_slack();
+    // as the sensor: its policy, priority and CPU on this thread, 1 ns timer slack, absolute
+    // deadlines
+    let granted = realtime::apply("bare hop publisher", &pub_req);
+    granted.log();
     // half a period off the sensor's instants (pacing's phase plan): the two measurements
     // share the run, not the instant
     let t0 = pacing::next_on_grid_ns(
@@ -182,7 +237,13 @@ pub fn bare_hop(wait: WaitArg, stop: Arc<AtomicBool>) -> Result<Percentiles> {
     if !status.success() {
         bail!("the bare hop's subscriber {status}");
     }
-    serde_json::from_str(line.trim()).with_context(|| format!("bare hop report `{}`", line.trim()))
+    let r: SubReport = serde_json::from_str(line.trim())
+        .with_context(|| format!("bare hop report `{}`", line.trim()))?;
+    Ok(Bare {
+        hop: r.hop,
+        publisher: granted,
+        subscriber: r.granted,
+    })
 }
 
 pub fn ratio(a: f64, b: f64) -> f64 {

@@ -53,6 +53,13 @@ pub enum Command {
     /// The bare iceoryx2 hop's subscriber process (started by `padnav latency`).
     #[command(hide = true)]
     BareHopSub(BareHopSubArgs),
+    /// A busy background process at normal priority (started by `padnav latency --load`).
+    #[command(hide = true)]
+    BusyLoad {
+        /// End after this long (s) if not killed first.
+        #[arg(long = "give-up-s")]
+        give_up_s: f64,
+    },
     /// Pad phase only, in one process: coarse + fine alignment, printed table, JSON and CSV.
     Align {
         /// Scenario file (TOML); default: the built-in paper sway-north case.
@@ -183,6 +190,12 @@ pub struct LatencyArgs {
     /// Output folder; the run writes into `<out>/<run-id>/` (default `out`).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Busy background processes at normal priority for the run's length (0 = none).
+    #[arg(long, default_value_t = 0)]
+    pub load: usize,
+    /// Every service and the bare hop at normal scheduling, memory not locked (to compare).
+    #[arg(long = "no-rt")]
+    pub no_rt: bool,
 }
 
 #[derive(Debug, Args)]
@@ -192,6 +205,9 @@ pub struct BareHopSubArgs {
     pub service: String,
     #[arg(long, value_enum)]
     pub wait: WaitArg,
+    /// Its scheduling, a `padnav_runtime::realtime::Request` as JSON (the navigation's).
+    #[arg(long)]
+    pub scheduling: String,
 }
 
 #[derive(Debug, Subcommand)]

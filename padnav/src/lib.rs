@@ -9,7 +9,8 @@
 //!   live; [`report`]: the run's page, from the decoded outcome;
 //! - analyses of the same outcomes: [`pad`] (`align`), [`flight`] (`fly`, the error budget),
 //!   [`replay`], [`campaign`] (Monte Carlo), [`matrix`] (the fault matrix), [`bare_hop`]
-//!   (the transport's floor for `latency`), [`tlm`] (recordings and packets as CSV);
+//!   (the transport's floor for `latency`), [`load`] (`latency --load`'s busy processes),
+//!   [`tlm`] (recordings and packets as CSV);
 //! - shared at the bottom: [`compare`] (error metrics), [`faults`] (the operator's view of
 //!   fault injection), [`output`] (CSV and JSON files), [`scenario`] (loading).
 
@@ -22,6 +23,7 @@ pub mod compare;
 pub mod faults;
 pub mod flight;
 pub mod flightctl;
+pub mod load;
 pub mod matrix;
 pub mod output;
 pub mod pad;

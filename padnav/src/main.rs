@@ -36,6 +36,7 @@ fn main() {
         Command::Latency(a) => command::latency::run(&a),
         Command::Tlm(c) => command::tlm::run(&c),
         Command::BareHopSub(a) => command::latency::bare_hop_sub(&a),
+        Command::BusyLoad { give_up_s } => padnav::load::busy_loop(give_up_s),
         Command::Montecarlo(a) => command::montecarlo::run(&a),
         Command::Faults(c) => command::faults::run(&c),
         Command::Replay {

@@ -1,7 +1,10 @@
-//! `padnav latency [--seconds N] [--wait poll|event]`: a real-time run of the chain for N
-//! seconds and, in the same run and with the same wait strategy, a bare iceoryx2
-//! publisher → subscriber hop (another process, the same payload size, 100 Hz, absolute
-//! deadlines), so the stack's cost over the transport's floor is one ratio.
+//! `padnav latency [--seconds N] [--wait poll|event] [--load N] [--no-rt]`: a real-time run
+//! of the chain for N seconds and, in the same run and with the same wait strategy, a bare
+//! iceoryx2 publisher → subscriber hop (another process, the same payload size, 100 Hz,
+//! absolute deadlines, scheduled as the sensor → navigation hop), so the stack's cost over
+//! the transport's floor is one ratio. `--load N` runs N busy processes at normal priority
+//! for the whole measurement ([`crate::load`]); `--no-rt` runs every service and the bare hop
+//! at normal scheduling without the memory lock, for the comparison.
 //!
 //! The bare hop uses iceoryx2 directly (no padnav bus layer, no CRC, no handshake): the
 //! publisher is a thread of this process, paced like the sensor (`clock_nanosleep` to
@@ -16,6 +19,7 @@ use crate::cli::{BareHopSubArgs, LatencyArgs};
 use crate::scenario;
 use anyhow::{bail, Context, Result};
 use padnav_messages::ImuSample;
+use padnav_runtime::realtime::Request;
 use padnav_runtime::Mode;
 use padnav_telemetry::latency::table;
 use std::io::IsTerminal;
@@ -41,25 +45,58 @@ pub fn run(a: &LatencyArgs) -> Result<()> {
     sc.run.coarse_duration_s = (pad_s / 2.0).min(sc.run.coarse_duration_s);
     sc.run.flight_duration_s = a.seconds - pad_s;
     sc.run.wait = a.wait.into();
+    if a.no_rt {
+        sc.run.realtime.policy = padnav_config::SchedPolicy::Other;
+        sc.run.realtime.lock_memory = false;
+    }
+    if a.wait == crate::cli::WaitArg::Poll && sc.run.realtime.any_realtime() {
+        bail!("--wait poll spins with sched_yield, and at real-time priority a spinning service keeps every normal task off its core: add --no-rt (or set [run.realtime] policy = \"other\")");
+    }
+    if a.load > crate::load::MAX_LOAD {
+        bail!(
+            "--load {}: expected 0..={} busy processes",
+            a.load,
+            crate::load::MAX_LOAD
+        );
+    }
     sc.validate("padnav latency")?;
+    // the bare hop as the hop it is compared with; the memory lock is process-wide
+    let rt = &sc.run.realtime;
+    let pub_req = Request {
+        lock_memory: false,
+        ..Request::for_service(rt, "sensor")
+    };
+    let sub_req = Request::for_service(rt, "navigation");
     let root = a.out.clone().unwrap_or_else(|| PathBuf::from("out"));
     eprintln!(
-        "padnav latency — {:.0} s real time ({pad_s:.0} s pad, {:.0} s flight), wait {}; bare iceoryx2 hop alongside",
+        "padnav latency — {:.0} s real time ({pad_s:.0} s pad, {:.0} s flight), wait {}, {}, load {}; bare iceoryx2 hop alongside",
         a.seconds,
         sc.run.flight_duration_s,
-        sc.run.wait.name()
+        sc.run.wait.name(),
+        if a.no_rt { "no real-time scheduling (--no-rt)" } else { "real-time scheduling as [run.realtime]" },
+        a.load
     );
+    // the load first, so the whole run is under it; dropped (ended) on every way out
+    let mut load = match a.load {
+        0 => None,
+        n => Some(crate::load::BusyLoad::start(n, a.seconds)?),
+    };
     let stop = Arc::new(AtomicBool::new(false));
     let s2 = stop.clone();
     let wait = a.wait;
-    let bare = std::thread::spawn(move || bare_hop(wait, s2));
+    let bare = std::thread::spawn(move || bare_hop(wait, pub_req, sub_req, s2));
     let chain = run_processes(&sc, Mode::Realtime, &root, std::io::stderr().is_terminal());
     stop.store(true, Ordering::Relaxed);
     let bare = bare
         .join()
         .map_err(|_| anyhow::anyhow!("the bare hop thread panicked"))?;
+    // checked while it still runs, then ended before the decoding: the load is the
+    // measurement's, not the report's
+    let load_report = load.as_mut().map(|l| l.report());
+    drop(load);
     let run = chain?;
     let bare = bare.context("the bare iceoryx2 hop")?;
+    let load_report = load_report.transpose()?;
     let o = decode(&run.recording);
     let s = crate::summary::build(&sc, "padnav latency", &o, &run, Mode::Realtime);
     crate::summary::write(&sc, &s, &run)?;
@@ -67,8 +104,17 @@ pub fn run(a: &LatencyArgs) -> Result<()> {
     let Some(l) = crate::summary::read_latency(&run.dir) else {
         bail!("the telemetry service wrote no latency summary");
     };
+    if let Some(l) = &load_report {
+        println!("{}", l.line());
+    }
     println!();
     println!("bare iceoryx2 hop, same run (publisher thread → subscriber process, {} B payload, 100 Hz, wait {}):", core::mem::size_of::<ImuSample>(), sc.run.wait.name());
+    println!("{}", bare.scheduling_lines().join("\n"));
+    let crate::bare_hop::Bare {
+        hop: bare,
+        publisher,
+        subscriber,
+    } = bare;
     print!(
         "{}",
         table(&padnav_telemetry::latency::LatencySummary {
@@ -113,6 +159,13 @@ pub fn run(a: &LatencyArgs) -> Result<()> {
     let report = serde_json::json!({
         "seconds": a.seconds,
         "wait": sc.run.wait.name(),
+        "no_rt": a.no_rt,
+        "load": load_report,
+        "scheduling": {
+            "chain": s.realtime,
+            "bare_publisher": publisher,
+            "bare_subscriber": subscriber,
+        },
         "payload_bytes": core::mem::size_of::<ImuSample>(),
         "bare_hop": bare,
         "chain": l,

@@ -170,7 +170,25 @@ pub fn bare_hop(
         .create()
         .map_err(|e| anyhow::anyhow!("notifier: {e:?}"))?;
     let exe = std::env::current_exe().context("locating the padnav executable")?;
-    let mut child = std::process::Command::new(exe)
+    let mut cmd = std::process::Command::new(exe);
+    // SAFETY: prctl in the forked child before exec; async-signal-safe.
+    unsafe {
+        use std::os::unix::process::CommandExt;
+        cmd.pre_exec(|| {
+            // die with this thread: a killed padnav latency leaves no subscriber behind (it
+            // would wait at its real-time priority for samples that never come); this
+            // thread outlives the subscriber's normal end
+            libc::prctl(
+                libc::PR_SET_PDEATHSIG,
+                libc::SIGKILL as libc::c_ulong,
+                0,
+                0,
+                0,
+            );
+            Ok(())
+        });
+    }
+    let mut child = cmd
         .args(["bare-hop-sub", "--service", &svc_name, "--wait"])
         .arg(match wait {
             WaitArg::Event => "event",

@@ -202,6 +202,23 @@ mod tests {
     }
 
     #[test]
+    fn the_shipped_mission_documents_the_defaults() {
+        for (name, text) in [
+            (
+                "config/default.toml",
+                include_str!("../../../config/default.toml"),
+            ),
+            (
+                "config/scenarios/naro1.toml",
+                include_str!("../../../config/scenarios/naro1.toml"),
+            ),
+        ] {
+            let s = Scenario::from_toml(text, name).unwrap();
+            assert_eq!(s.run.realtime, super::Realtime::default(), "{name}");
+        }
+    }
+
+    #[test]
     fn dotted_keys_parse_and_round_trip() {
         let text = "[run.realtime]\npolicy = \"rr\"\npriority.sensor = 70\ncpu.navigation = 1\nlock_memory = false\n";
         let s = Scenario::from_toml(text, "x").unwrap();

@@ -359,7 +359,10 @@ const CONTROL_SPIN_S: f64 = 0.6;
 /// [`STARVED_MS`]). First a control shows that the watchdog does see a real-time spin: a
 /// `SCHED_FIFO` 1 process pinned to the first CPU, spinning for [`CONTROL_SPIN_S`], makes
 /// that CPU's watchdog late by more than the bound (the kernel's real-time throttling
-/// bounds the control itself).
+/// bounds the control itself). The control relies on the kernel leaving a starved normal
+/// task starved for a while: real-time throttling (950 ms in 1 s here) and, since Linux 6.12,
+/// the deferred fair server do; a kernel that served normal tasks at once would fail the
+/// control, and the test with it, since it could then prove nothing.
 #[test]
 fn a_real_time_run_leaves_normal_tasks_their_cpu() {
     assert_host_grants_realtime();

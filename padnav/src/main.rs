@@ -54,6 +54,7 @@ fn dispatch(command: Command) -> anyhow::Result<i32> {
         Command::Latency(a) => command::latency::run(&a),
         Command::Tlm(c) => ok(command::tlm::run(&c)),
         Command::BareHopSub(a) => ok(command::latency::bare_hop_sub(&a)),
+        Command::BusyLoad { give_up_s } => ok(command::latency::busy_load(give_up_s)),
         Command::Montecarlo(a) => ok(command::montecarlo::run(&a)),
         Command::Faults(c) => command::faults::run(&c),
         Command::Replay {

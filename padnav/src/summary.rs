@@ -178,6 +178,8 @@ pub struct Summary {
     pub detections_total: u64,
     /// Per service, its named counts (samples accepted, rejected, missing, …).
     pub service_counts: BTreeMap<String, BTreeMap<String, u64>>,
+    /// Real time: each service's scheduling as the kernel granted it, and what it refused.
+    pub realtime: Option<padnav_runtime::realtime::RunScheduling>,
 }
 
 /// Read a JSON file a service wrote, if it is there and sound.
@@ -471,6 +473,7 @@ pub fn build(sc: &Scenario, scenario_name: &str, o: Option<&Outcome>, run: &Chai
         detections: crate::faults::detection_rows(&det),
         detections_total: det.total(),
         service_counts: det.service_counts,
+        realtime: padnav_runtime::realtime::RunScheduling::read(&run.dir, run.mode),
     }
 }
 
@@ -512,6 +515,9 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
             r.mode, s.sequence.end, r.total_wall_s
         ),
     }
+    s.realtime
+        .iter()
+        .for_each(|r| println!("{}", r.lines().join("\n")));
     for l in &r.lost_services {
         println!("warning: {l}; the chain went on without it");
     }

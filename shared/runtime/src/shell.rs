@@ -104,6 +104,32 @@ fn parse(service: &str, argv: &[String]) -> Result<Args, String> {
     })
 }
 
+/// Real time: apply the service's `[run.realtime]` settings before it creates any port, log
+/// what the kernel granted (a warning for each refusal: the service goes on with what it
+/// has) and write the record into the run folder. Fast mode applies nothing: a fast run is
+/// CPU-bound, and at a real-time priority it would hold its cores for the whole run.
+fn apply_realtime(role: &str, args: &Args) -> anyhow::Result<()> {
+    if args.mode != Mode::Realtime {
+        return Ok(());
+    }
+    use padnav_messages::status::ServiceId;
+    let Some(service) = ServiceId::named(role).map(ServiceId::name) else {
+        anyhow::bail!("no [run.realtime] settings for a service named {role}");
+    };
+    let req = crate::realtime::Request::for_service(&args.scenario.run.realtime, service);
+    let granted = crate::realtime::apply(service, &req);
+    granted.log();
+    if let Some(dir) = &args.out {
+        granted.write(dir).map_err(|e| {
+            anyhow::anyhow!(
+                "writing {}: {e}",
+                dir.join(crate::realtime::file_name(service)).display()
+            )
+        })?;
+    }
+    Ok(())
+}
+
 /// Name the process `padnav-<service>` (`ps -o comm`, `top`; 15 bytes at most).
 fn name_process(service: &str) {
     let mut name = format!("padnav-{service}").into_bytes();
@@ -145,6 +171,10 @@ pub fn run(service: &str, argv: &[String], body: fn(&Args) -> anyhow::Result<()>
         padnav_config::WaitStrategy::Event => padnav_bus::WaitMode::Event,
         padnav_config::WaitStrategy::Poll => padnav_bus::WaitMode::Poll,
     });
+    if let Err(e) = apply_realtime(service, &args) {
+        eprintln!("padnav-{service}: {e:#}");
+        return EXIT_FAILED;
+    }
     match body(&args) {
         Ok(()) => EXIT_OK,
         Err(e) => {

@@ -138,6 +138,8 @@ pub fn sequence<B: Bus>(
         ..event_pub(mode, Topic::ControlCommand)
     })?;
     let mut ev = bus.publisher::<SequenceEvent>(&event_pub(mode, Topic::SequenceEvents))?;
+    // the ground segment: telecommand uplink, countdown holds, identity and time correlation
+    let mut ground = padnav_telemetry::ground::GroundLink::open(bus, sc, mode, sc.pad_samples())?;
     let mut hbs = bus
         .subscriber::<Heartbeat>(&sub(Topic::HealthHeartbeat.publishers().len()))
         .context("waiting for the services' heartbeat publishers")?;
@@ -249,13 +251,13 @@ pub fn sequence<B: Bus>(
                 state[i] = h.msg.state;
                 seen[i] = Instant::now();
                 hb_last_sample[i] = h.msg.last_sample_seq;
-                let has_status = h.msg.state == hb::RUNNING
-                    && h.msg.status != [0.0; 2]
-                    && h.msg.status.iter().all(|v| v.is_finite());
+                let status = h.msg.live_status().filter(|v| {
+                    h.msg.state == hb::RUNNING && *v != [0.0; 2] && v.iter().all(|x| x.is_finite())
+                });
                 match services[i] {
                     ServiceId::Sensor => last_sample = h.msg.last_sample_seq,
-                    ServiceId::Alignment if has_status => live.align = Some(h.msg.status),
-                    ServiceId::Navigation if has_status => live.nav = Some(h.msg.status),
+                    ServiceId::Alignment if status.is_some() => live.align = status,
+                    ServiceId::Navigation if status.is_some() => live.nav = status,
                     _ => {}
                 }
             }
@@ -287,6 +289,11 @@ pub fn sequence<B: Bus>(
                 "sequence event"
             );
         }
+        let phase = padnav_telemetry::ground::Phase {
+            started,
+            last_sample,
+        };
+        ground.poll(phase, &mut cmd, &mut ev)?;
         if let Some((svc, name, how, ok)) = children.poll_exit() {
             if !ok {
                 let mut e =
@@ -515,7 +522,7 @@ pub fn sequence<B: Bus>(
             cmd.flush()?;
         }
         progress(
-            if last_sample <= sc.pad_samples() {
+            if ground.liftoff_sample().is_none_or(|t0| last_sample <= t0) {
                 "pad"
             } else {
                 "flight"

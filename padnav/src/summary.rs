@@ -65,6 +65,9 @@ pub struct NavigationFacts {
     pub position_error_d_m: f64,
     pub velocity_error_mps: f64,
     pub attitude_error_arcsec: f64,
+    /// The state at separation (the OPM's): UTC epoch, ECEF position and Earth-relative
+    /// velocity of the navigation and of the truth.
+    pub separation: Option<padnav_telemetry::odm::Separation>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -226,6 +229,7 @@ pub fn build(
                 position_error_d_m: e.pos_ned_m[2],
                 velocity_error_mps: e.vel_mps,
                 attitude_error_arcsec: e.att_total_arcsec,
+                separation: padnav_telemetry::odm::separation(&run.recording).ok(),
             });
             let on = elements_from_ecef(
                 &Vector3::from(last.r_e_m),

@@ -176,10 +176,11 @@ fn realtime_run_completes_in_order() {
                 .expect("an alignment state for every pad sample");
             let e = a.err_filtered_rad;
             assert_eq!(
-                h.status,
+                [h.align_ef_horizontal_rad, h.align_vz_mps],
                 [e[0].hypot(e[1]), a.vz_mps],
                 "alignment beat at {k}"
             );
+            assert_eq!([h.nav_h_m, h.nav_speed_mps], [0.0; 2]);
             align_beats += 1;
         }
         if h.service == ServiceId::Navigation as u32 && k > sc.pad_samples() {
@@ -188,7 +189,12 @@ fn realtime_run_completes_in_order() {
                 .expect("a navigation state for every flight sample");
             let v = n.v_ned_mps;
             let speed = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            assert_eq!(h.status, [n.h_m, speed], "navigation beat at {k}");
+            assert_eq!(
+                [h.nav_h_m, h.nav_speed_mps],
+                [n.h_m, speed],
+                "navigation beat at {k}"
+            );
+            assert_eq!([h.align_ef_horizontal_rad, h.align_vz_mps], [0.0; 2]);
             nav_beats += 1;
         }
     }

@@ -93,6 +93,12 @@ pub fn run_processes(
             "`kill` faults need fast mode (flightctl holds the sensor's clock while it kills and restarts a service; in real time the clock cannot wait); in real time use `[run] restart_crashed = true` for crashes"
         );
     }
+    // mission time 0 is now in UTC unless `[time] utc_start` says otherwise; every process
+    // of the run reads it from the resolved scenario below
+    let mut sc = sc.clone();
+    sc.time
+        .resolve_utc_start(padnav_telemetry::timecode::wall_clock_unix_ns());
+    let sc = &sc;
     let run_id = RunId::unique("run");
     let dir = out_root.join(run_id.as_str());
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -409,5 +415,12 @@ pub fn run(
     let s = crate::summary::build(&sc, &name, &o, &run, mode);
     write_outputs(&sc, &s, &run)?;
     print_outcome(&s, &o, &run);
+    // the state at separation and the ascent for flight dynamics (CCSDS OPM, OEM)
+    match padnav_telemetry::odm::write_products(&run.dir, &s.run.run_id, &run.recording) {
+        Ok(files) => files
+            .iter()
+            .for_each(|f| println!("orbit message: {}", f.display())),
+        Err(e) => println!("orbit messages: none ({e})"),
+    }
     Ok(())
 }

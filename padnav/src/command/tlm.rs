@@ -1,10 +1,12 @@
-//! `padnav tlm decode <recording | --udp PORT> [--topic T] [--csv F]` and
-//! `padnav tlm stats <recording>`: recordings and live CCSDS packets as CSV, and the
-//! sequence accounting of a recording.
+//! `padnav tlm decode <recording | --udp [ADDR:]PORT> [--topic T] [--csv F]`,
+//! `padnav tlm stats <recording>` and `padnav tlm send --to ADDR:PORT <command> [args]`:
+//! recordings and live CCSDS packets as CSV, the sequence accounting of a recording, and a
+//! telecommand to a running `padnav run`.
 //!
 //! CSV columns: `t_recv_ns` (recording: telemetry's receive time; UDP: this tool's), then
-//! `seq_count` for packets, then every field of the topic's schema (`padnav_messages::schema`,
-//! the same declarations the XTCE file is generated from), named as there (`header.seq`,
+//! `seq_count` and `cuc_tai_s` (the secondary header's time: TAI seconds since 1958-01-01)
+//! for packets, then every field of the topic's schema (`padnav_messages::schema`, the same
+//! declarations the XTCE file is generated from), named as there (`header.seq`,
 //! `gyro_counts[0]`, …), with units in the schema. Floats are written in Rust's shortest
 //! round-trip form, so a value read back is the recorded value bit for bit.
 
@@ -27,6 +29,26 @@ pub enum TlmCommand {
         /// A recording (`recording.pnr`).
         recording: PathBuf,
     },
+    /// Send one telecommand to a running `padnav run --realtime` (its uplink).
+    Send(SendArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct SendArgs {
+    /// The run's uplink, `ADDR:PORT` (`[uplink]`; `run/identity` in its downlink says the
+    /// port).
+    #[arg(long)]
+    pub to: String,
+    /// Packet sequence count (0..=16383).
+    #[arg(long, default_value_t = 0)]
+    pub seq: u16,
+    /// The command: noop, fault_on, fault_off, optical_azimuth, countdown_hold,
+    /// countdown_resume.
+    pub command: String,
+    /// Its arguments in order: fault_on/fault_off FAULT_INDEX; optical_azimuth AZIMUTH_RAD
+    /// SIGMA_RAD.
+    #[arg(allow_hyphen_values = true)]
+    pub args: Vec<String>,
 }
 
 #[derive(Debug, Args)]
@@ -34,10 +56,11 @@ pub struct DecodeArgs {
     /// A recording (`recording.pnr`); or give `--udp`.
     #[arg(required_unless_present = "udp", conflicts_with = "udp")]
     pub recording: Option<PathBuf>,
-    /// Listen for CCSDS space packets on this UDP port (127.0.0.1) until interrupted, or
-    /// for `--seconds`.
+    /// Listen for CCSDS space packets on `[ADDR:]PORT` (any interface unless ADDR is given;
+    /// port 0: any free one, printed) until interrupted, or for `--seconds`; reports per
+    /// APID the packets, gaps and missing packets, and the kernel's drops.
     #[arg(long)]
-    pub udp: Option<u16>,
+    pub udp: Option<String>,
     /// How long to listen with `--udp` (s); default: until Ctrl-C.
     #[arg(long)]
     pub seconds: Option<f64>,
@@ -61,7 +84,7 @@ fn parse_topic(s: &str) -> Result<Topic> {
 pub fn csv_header(topic: Topic, packets: bool) -> String {
     let mut h = String::from("t_recv_ns");
     if packets {
-        h.push_str(",seq_count");
+        h.push_str(",seq_count,cuc_tai_s");
     }
     for f in schema(topic) {
         h.push(',');
@@ -183,11 +206,20 @@ fn decode_recording(path: &Path, sinks: &mut Sinks) -> Result<()> {
     Ok(())
 }
 
-fn decode_udp(port: u16, seconds: Option<f64>, sinks: &mut Sinks) -> Result<()> {
-    use padnav_telemetry::ccsds;
-    let sock = std::net::UdpSocket::bind(("127.0.0.1", port))
-        .with_context(|| format!("binding UDP port {port}"))?;
-    sock.set_read_timeout(Some(std::time::Duration::from_millis(100)))?;
+/// `[ADDR:]PORT`: an address and port, or a port on every interface.
+fn listen_addr(s: &str) -> Result<std::net::SocketAddr> {
+    if let Ok(port) = s.parse::<u16>() {
+        return Ok((std::net::Ipv4Addr::UNSPECIFIED, port).into());
+    }
+    s.parse().with_context(|| {
+        format!("--udp {s}: give PORT or ADDR:PORT (e.g. 10015, 127.0.0.1:10015, [::1]:10015)")
+    })
+}
+
+fn decode_udp(at: &str, seconds: Option<f64>, sinks: &mut Sinks) -> Result<()> {
+    use padnav_telemetry::{ccsds, listen};
+    let addr = listen_addr(at)?;
+    let mut l = listen::Listener::bind(addr).with_context(|| format!("binding UDP {addr}"))?;
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGINT] {
         signal_hook::flag::register(sig, std::sync::Arc::clone(&stop))
@@ -195,60 +227,116 @@ fn decode_udp(port: u16, seconds: Option<f64>, sinks: &mut Sinks) -> Result<()> 
     }
     let t0 = std::time::Instant::now();
     let mut buf = [0u8; 65_536];
-    let (mut bad, mut total) = (0u64, 0u64);
-    let mut last: BTreeMap<u16, u16> = BTreeMap::new();
-    let mut jumps = 0u64;
+    let mut total = 0u64;
+    let mut stats = listen::ApidStats::default();
     let tty = std::io::stderr().is_terminal();
-    eprintln!("listening on 127.0.0.1:{port} (Ctrl-C to stop)");
+    eprintln!(
+        "listening on {} (receive buffer {} bytes; Ctrl-C to stop)",
+        l.local_addr(),
+        l.rcvbuf_bytes()
+    );
     while !stop.load(std::sync::atomic::Ordering::Relaxed)
         && seconds.is_none_or(|s| t0.elapsed().as_secs_f64() < s)
     {
-        let n = match sock.recv(&mut buf) {
-            Ok(n) => n,
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
-                ) =>
-            {
-                continue
-            }
-            Err(e) => return Err(e).context("receiving"),
+        let Some(n) = l
+            .recv(&mut buf, std::time::Duration::from_millis(100))
+            .context("receiving")?
+        else {
+            continue;
         };
         total += 1;
         let t = padnav_bus::clock::monotonic_ns();
         match ccsds::decode(&buf[..n]) {
             Ok(p) => {
-                if let Some(prev) = last.insert(p.apid, p.seq_count) {
-                    if p.seq_count != (prev + 1) % ccsds::SEQ_COUNT_MODULUS {
-                        jumps += 1;
-                        tracing::warn!(
-                            apid = p.apid,
-                            prev,
-                            now = p.seq_count,
-                            "sequence count jumps"
-                        );
-                    }
-                }
-                let mut line = format!("{t},{}", p.seq_count);
+                stats.push(p.apid, p.seq_count);
+                let mut line = format!("{t},{},{:?}", p.seq_count, p.time.seconds());
                 push_values(&mut line, p.values().map(|(_, v)| v));
                 sinks.row(p.topic, &line)?;
             }
             Err(e) => {
-                bad += 1;
+                stats.rejected += 1;
                 tracing::warn!("datagram {total} ({n} bytes) rejected: {e}");
             }
         }
-        if tty && total % 100 == 0 {
-            eprint!("\r{total} datagrams, {bad} rejected, {jumps} count jumps   ");
+        if tty && total.is_multiple_of(100) {
+            let missing: u64 = stats.by_apid.values().map(|c| c.missing).sum();
+            eprint!(
+                "\r{total} datagrams, {} rejected, {missing} missing   ",
+                stats.rejected
+            );
         }
     }
-    eprintln!("\r{total} datagrams, {bad} rejected, {jumps} sequence-count jumps");
+    if tty {
+        eprintln!();
+    }
+    eprintln!("{total} datagrams on {}", l.local_addr());
+    eprint!("{}", stats.table(l.kernel_drops()));
+    Ok(())
+}
+
+fn send(a: &SendArgs) -> Result<()> {
+    use padnav_telemetry::uplink;
+    let name = a.command.replace('-', "_");
+    let s = uplink::spec_named(&name).with_context(|| {
+        let names: Vec<&str> = uplink::TELECOMMANDS.iter().map(|c| c.name()).collect();
+        format!(
+            "unknown telecommand `{}` (commands: {})",
+            a.command,
+            names.join(", ")
+        )
+    })?;
+    let args = a
+        .args
+        .iter()
+        .zip(s.args)
+        .map(|(v, spec)| {
+            v.parse::<f64>()
+                .with_context(|| format!("{}: `{v}` is not a number", spec.name))
+        })
+        .collect::<Result<Vec<f64>>>()?;
+    if a.args.len() != s.args.len() {
+        let names: Vec<&str> = s.args.iter().map(|x| x.name).collect();
+        bail!(
+            "{} takes {} argument(s) ({}), {} given",
+            s.name(),
+            s.args.len(),
+            names.join(", "),
+            a.args.len()
+        );
+    }
+    if a.seq >= padnav_telemetry::ccsds::SEQ_COUNT_MODULUS {
+        bail!("--seq {}: must be in [0, 16383]", a.seq);
+    }
+    let to: std::net::SocketAddr =
+        a.to.parse()
+            .with_context(|| format!("--to {}: give ADDR:PORT", a.to))?;
+    let mut buf = [0u8; uplink::MAX_TC_LEN];
+    let n = uplink::encode(s, &args, a.seq, &mut buf)?;
+    let bind: std::net::SocketAddr = if to.is_ipv4() {
+        (std::net::Ipv4Addr::UNSPECIFIED, 0).into()
+    } else {
+        (std::net::Ipv6Addr::UNSPECIFIED, 0).into()
+    };
+    let sock = std::net::UdpSocket::bind(bind).context("opening a UDP socket")?;
+    let sent = sock
+        .send_to(&buf[..n], to)
+        .with_context(|| format!("sending to {to}"))?;
+    if sent != n {
+        bail!("sent {sent} of {n} octets to {to}");
+    }
+    let hex: String = buf[..n].iter().map(|b| format!("{b:02x}")).collect();
+    println!(
+        "sent {} (seq {}, {n} octets: {hex}) to {to}; its acknowledgement is the run's {} packet",
+        s.name(),
+        a.seq,
+        padnav_messages::Topic::UplinkTelecommand.name()
+    );
     Ok(())
 }
 
 pub fn run(cmd: &TlmCommand) -> Result<()> {
     match cmd {
+        TlmCommand::Send(a) => send(a),
         TlmCommand::Stats { recording } => {
             let rec = load(recording)?;
             let mut acc = Accounting::new();
@@ -272,9 +360,9 @@ pub fn run(cmd: &TlmCommand) -> Result<()> {
         TlmCommand::Decode(a) => {
             let only = a.topic.as_deref().map(parse_topic).transpose()?;
             let mut sinks = Sinks::new(only, a.csv.clone(), a.udp.is_some())?;
-            match (&a.recording, a.udp) {
+            match (&a.recording, &a.udp) {
                 (Some(p), _) => decode_recording(p, &mut sinks)?,
-                (None, Some(port)) => decode_udp(port, a.seconds, &mut sinks)?,
+                (None, Some(at)) => decode_udp(at, a.seconds, &mut sinks)?,
                 (None, None) => bail!("give a recording or --udp PORT"),
             }
             let rows = sinks.finish()?;

@@ -13,7 +13,9 @@ use padnav_config::Scenario;
 use padnav_messages::imu::LiftoffDetector;
 use padnav_messages::seq::SeqVerdict;
 use padnav_messages::status::{CommandKind, EventKind, ServiceId};
-use padnav_messages::{AlignHandoff, AlignState, ImuSample, OpticalAzimuth, SequenceEvent, Topic};
+use padnav_messages::{
+    AlignHandoff, AlignState, ImuSample, Message, OpticalAzimuth, SequenceEvent, Topic,
+};
 use padnav_runtime::detect::{
     decoder_detections, faulty_pub, faulty_sub, Detections, FaultAccount, TopicWatch,
 };
@@ -107,7 +109,7 @@ pub fn run_with<B: Bus>(
         }
     }
     ctx.set_state(hb::RUNNING)?;
-    let last = sc.pad_samples() + sc.flight_samples();
+    let mut last = liftoff.saturating_add(sc.flight_samples());
     let dt = sc.dt_s();
     let mut det = Detections::new(me);
     let mut imu_watch = resume.imu_watch();
@@ -286,6 +288,34 @@ pub fn run_with<B: Bus>(
         state_pub.flush()?;
         ev.flush()?;
         ctx.tick()?;
+        if let Some(t0) = ctx.take_countdown() {
+            // a ground hold (None) or resume, applied while before the armed liftoff
+            if report.handoff.is_none() {
+                liftoff = t0.unwrap_or(u64::MAX / 2);
+                last = liftoff.saturating_add(sc.flight_samples());
+                tracing::info!(liftoff = ?t0, "alignment: countdown");
+            }
+        }
+        let at = ctx.last_sample_seq;
+        for c in ctx.take_commands() {
+            if c.kind == CommandKind::GroundAzimuth as u32 && report.handoff.is_none() {
+                // the ground's optical azimuth, taken like the theodolite's
+                let mut o = OpticalAzimuth {
+                    yaw_rad: c.values[0],
+                    sigma_rad: c.values[1],
+                    ..Default::default()
+                };
+                o.header.sample_seq = at;
+                o.header.t_sample_ns = c.header.t_sample_ns;
+                o.seal();
+                svc.on_optical(&o);
+                tracing::info!(
+                    yaw_rad = o.yaw_rad,
+                    sigma_rad = o.sigma_rad,
+                    "alignment: ground azimuth"
+                );
+            }
+        }
         for (i, on) in ctx.take_toggles() {
             let _ = imu.injector_mut().set_enabled(i, on)
                 || opt.injector_mut().set_enabled(i, on)

@@ -90,7 +90,9 @@ pub fn run_with<B: Bus>(
         ctx.wait_for_start()?;
     }
     ctx.set_state(hb::RUNNING)?;
-    let last = sc.pad_samples() + sc.flight_samples();
+    // the countdown's T0 (a ground hold moves it, below) and the last sample after it
+    let mut liftoff = sc.pad_samples();
+    let mut last = liftoff + sc.flight_samples();
     let dt = sc.dt_s();
     let mut detector = LiftoffDetector::new();
     let mut report = NavReport::default();
@@ -119,7 +121,7 @@ pub fn run_with<B: Bus>(
             // liftoff: creating the listener takes 1–19 ms (measured at the first flight
             // sample: sensor → navigation up to 42 ms, three deadline misses), so it is made
             // while the samples only fill the ring, and its wake-ups are consumed here
-            if ctx.last_sample_seq + LISTEN_LEAD_SAMPLES >= sc.pad_samples() {
+            if ctx.last_sample_seq + LISTEN_LEAD_SAMPLES >= liftoff {
                 imu.start_listening()?;
                 imu.clear_wake()?;
             } else {
@@ -269,6 +271,16 @@ pub fn run_with<B: Bus>(
         nav_pub.flush()?;
         ev.flush()?;
         ctx.tick()?;
+        if let Some(t0) = ctx.take_countdown() {
+            // a ground hold (None) or resume before liftoff: the end moves with the liftoff
+            if svc.phase() == NavPhase::AwaitingHandoff {
+                liftoff = t0.unwrap_or(u64::MAX / 2);
+                last = liftoff.saturating_add(sc.flight_samples());
+                tracing::info!(liftoff = ?t0, "navigation: countdown");
+            }
+        }
+        // the navigation acts on no other command
+        ctx.take_commands().for_each(drop);
         for (i, on) in ctx.take_toggles() {
             let _ = imu.injector_mut().set_enabled(i, on)
                 || handoff.injector_mut().set_enabled(i, on)

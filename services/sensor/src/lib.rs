@@ -175,6 +175,20 @@ impl SensorSim {
     pub fn liftoff_sample(&self) -> u64 {
         self.n_pad
     }
+    /// A countdown hold (`None`: the pad phase goes on until armed again) or resume (liftoff
+    /// at sample `Some(k)`, the flight's length unchanged). Refused (`false`) once the next
+    /// sample is past the liftoff now armed, or for a liftoff already past.
+    pub fn set_liftoff(&mut self, at: Option<u64>) -> bool {
+        let flight = self.n_total - self.n_pad;
+        // held: the liftoff moves beyond any run (u64::MAX / 2 leaves room for the flight)
+        let at = at.unwrap_or(u64::MAX / 2);
+        if self.k > self.n_pad || at < self.k {
+            return false;
+        }
+        self.n_pad = at;
+        self.n_total = at.saturating_add(flight);
+        true
+    }
     /// Index of the last sample.
     pub fn last_sample(&self) -> u64 {
         self.n_total

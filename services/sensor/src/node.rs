@@ -148,6 +148,13 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
             if ctx.stop_requested {
                 return Err(NodeError::Stopped);
             }
+            if let Some(t0) = ctx.take_countdown() {
+                // a ground hold or resume (real time, before liftoff): the pad phase goes on
+                let ok = sim.set_liftoff(t0);
+                tracing::info!(liftoff = ?t0, applied = ok, sample = k, "sensor: countdown");
+            }
+            // the sensor acts on no other command (Start came before the loop)
+            ctx.take_commands().for_each(drop);
             for (i, on) in ctx.take_toggles() {
                 // each fault lives in one place: the IMU model or one of the publishers
                 let _ = sim.set_imu_fault(i, on)

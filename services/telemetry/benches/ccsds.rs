@@ -6,8 +6,13 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use padnav_messages::{ImuSample, Message, NavState};
 use padnav_telemetry::ccsds::{encode, MAX_PACKET_LEN};
 use padnav_telemetry::record::Recorder;
+use padnav_telemetry::timecode::MissionClock;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
+
+/// The mission clock of a run starting 2026-12-19T00:00:00Z, 100 Hz.
+static CLOCK: std::sync::LazyLock<MissionClock> =
+    std::sync::LazyLock::new(|| MissionClock::new(1_797_638_400_000_000_000, 37, 10_000_000));
 
 fn imu(seq: u64) -> ImuSample {
     let k = seq as i64;
@@ -86,14 +91,17 @@ fn bench(c: &mut Criterion) {
         let mut seq = 0u16;
         b.iter(|| {
             seq = seq.wrapping_add(1);
-            black_box(encode(black_box(&s), seq, &mut buf).expect("fits"))
+            // the time code is part of every packet's cost
+            let t = CLOCK.cuc_of(ImuSample::TOPIC, bytemuck::bytes_of(black_box(&s)));
+            black_box(encode(black_box(&s), seq, t, &mut buf).expect("fits"))
         })
     });
     g.bench_function("ccsds encode NavState", |b| {
         let mut seq = 0u16;
         b.iter(|| {
             seq = seq.wrapping_add(1);
-            black_box(encode(black_box(&m), seq, &mut buf).expect("fits"))
+            let t = CLOCK.cuc_of(NavState::TOPIC, bytemuck::bytes_of(black_box(&m)));
+            black_box(encode(black_box(&m), seq, t, &mut buf).expect("fits"))
         })
     });
     bench_recorder(&mut g, "recorder write ImuSample", s);

@@ -1,24 +1,30 @@
 //! CCSDS space packets for the downlink: one packet per message, pure encode/decode.
 //!
 //! ```text
-//! packet      := primary header (6 bytes) | user data (payload_size(topic)) | crc16 (2 bytes)
-//! primary hdr := version 0 (3 bits) | type 0 = telemetry (1) | secondary header flag 0 (1) |
+//! packet      := primary header (6 bytes) | secondary header (6 bytes) |
+//!                user data (payload_size(topic)) | crc16 (2 bytes)
+//! primary hdr := version 0 (3 bits) | type 0 = telemetry (1) | secondary header flag 1 (1) |
 //!                APID (11) | sequence flags 0b11 = unsegmented (2) | sequence count (14) |
-//!                data length u16 = (user data + 2) − 1
+//!                data length u16 = (secondary header + user data + 2) − 1
+//! secondary   := CCSDS Unsegmented Time Code T-field of the message's own sample instant:
+//!                4 octets TAI seconds since 1958-01-01 | 2 octets 2^-16 s, big-endian;
+//!                P-field 0x1E implicit ([`crate::timecode`])
 //! user data   := every field of the topic's payload in `padnav_messages::schema` order,
 //!                each big-endian; a field's byte offset equals its offset in the
 //!                `#[repr(C)]` struct (the fields tile it without padding)
-//! crc16       := CRC-16-CCITT over primary header + user data, big-endian
+//! crc16       := CRC-16-CCITT over everything before it, big-endian
 //! ```
-//! (CCSDS 133.0-B-2 Space Packet Protocol for the primary header; the trailing CRC is the
-//! Packet Error Control field of ECSS-E-ST-70-41C / CCSDS 132.0-B, computed over the whole
-//! packet before it.)
+//! (CCSDS 133.0-B-2 Space Packet Protocol for the primary header and the secondary header
+//! flag; CCSDS 301.0-B-4 §3.2 for the time code; the trailing CRC is the Packet Error Control
+//! field of ECSS-E-ST-70-41C / CCSDS 132.0-B, computed over the whole packet before it.)
 //!
 //! APID table: `APID = 0x100 + topic id` — 0x101 `imu/samples`, 0x102 `optical/azimuth`,
 //! 0x103 `sim/truth`, 0x104 `align/state`, 0x105 `align/handoff`, 0x106 `nav/state`,
-//! 0x107 `health/heartbeat`, 0x108 `sequence/events`, 0x109 `control/command`.
+//! 0x107 `health/heartbeat`, 0x108 `sequence/events`, 0x109 `control/command`, 0x10A
+//! `uplink/telecommand`, 0x10B `run/identity`, 0x10C `time/correlation`.
 //! Sequence counts are per APID, 14 bits, wrapping from 16383 to 0 ([`SeqCounters`]).
 
+use crate::timecode::{Cuc, CUC_LEN};
 use padnav_messages::schema::{payload_size, schema, Field, Value, MAX_PAYLOAD_SIZE};
 use padnav_messages::{Message, Topic};
 use spacepackets::{CcsdsPacket, PacketId, PacketSequenceControl, SpHeader};
@@ -28,12 +34,18 @@ use spacepackets::{CcsdsPacket, PacketId, PacketSequenceControl, SpHeader};
 pub const APID_BASE: u16 = 0x100;
 /// Length of the CCSDS primary header (CCSDS 133.0-B-2 §4.1.3).
 pub const PRIMARY_HEADER_LEN: usize = 6;
+/// Length of the secondary header: the CUC T-field (CCSDS 301.0-B-4 §3.2, 4 + 2 octets).
+pub const SECONDARY_HEADER_LEN: usize = CUC_LEN;
+/// Octets before the user data.
+pub const HEADERS_LEN: usize = PRIMARY_HEADER_LEN + SECONDARY_HEADER_LEN;
 /// Length of the trailing CRC-16.
 pub const CRC_LEN: usize = 2;
 /// Modulus of the 14-bit packet sequence count (CCSDS 133.0-B-2 §4.1.3.4.3).
 pub const SEQ_COUNT_MODULUS: u16 = 1 << 14;
 /// Longest packet of any topic.
-pub const MAX_PACKET_LEN: usize = PRIMARY_HEADER_LEN + MAX_PAYLOAD_SIZE + CRC_LEN;
+pub const MAX_PACKET_LEN: usize = HEADERS_LEN + MAX_PAYLOAD_SIZE + CRC_LEN;
+/// Secondary header flag (bit 11 of the packet id word): present (CCSDS 133.0-B-2 §4.1.3.3.3).
+const SEC_HDR_FLAG: u16 = 0x0800;
 
 /// Sequence flags "unsegmented" (0b11) and packet type telemetry (0): CCSDS 133.0-B-2.
 const SEQ_FLAGS_UNSEGMENTED: u16 = 0b11;
@@ -119,7 +131,7 @@ pub fn topic_of_apid(apid: u16) -> Option<Topic> {
 
 /// Total packet length for a topic.
 pub const fn packet_len(topic: Topic) -> usize {
-    PRIMARY_HEADER_LEN + payload_size(topic) + CRC_LEN
+    HEADERS_LEN + payload_size(topic) + CRC_LEN
 }
 
 /// Errors of encoding and decoding.
@@ -139,7 +151,7 @@ pub enum CcsdsError {
     LengthMismatch { header: usize, datagram: usize },
     #[error("packet version {0}, expected 0")]
     Version(u8),
-    #[error("not a telemetry packet, or with a secondary header, or segmented")]
+    #[error("not a telemetry packet with its secondary header, or segmented")]
     NotPlainTelemetry,
     #[error("unknown APID {0:#05x}")]
     UnknownApid(u16),
@@ -170,22 +182,28 @@ impl SeqCounters {
     }
 }
 
-/// Index 0..9 of a topic in `Topic::ALL` (ids are 1..=9).
+/// Index of a topic in `Topic::ALL` (ids are 1, 2, …).
 pub(crate) const fn topic_index(topic: Topic) -> usize {
     (topic.id() - 1) as usize
 }
 
-/// Encode one message as a packet into `buf`; returns the packet length.
-pub fn encode<M: Message>(m: &M, seq_count: u16, buf: &mut [u8]) -> Result<usize, CcsdsError> {
-    encode_payload(M::TOPIC, bytemuck::bytes_of(m), seq_count, buf)
+/// Encode one message as a packet into `buf`, time-tagged `time`; returns the packet length.
+pub fn encode<M: Message>(
+    m: &M,
+    seq_count: u16,
+    time: Cuc,
+    buf: &mut [u8],
+) -> Result<usize, CcsdsError> {
+    encode_payload(M::TOPIC, bytemuck::bytes_of(m), seq_count, time, buf)
 }
 
 /// Encode a payload given as its in-memory (native-endian `#[repr(C)]`) bytes, e.g. a
-/// recording's record. `seq_count` is taken modulo 2^14. No allocation.
+/// recording's record, time-tagged `time`. `seq_count` is taken modulo 2^14. No allocation.
 pub fn encode_payload(
     topic: Topic,
     payload: &[u8],
     seq_count: u16,
+    time: Cuc,
     buf: &mut [u8],
 ) -> Result<usize, CcsdsError> {
     let size = payload_size(topic);
@@ -204,9 +222,9 @@ pub fn encode_payload(
         });
     }
     // data length field: octets of the packet data field minus one (CCSDS 133.0-B-2 §4.1.3.5)
-    let data_len = (size + CRC_LEN - 1) as u16;
-    // packet id: version 0 (not in this u16), type 0 (TM), sec header 0, APID
-    let packet_id = PacketId::from(apid(topic) & 0x07FF);
+    let data_len = (SECONDARY_HEADER_LEN + size + CRC_LEN - 1) as u16;
+    // packet id: version 0 (not in this u16), type 0 (TM), sec header 1, APID
+    let packet_id = PacketId::from(SEC_HDR_FLAG | (apid(topic) & 0x07FF));
     let psc = PacketSequenceControl::from(
         (SEQ_FLAGS_UNSEGMENTED << 14) | (seq_count % SEQ_COUNT_MODULUS),
     );
@@ -217,7 +235,8 @@ pub fn encode_payload(
             need: len,
             have: buf.len(),
         })?;
-    let user = &mut buf[PRIMARY_HEADER_LEN..PRIMARY_HEADER_LEN + size];
+    buf[PRIMARY_HEADER_LEN..HEADERS_LEN].copy_from_slice(&time.to_bytes());
+    let user = &mut buf[HEADERS_LEN..HEADERS_LEN + size];
     for f in schema(topic) {
         let dst = &mut user[f.offset..f.offset + f.size()];
         dst.copy_from_slice(&payload[f.offset..f.offset + f.size()]);
@@ -225,8 +244,8 @@ pub fn encode_payload(
             dst.reverse();
         }
     }
-    let crc = crc16_ccitt(&buf[..PRIMARY_HEADER_LEN + size]);
-    buf[PRIMARY_HEADER_LEN + size..len].copy_from_slice(&crc.to_be_bytes());
+    let crc = crc16_ccitt(&buf[..HEADERS_LEN + size]);
+    buf[HEADERS_LEN + size..len].copy_from_slice(&crc.to_be_bytes());
     Ok(len)
 }
 
@@ -237,15 +256,17 @@ pub struct Packet<'a> {
     pub apid: u16,
     /// 14-bit sequence count.
     pub seq_count: u16,
+    /// The secondary header's time code: the message's sample instant.
+    pub time: Cuc,
     /// The big-endian user data (exactly `payload_size(topic)` bytes).
     pub user_data: &'a [u8],
 }
 
 /// Decode and verify one datagram holding exactly one packet: length against the header,
-/// version 0, telemetry / no secondary header / unsegmented, known APID, payload size of
+/// version 0, telemetry / secondary header / unsegmented, known APID, payload size of
 /// that topic, CRC.
 pub fn decode(datagram: &[u8]) -> Result<Packet<'_>, CcsdsError> {
-    if datagram.len() < PRIMARY_HEADER_LEN + CRC_LEN {
+    if datagram.len() < HEADERS_LEN + CRC_LEN {
         return Err(CcsdsError::TooShort(datagram.len()));
     }
     let (header, _) =
@@ -265,8 +286,8 @@ pub fn decode(datagram: &[u8]) -> Result<Packet<'_>, CcsdsError> {
     let id_raw = header.packet_id().raw();
     let psc_raw = header.psc().raw();
     let apid = id_raw & 0x07FF;
-    let tm_no_sec_hdr = id_raw & 0x1800 == 0;
-    if !tm_no_sec_hdr || psc_raw >> 14 != SEQ_FLAGS_UNSEGMENTED {
+    let tm_with_sec_hdr = id_raw & 0x1800 == SEC_HDR_FLAG;
+    if !tm_with_sec_hdr || psc_raw >> 14 != SEQ_FLAGS_UNSEGMENTED {
         return Err(CcsdsError::NotPlainTelemetry);
     }
     let topic = topic_of_apid(apid).ok_or(CcsdsError::UnknownApid(apid))?;
@@ -275,10 +296,10 @@ pub fn decode(datagram: &[u8]) -> Result<Packet<'_>, CcsdsError> {
         return Err(CcsdsError::PayloadSize {
             topic,
             expected: size,
-            found: total - PRIMARY_HEADER_LEN - CRC_LEN,
+            found: total - HEADERS_LEN - CRC_LEN,
         });
     }
-    let body = &datagram[..PRIMARY_HEADER_LEN + size];
+    let body = &datagram[..HEADERS_LEN + size];
     let stored = u16::from_be_bytes([datagram[total - 2], datagram[total - 1]]);
     let computed = crc16_ccitt(body);
     if stored != computed {
@@ -288,7 +309,8 @@ pub fn decode(datagram: &[u8]) -> Result<Packet<'_>, CcsdsError> {
         topic,
         apid,
         seq_count: psc_raw & (SEQ_COUNT_MODULUS - 1),
-        user_data: &body[PRIMARY_HEADER_LEN..],
+        time: Cuc::from_bytes(&body[PRIMARY_HEADER_LEN..]).unwrap_or_default(),
+        user_data: &body[HEADERS_LEN..],
     })
 }
 
@@ -341,7 +363,7 @@ pub(crate) mod tests {
     use super::*;
     use padnav_messages::{
         AlignHandoff, AlignState, ControlCommand, Heartbeat, ImuSample, NavState, OpticalAzimuth,
-        SequenceEvent, Truth,
+        RunIdentity, SequenceEvent, TelecommandAck, TimeCorrelation, Truth,
     };
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -370,9 +392,14 @@ pub(crate) mod tests {
     fn roundtrip<M: Message + PartialEq>(rng: &mut ChaCha8Rng) {
         let m: M = random_message(rng);
         let mut buf = [0u8; MAX_PACKET_LEN];
-        let n = encode(&m, 12_345, &mut buf).unwrap();
+        let t = Cuc {
+            coarse_s: rng.random(),
+            fine: rng.random(),
+        };
+        let n = encode(&m, 12_345, t, &mut buf).unwrap();
         assert_eq!(n, packet_len(M::TOPIC));
         let p = decode(&buf[..n]).unwrap();
+        assert_eq!(p.time, t);
         assert_eq!(p.topic, M::TOPIC);
         assert_eq!(p.apid, 0x100 + M::TOPIC.id());
         assert_eq!(p.seq_count, 12_345);
@@ -390,7 +417,7 @@ pub(crate) mod tests {
         for (f, v) in p.values() {
             let expected = f.ty.read_ne(&native[f.offset..]).map(bits);
             assert_eq!(Some(bits(v)), expected, "{}", f.name);
-            let be = &buf[PRIMARY_HEADER_LEN + f.offset..PRIMARY_HEADER_LEN + f.offset + f.size()];
+            let be = &buf[HEADERS_LEN + f.offset..HEADERS_LEN + f.offset + f.size()];
             let mut ne = native[f.offset..f.offset + f.size()].to_vec();
             if cfg!(target_endian = "little") {
                 ne.reverse();
@@ -413,6 +440,9 @@ pub(crate) mod tests {
             roundtrip::<Heartbeat>(&mut rng);
             roundtrip::<SequenceEvent>(&mut rng);
             roundtrip::<ControlCommand>(&mut rng);
+            roundtrip::<TelecommandAck>(&mut rng);
+            roundtrip::<RunIdentity>(&mut rng);
+            roundtrip::<TimeCorrelation>(&mut rng);
         }
     }
 
@@ -422,9 +452,15 @@ pub(crate) mod tests {
         s.header.seq = 1;
         s.seal();
         let mut buf = [0u8; MAX_PACKET_LEN];
-        let n = encode(&s, 0x2ABC, &mut buf).unwrap();
-        // version 000, type 0, sec hdr 0, APID 0x101
-        assert_eq!(u16::from_be_bytes([buf[0], buf[1]]), 0x0101);
+        let t = Cuc {
+            coarse_s: 0x1234_5678,
+            fine: 0x9ABC,
+        };
+        let n = encode(&s, 0x2ABC, t, &mut buf).unwrap();
+        // version 000, type 0, sec hdr 1, APID 0x101
+        assert_eq!(u16::from_be_bytes([buf[0], buf[1]]), 0x0901);
+        // the CUC T-field right after the primary header
+        assert_eq!(&buf[6..12], &[0x12, 0x34, 0x56, 0x78, 0x9A, 0xBC]);
         // flags 11, count 0x2ABC
         assert_eq!(u16::from_be_bytes([buf[2], buf[3]]), 0xC000 | 0x2ABC);
         // data length = octets after the primary header − 1
@@ -466,7 +502,7 @@ pub(crate) mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let m: NavState = random_message(&mut rng);
         let mut buf = [0u8; MAX_PACKET_LEN];
-        let n = encode(&m, 3, &mut buf).unwrap();
+        let n = encode(&m, 3, Cuc::default(), &mut buf).unwrap();
         let good = buf[..n].to_vec();
         assert!(decode(&good).is_ok());
         for bit in 0..n * 8 {
@@ -474,7 +510,7 @@ pub(crate) mod tests {
             b[bit / 8] ^= 1 << (bit % 8);
             let r = decode(&b);
             assert!(r.is_err(), "flip of bit {bit} accepted");
-            // a flip in the user data or the CRC itself is a CRC error
+            // a flip in the time, the user data or the CRC itself is a CRC error
             if bit >= PRIMARY_HEADER_LEN * 8 {
                 assert!(matches!(r, Err(CcsdsError::Crc { .. })), "bit {bit}: {r:?}");
             }
@@ -486,7 +522,7 @@ pub(crate) mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let m: Heartbeat = random_message(&mut rng);
         let mut buf = [0u8; MAX_PACKET_LEN];
-        let n = encode(&m, 0, &mut buf).unwrap();
+        let n = encode(&m, 0, Cuc::default(), &mut buf).unwrap();
         for cut in 0..n {
             assert!(decode(&buf[..cut]).is_err(), "cut {cut}");
         }
@@ -498,14 +534,14 @@ pub(crate) mod tests {
         ));
         // unknown APID 0x1FF, CRC recomputed so only the APID is wrong
         let mut b = buf[..n].to_vec();
-        b[0] = 0x01;
+        b[0] = 0x09;
         b[1] = 0xFF;
         let crc = crc16_ccitt(&b[..n - 2]);
         b[n - 2..].copy_from_slice(&crc.to_be_bytes());
         assert_eq!(decode(&b), Err(CcsdsError::UnknownApid(0x1FF)));
         // too small a buffer to encode into
         assert!(matches!(
-            encode(&m, 0, &mut buf[..n - 1]),
+            encode(&m, 0, Cuc::default(), &mut buf[..n - 1]),
             Err(CcsdsError::BufferTooSmall { .. })
         ));
         assert!(matches!(
@@ -528,9 +564,9 @@ pub(crate) mod tests {
         // and on the wire: count 16383, then (16384 mod 2^14) = 0
         let s = ImuSample::default();
         let mut buf = [0u8; MAX_PACKET_LEN];
-        let n = encode(&s, 16_383, &mut buf).unwrap();
+        let n = encode(&s, 16_383, Cuc::default(), &mut buf).unwrap();
         assert_eq!(decode(&buf[..n]).unwrap().seq_count, 16_383);
-        let n = encode(&s, 16_384, &mut buf).unwrap();
+        let n = encode(&s, 16_384, Cuc::default(), &mut buf).unwrap();
         assert_eq!(decode(&buf[..n]).unwrap().seq_count, 0);
     }
 }

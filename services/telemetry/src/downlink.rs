@@ -1,6 +1,9 @@
 //! UDP downlink: one CCSDS space packet ([`crate::ccsds`]) per datagram, to a ground
 //! system (Yamcs, OpenC3 COSMOS) at a configurable address, decimated per topic.
 //!
+//! Every packet carries the CUC time code of its message's sample instant
+//! ([`crate::timecode::MissionClock`]) in its secondary header.
+//!
 //! The socket is non-blocking: a missing or slow ground station never stalls the 100 Hz
 //! loop — a datagram the kernel will not take now is dropped, counted and logged (the
 //! first error and then every power-of-two count, so a dead link does not flood the log).
@@ -8,6 +11,7 @@
 //! sees each drop as a gap. No allocation per send: packets are built in a reused buffer.
 
 use crate::ccsds::{self, SeqCounters, MAX_PACKET_LEN};
+use crate::timecode::MissionClock;
 use padnav_messages::{Message, Topic};
 use std::io;
 use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4, UdpSocket};
@@ -50,15 +54,21 @@ pub struct Downlink {
     /// Send every Nth message of a topic (the 1st, N+1th, …); 0 disables the topic.
     decimation: [u32; TOPICS],
     seq: SeqCounters,
+    clock: MissionClock,
     counters: DownlinkCounters,
     buf: [u8; MAX_PACKET_LEN],
 }
 
 impl Downlink {
     /// A downlink to `dest` with `decimation[topic id − 1]` per topic (N: send every Nth
-    /// message, starting with the first; 0: never). Binds an ephemeral UDP port on the
-    /// unspecified address of `dest`'s family and makes it non-blocking.
-    pub fn new(dest: SocketAddr, decimation: [u32; TOPICS]) -> io::Result<Downlink> {
+    /// message, starting with the first; 0: never), time-tagged by `clock`. Binds an
+    /// ephemeral UDP port on the unspecified address of `dest`'s family and makes it
+    /// non-blocking.
+    pub fn new(
+        dest: SocketAddr,
+        decimation: [u32; TOPICS],
+        clock: MissionClock,
+    ) -> io::Result<Downlink> {
         let bind: SocketAddr = match dest {
             SocketAddr::V4(_) => (Ipv4Addr::UNSPECIFIED, 0).into(),
             SocketAddr::V6(_) => (std::net::Ipv6Addr::UNSPECIFIED, 0).into(),
@@ -70,6 +80,7 @@ impl Downlink {
             dest,
             decimation,
             seq: SeqCounters::default(),
+            clock,
             counters: DownlinkCounters::default(),
             buf: [0; MAX_PACKET_LEN],
         })
@@ -112,7 +123,8 @@ impl Downlink {
             return false;
         }
         let seq = self.seq.next(topic);
-        let len = match ccsds::encode_payload(topic, payload, seq, &mut self.buf) {
+        let time = self.clock.cuc_of(topic, payload);
+        let len = match ccsds::encode_payload(topic, payload, seq, time, &mut self.buf) {
             Ok(len) => len,
             Err(e) => {
                 self.count_error(i, topic, &e);
@@ -165,7 +177,8 @@ mod tests {
         let mut decimation = [0u32; TOPICS];
         decimation[ccsds::topic_index(Topic::ImuSamples)] = 1;
         decimation[ccsds::topic_index(Topic::NavState)] = 3;
-        let mut dl = Downlink::new(rx.local_addr().unwrap(), decimation).unwrap();
+        let clock = MissionClock::new(1_797_638_400_000_000_000, 37, 10_000_000);
+        let mut dl = Downlink::new(rx.local_addr().unwrap(), decimation, clock).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let mut imu_sent = Vec::new();
         let mut nav_sent = Vec::new();
@@ -215,6 +228,14 @@ mod tests {
         let (mut imu_cnt, mut nav_cnt) = (Vec::new(), Vec::new());
         for d in &received {
             let p = ccsds::decode(d).unwrap();
+            let native = match p.topic {
+                Topic::ImuSamples => {
+                    bytemuck::bytes_of(&p.message::<ImuSample>().unwrap()).to_vec()
+                }
+                _ => bytemuck::bytes_of(&p.message::<NavState>().unwrap()).to_vec(),
+            };
+            // the time code is the message's own instant
+            assert_eq!(p.time, clock.cuc_of(p.topic, &native));
             match p.topic {
                 Topic::ImuSamples => {
                     imu_rx.push(p.message::<ImuSample>().unwrap());
@@ -257,7 +278,8 @@ mod tests {
             .unwrap()
             .local_addr()
             .unwrap();
-        let mut dl = Downlink::new(port, [1; TOPICS]).unwrap();
+        let clock = MissionClock::new(0, 37, 10_000_000);
+        let mut dl = Downlink::new(port, [1; TOPICS], clock).unwrap();
         let s = ImuSample::default();
         for _ in 0..1000 {
             dl.send(&s);

@@ -3,18 +3,34 @@
 //!
 //! Face of the service: subscribes to every topic; writes the recording
 //! ([`record`], format documented there); keeps per-topic sequence accounting
-//! ([`accounting`]) and prints it at the end.
+//! ([`accounting`]) and prints it at the end; downlinks every message as a CCSDS space
+//! packet time-tagged with its sample's instant ([`ccsds`], [`downlink`], [`timecode`]),
+//! described by a generated XTCE ([`xtce`]).
+//!
+//! The ground segment's other half lives here too, as library code others call: the
+//! telecommand uplink and the run's identity and time correlation ([`uplink`],
+//! [`ground`], owned by flightctl — see there why), and the CCSDS orbit messages of a run
+//! ([`odm`]).
 
 pub mod accounting;
 pub mod ccsds;
 pub mod downlink;
+pub mod ground;
 pub mod latency;
+pub mod listen;
 pub mod node;
+pub mod odm;
 pub mod record;
+pub mod timecode;
+pub mod uplink;
 pub mod xtce;
 
-/// The downlink a scenario's `[telemetry]` section asks for (None when disabled).
-pub fn downlink_from(t: &padnav_config::Telemetry) -> std::io::Result<Option<downlink::Downlink>> {
+/// The downlink a scenario's `[telemetry]` section asks for (None when disabled), its
+/// packets time-tagged by `clock`.
+pub fn downlink_from(
+    t: &padnav_config::Telemetry,
+    clock: timecode::MissionClock,
+) -> std::io::Result<Option<downlink::Downlink>> {
     if !t.downlink {
         return Ok(None);
     }
@@ -27,6 +43,7 @@ pub fn downlink_from(t: &padnav_config::Telemetry) -> std::io::Result<Option<dow
     downlink::Downlink::new(
         std::net::SocketAddr::new(ip, t.downlink_port),
         t.decimation_by_id(),
+        clock,
     )
     .map(Some)
 }

@@ -29,10 +29,22 @@ fn run(args: &shell::Args) -> Result<()> {
     )
     .context("writing the XTCE definition")?;
     let t = &args.scenario.telemetry;
+    let period_ns = (args.scenario.dt_s() * 1e9).round() as u64;
+    let mut time = args.scenario.time.clone();
+    if time.utc_start.is_none() {
+        // `padnav run` resolves it for every process of the run; a telemetry started by hand
+        // takes its own start
+        time.resolve_utc_start(padnav_telemetry::timecode::wall_clock_unix_ns());
+        tracing::warn!(
+            utc_start = time.utc_start.as_deref().unwrap_or(""),
+            "time.utc_start not set: mission time 0 is this process's start"
+        );
+    }
+    let clock = padnav_telemetry::timecode::MissionClock::from_config(&time, period_ns)?;
     let downlink = if args.mode == padnav_runtime::Mode::Fast && !t.downlink_fast {
         None
     } else {
-        padnav_telemetry::downlink_from(t).context("opening the downlink socket")?
+        padnav_telemetry::downlink_from(t, clock).context("opening the downlink socket")?
     };
     let bus = args
         .bus("telemetry")
@@ -40,7 +52,7 @@ fn run(args: &shell::Args) -> Result<()> {
     let (report, mut w) = padnav_telemetry::node::run_with(
         &bus,
         args.mode,
-        (args.scenario.dt_s() * 1e9).round() as u64,
+        period_ns,
         std::io::BufWriter::with_capacity(1 << 20, file),
         downlink,
         args.resume,

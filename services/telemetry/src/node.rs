@@ -8,8 +8,8 @@ use crate::record::{RecordError, Recorder};
 use padnav_bus::{wait_any, Bus, Receive, SubConfig, WakeSource};
 use padnav_messages::status::ServiceId;
 use padnav_messages::{
-    AlignHandoff, AlignState, Heartbeat, ImuSample, Message, NavState, OpticalAzimuth,
-    SequenceEvent, Topic, Truth,
+    AlignHandoff, AlignState, Heartbeat, ImuSample, Message, NavState, OpticalAzimuth, RunIdentity,
+    SequenceEvent, TelecommandAck, TimeCorrelation, Topic, Truth,
 };
 use padnav_runtime::{hb, limits, sub, Mode, NodeCtx, NodeError};
 use std::io::Write;
@@ -101,6 +101,10 @@ pub fn run_with<B: Bus, W: Write>(
     let mut nav = bus.subscriber::<NavState>(&p(Topic::NavState))?;
     let mut hbs = bus.subscriber::<Heartbeat>(&p(Topic::HealthHeartbeat))?;
     let mut evs = bus.subscriber::<SequenceEvent>(&p(Topic::SequenceEvents))?;
+    // the ground segment's messages, from flightctl's ground link
+    let mut acks = bus.subscriber::<TelecommandAck>(&p(Topic::UplinkTelecommand))?;
+    let mut ident = bus.subscriber::<RunIdentity>(&p(Topic::RunIdentity))?;
+    let mut corr = bus.subscriber::<TimeCorrelation>(&p(Topic::TimeCorrelation))?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Telemetry, mode, hbp)?;
     // the record holds every command, to any service (holds and resumes of the sensor too)
     ctx.keep_all_commands();
@@ -121,7 +125,7 @@ pub fn run_with<B: Bus, W: Write>(
                 padnav_runtime::pacing::until_drain(padnav_runtime::pacing::TELEMETRY_DRAIN_PHASE);
             wait_any(&srcs, t)?;
         } else {
-            let srcs: [&dyn WakeSource; 9] = [
+            let srcs: [&dyn WakeSource; 12] = [
                 &imu,
                 &opt,
                 &truth,
@@ -130,6 +134,9 @@ pub fn run_with<B: Bus, W: Write>(
                 &nav,
                 &hbs,
                 &evs,
+                &acks,
+                &ident,
+                &corr,
                 ctx.commands(),
             ];
             wait_any(&srcs, limits::LOOP_TIMEOUT)?;
@@ -166,6 +173,9 @@ pub fn run_with<B: Bus, W: Write>(
             })?;
             n += drain(&mut hbs, &mut rec, &mut acc, &mut downlink, ignore)?;
             n += drain(&mut evs, &mut rec, &mut acc, &mut downlink, ignore)?;
+            n += drain(&mut acks, &mut rec, &mut acc, &mut downlink, ignore)?;
+            n += drain(&mut ident, &mut rec, &mut acc, &mut downlink, ignore)?;
+            n += drain(&mut corr, &mut rec, &mut acc, &mut downlink, ignore)?;
             if n == 0 || !stop {
                 break;
             }

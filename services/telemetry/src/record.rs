@@ -1,5 +1,11 @@
-//! The recording file format (version 3: `ControlCommand` gained its `source`; version 2:
-//! the message header gained `t_in_ns`), written by the telemetry service.
+//! The recording file format (version 5: the topics `uplink/telecommand`, `run/identity`,
+//! `time/correlation`, `ControlCommand::values`, the heartbeat's status split into named
+//! fields; version 4: `Heartbeat::status`; version 3: `ControlCommand` gained its `source`;
+//! version 2: the message header gained `t_in_ns`), written by the telemetry service.
+//!
+//! A record's time code is not stored: it is the `time/correlation` record's clock applied
+//! to the message's own sample instant (`crate::timecode`), exactly as the downlink's
+//! secondary header has it.
 //!
 //! ```text
 //! file    := header record*
@@ -25,7 +31,7 @@ use std::io::{Read, Write};
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"PADNAVTL";
 /// Format version.
-pub const VERSION: u16 = 4;
+pub const VERSION: u16 = 5;
 /// Topic id of the end record (no topic has id 0).
 pub const END_TOPIC: u16 = 0;
 /// Bytes of a record around the payload: len u32 + topic u16 + flags u16 + t_recv u64 + crc u32.

@@ -9,8 +9,10 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 pub mod faults;
+pub mod ground;
 mod montecarlo;
 pub use faults::{Fault, FaultKind, FaultParam, FaultSpec, FaultTarget};
+pub use ground::{Time, Uplink};
 pub use montecarlo::{MonteCarlo, Spread};
 
 /// A configuration error: names the file, the key and what is allowed.
@@ -53,6 +55,10 @@ pub struct Scenario {
     pub flight: Flight,
     pub navigation: Navigation,
     pub telemetry: Telemetry,
+    /// `[time]`: the UTC of the mission's clock (packets' time codes).
+    pub time: Time,
+    /// `[uplink]`: CCSDS telecommands from the ground.
+    pub uplink: Uplink,
     pub montecarlo: MonteCarlo,
     /// `[[faults]]`: faults to inject (none by default), see [`FaultSpec`].
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -852,6 +858,8 @@ impl Scenario {
                 "(every Nth message; 0 = none)",
             )?;
         }
+        self.time.validate(o)?;
+        self.uplink.validate(o)?;
         self.montecarlo.validate(o)?;
         faults::validate_faults(&self.faults, o, r.pad_duration_s + r.flight_duration_s)?;
         Ok(())

@@ -174,6 +174,35 @@ impl Topic {
     }
 }
 
+impl Heartbeat {
+    /// The two live-display numbers of this beat's service, if it carries any: alignment
+    /// `[|e_f| (rad), V̂z (m/s)]`, navigation `[h (m), speed (m/s)]`; `None` for the others.
+    pub fn live_status(&self) -> Option<[f64; 2]> {
+        match status::ServiceId::from_u32(self.service) {
+            Some(status::ServiceId::Alignment) => {
+                Some([self.align_ef_horizontal_rad, self.align_vz_mps])
+            }
+            Some(status::ServiceId::Navigation) => Some([self.nav_h_m, self.nav_speed_mps]),
+            _ => None,
+        }
+    }
+
+    /// Set the live-display numbers of `service` (the fields of the other services stay 0).
+    pub fn set_live_status(&mut self, service: status::ServiceId, v: [f64; 2]) {
+        match service {
+            status::ServiceId::Alignment => {
+                self.align_ef_horizontal_rad = v[0];
+                self.align_vz_mps = v[1];
+            }
+            status::ServiceId::Navigation => {
+                self.nav_h_m = v[0];
+                self.nav_speed_mps = v[1];
+            }
+            _ => {}
+        }
+    }
+}
+
 /// The names of every topic, in id order.
 pub fn topic_names() -> impl Iterator<Item = &'static str> {
     Topic::ALL.into_iter().map(Topic::name)

@@ -329,7 +329,7 @@ mod tests {
     use super::*;
     use crate::{
         AlignHandoff, AlignState, ControlCommand, Heartbeat, ImuSample, NavState, OpticalAzimuth,
-        SequenceEvent, Truth,
+        RunIdentity, SequenceEvent, TelecommandAck, TimeCorrelation, Truth,
     };
     use core::mem::size_of;
 
@@ -365,6 +365,9 @@ mod tests {
         check_tiles::<Heartbeat>();
         check_tiles::<SequenceEvent>();
         check_tiles::<ControlCommand>();
+        check_tiles::<TelecommandAck>();
+        check_tiles::<RunIdentity>();
+        check_tiles::<TimeCorrelation>();
         assert_eq!(
             MAX_PAYLOAD_SIZE,
             Topic::ALL

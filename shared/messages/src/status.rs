@@ -71,6 +71,9 @@ enumeration! {
         Flightctl = 5, "flightctl";
         /// An operator's tool on the bus (`padnav faults switch`): commands only.
         Operator = 6, "operator";
+        /// The ground segment: a telecommand received on the uplink, checked and routed onto
+        /// `control/command` by flightctl (commands only).
+        Ground = 7, "ground";
     }
 }
 
@@ -131,6 +134,11 @@ enumeration! {
         /// The sensor holds its clock before sample `value` (fast mode, at a process fault's
         /// time) until flightctl resumes it.
         Held = 10, "held";
+        /// A telecommand from the ground was checked (flightctl): `value` is its result
+        /// ([`TelecommandResult`]: 0 accepted, else the reason it was rejected), `count` the
+        /// running count of telecommands with that result; the `uplink/telecommand` message
+        /// beside it carries the rest.
+        Telecommand = 11, "telecommand";
         /// Samples missing in the sequence numbers (`value` = the gap's length).
         Gap = 20, "gap";
         /// A sequence number seen again: ignored.
@@ -243,6 +251,69 @@ enumeration! {
         Hold = 7, "hold";
         /// Sensor: resume after a hold.
         Resume = 8, "resume";
+        /// Nothing: a no-op telecommand from the ground, routed to show the path works.
+        Noop = 9, "noop";
+        /// Alignment: an optical azimuth of the vehicle sent by the ground, `values` =
+        /// [yaw of B in local NED (rad), its 1σ (rad)]; used like the theodolite's.
+        GroundAzimuth = 10, "ground_azimuth";
+        /// The countdown holds before liftoff sample `arg` (real time): liftoff is disarmed
+        /// until a `CountdownResume`; the pad phase goes on.
+        CountdownHold = 11, "countdown_hold";
+        /// The countdown resumes: liftoff is armed again, at sample `arg`.
+        CountdownResume = 12, "countdown_resume";
+    }
+}
+
+enumeration! {
+    /// Telecommand function codes of the uplink (`uplink/telecommand::command`; the packet
+    /// layout and argument ranges are in `padnav_telemetry::uplink`).
+    pub enum TelecommandCode {
+        /// Unreadable: the datagram was rejected before its code was read.
+        Unreadable = 0, "unreadable";
+        /// Do nothing; acknowledged (checks the path end to end).
+        Noop = 1, "noop";
+        /// Switch fault `fault_index` of the run's `[[faults]]` on.
+        FaultOn = 2, "fault_on";
+        /// Switch fault `fault_index` off.
+        FaultOff = 3, "fault_off";
+        /// An optical azimuth measurement of the vehicle on the pad (value and 1σ).
+        OpticalAzimuth = 4, "optical_azimuth";
+        /// Hold the countdown (real time, before liftoff).
+        CountdownHold = 5, "countdown_hold";
+        /// Resume a held countdown.
+        CountdownResume = 6, "countdown_resume";
+    }
+}
+
+enumeration! {
+    /// What became of a telecommand (`uplink/telecommand::result`).
+    pub enum TelecommandResult {
+        /// Checked and routed onto `control/command`.
+        Accepted = 0, "accepted";
+        /// The CRC-16 does not match the packet.
+        BadCrc = 1, "bad_crc";
+        /// Not the telecommand APID.
+        UnknownApid = 2, "unknown_apid";
+        /// Shorter or longer than its header or its command says.
+        BadLength = 3, "bad_length";
+        /// An argument outside its declared range.
+        OutOfRange = 4, "out_of_range";
+        /// A command not allowed in the run's phase or mode (e.g. a hold after liftoff).
+        NotAllowedNow = 5, "not_allowed_now";
+        /// A function code no command has.
+        UnknownCommand = 6, "unknown_command";
+        /// Not a version-0, unsegmented telecommand packet without secondary header.
+        BadHeader = 7, "bad_header";
+    }
+}
+
+enumeration! {
+    /// Mode of time of a run (`run/identity::mode`).
+    pub enum RunMode {
+        /// As fast as possible, lossless.
+        Fast = 0, "fast";
+        /// The sensor paces the IMU rate.
+        Realtime = 1, "realtime";
     }
 }
 

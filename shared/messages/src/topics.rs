@@ -211,11 +211,19 @@ topics! {
         last_sample_seq: u64, unit "";
         /// Process id.
         pid: u64, unit "";
-        /// What the service's last output said, for an operator's live display: alignment =
-        /// horizontal filtered attitude error |e_f| (rad) and vertical velocity estimate (m/s,
-        /// down positive); navigation = height above the WGS-84 ellipsoid (m) and speed
-        /// relative to the Earth (m/s); 0 for the others and before the first output.
-        status: [f64; 2], unit "";
+        /// Alignment's beats: the horizontal filtered attitude error |e_f| of its last state,
+        /// for an operator's live display; 0 in the other services' beats and before the
+        /// first state.
+        align_ef_horizontal_rad: f64, unit "rad";
+        /// Alignment's beats: the vertical velocity estimate of its last state (down
+        /// positive); 0 in the other services' beats.
+        align_vz_mps: f64, unit "m/s";
+        /// Navigation's beats: the height above the WGS-84 ellipsoid of its last state; 0 in
+        /// the other services' beats and before the first state.
+        nav_h_m: f64, unit "m";
+        /// Navigation's beats: the speed relative to the Earth of its last state; 0 in the
+        /// other services' beats.
+        nav_speed_mps: f64, unit "m/s";
     }
 
     /// A sequence event (countdown, liftoff, staging) or a fault detection. A detection
@@ -247,7 +255,8 @@ topics! {
         count: u64, unit "count";
     }
 
-    /// A command to the services: from flightctl (the sequence), or from an operator's tool
+    /// A command to the services: from flightctl (the sequence, and the ground's
+    /// telecommands it checked and routed, `source` = ground), or from an operator's tool
     /// (`padnav faults switch`) while the run goes on.
     topic ControlCommand = 9, "control/command" {
         rate: "on command",
@@ -264,10 +273,119 @@ topics! {
         target: u32, unit "", values ServiceId;
         /// Command argument (e.g. the liftoff sample number, a fault index).
         arg: u64, unit "";
-        /// Sender: flightctl or an operator's tool; each numbers its commands in
-        /// `header.seq` on its own.
+        /// Sender: flightctl, an operator's tool or the ground; each publisher numbers its
+        /// commands in `header.seq` on its own.
         source: u32, unit "", values ServiceId;
         /// Zero.
         _reserved: u32, unit "";
+        /// Real-valued arguments: a ground azimuth's yaw (rad) and its 1σ (rad); 0 otherwise.
+        values: [f64; 2], unit "rad";
+    }
+
+    /// Every telecommand the uplink received, as flightctl checked it: accepted (and routed
+    /// onto `control/command`) or rejected with its reason, and the uplink's running counts.
+    topic UplinkTelecommand = 10, "uplink/telecommand" {
+        rate: "on telecommand",
+        publishers: [Flightctl],
+        subscribers: [Telemetry],
+        delivery: Event,
+        batched: false,
+        catchup: false,
+    }
+    payload TelecommandAck("padnav::TelecommandAck") {
+        /// APID of the telecommand as received (0 when the datagram holds no header).
+        apid: u32, unit "";
+        /// Its 14-bit packet sequence count as received.
+        seq_count: u32, unit "";
+        /// The command it asked for (unreadable when rejected before its code was read).
+        command: u32, unit "", values TelecommandCode;
+        /// Accepted, or why it was rejected.
+        result: u32, unit "", values TelecommandResult;
+        /// Length of the datagram.
+        length_octets: u32, unit "octet";
+        /// Fault on/off: the fault's index in the run's `[[faults]]` as received; 0 otherwise.
+        fault_index: u32, unit "";
+        /// Optical azimuth: the yaw of the body in local NED as received; 0 otherwise.
+        azimuth_rad: f64, unit "rad";
+        /// Optical azimuth: its 1σ as received; 0 otherwise.
+        azimuth_sigma_rad: f64, unit "rad";
+        /// Countdown: the liftoff sample it holds before, or the one it arms; 0 otherwise.
+        liftoff_sample: u64, unit "";
+        /// Telecommands accepted so far, this one included.
+        accepted: u64, unit "count";
+        /// Telecommands rejected so far, for any reason, this one included.
+        rejected: u64, unit "count";
+        /// Rejected for a bad CRC so far.
+        rejected_bad_crc: u64, unit "count";
+        /// Rejected for an unknown APID so far.
+        rejected_unknown_apid: u64, unit "count";
+        /// Rejected for a bad length so far.
+        rejected_bad_length: u64, unit "count";
+        /// Rejected for an argument out of range so far.
+        rejected_out_of_range: u64, unit "count";
+        /// Rejected as not allowed in the run's phase or mode so far.
+        rejected_not_allowed_now: u64, unit "count";
+        /// Rejected for an unknown function code so far.
+        rejected_unknown_command: u64, unit "count";
+        /// Rejected for a bad primary header (version, type, flags) so far.
+        rejected_bad_header: u64, unit "count";
+    }
+
+    /// Who this run is, for a ground station to tell runs apart: at the start and every
+    /// 10 s.
+    topic RunIdentity = 11, "run/identity" {
+        rate: "at the start, then 0.1 Hz",
+        publishers: [Flightctl],
+        subscribers: [Telemetry],
+        delivery: Event,
+        batched: false,
+        catchup: false,
+    }
+    payload RunIdentity("padnav::RunIdentity") {
+        /// FNV-1a 64 of the run id (the run folder's name, `run-<pid>-<n>-<µs>`).
+        run_id_fnv64: u64, unit "";
+        /// FNV-1a 64 of the resolved scenario as the run folder's `scenario.toml` holds it.
+        scenario_fnv64: u64, unit "";
+        /// padnav's version: major, minor, patch.
+        version: [u32; 3], unit "";
+        /// Mode of time.
+        mode: u32, unit "", values RunMode;
+        /// Seed of every random draw of the run.
+        seed: u64, unit "";
+        /// The IMU rate.
+        imu_rate_hz: f64, unit "Hz";
+        /// The liftoff sample the countdown has armed (0 while a hold disarms it).
+        liftoff_sample: u64, unit "";
+        /// UDP port the uplink listens on (0: no uplink).
+        uplink_port: u32, unit "";
+        /// Process id of flightctl.
+        flightctl_pid: u32, unit "";
+    }
+
+    /// How the packets' time codes relate to UTC: at the start and every 10 s.
+    topic TimeCorrelation = 12, "time/correlation" {
+        rate: "at the start, then 0.1 Hz",
+        publishers: [Flightctl],
+        subscribers: [Telemetry],
+        delivery: Event,
+        batched: false,
+        catchup: false,
+    }
+    payload TimeCorrelation("padnav::TimeCorrelation") {
+        /// UTC of mission time 0 (sample 0, power-on), ns since 1970-01-01T00:00:00Z (POSIX,
+        /// leap seconds not counted): `[time] utc_start`.
+        utc_start_unix_ns: i64, unit "ns";
+        /// TAI − UTC over the run: `[time] tai_minus_utc_s`.
+        tai_minus_utc_s: i64, unit "s";
+        /// The secondary header's time at mission time 0: TAI seconds since 1958-01-01.
+        cuc_epoch_s: f64, unit "s";
+        /// P-field of the secondary header's CUC (implicit, not in the packets): 0x1E.
+        cuc_p_field: u32, unit "";
+        /// Octets of the CUC's coarse and fine time, 4 and 2, as one number 42.
+        cuc_octets: u32, unit "";
+        /// The wall clock (UTC, ns since 1970, `CLOCK_REALTIME`) when this message was made,
+        /// at flightctl's view of the mission time in `header.t_sample_ns` (the sensor's last
+        /// heartbeat, within 0.1 s): in real time, how far the mission's clock is from UTC.
+        wall_utc_unix_ns: i64, unit "ns";
     }
 }

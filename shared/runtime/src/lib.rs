@@ -149,6 +149,8 @@ pub struct NodeCtx<B: Bus> {
     resume: bool,
     /// Every intact command whatever its target (a recorder's view), when enabled.
     all: Option<Vec<ControlCommand>>,
+    /// A countdown hold or resume not yet taken: the liftoff sample now armed (None: held).
+    countdown: Option<Option<u64>>,
 }
 
 impl<B: Bus> NodeCtx<B> {
@@ -201,6 +203,7 @@ impl<B: Bus> NodeCtx<B> {
             holds: Vec::with_capacity(16),
             resume: false,
             all: None,
+            countdown: None,
         })
     }
 
@@ -216,9 +219,9 @@ impl<B: Bus> NodeCtx<B> {
             state: self.state,
             last_sample_seq: self.last_sample_seq,
             pid: std::process::id() as u64,
-            status: self.status,
             ..Default::default()
         };
+        h.set_live_status(self.service, self.status);
         h.header.sample_seq = self.last_sample_seq;
         if self.state >= hb::DONE {
             // the closing beats (DONE, STOPPING) go out clean: the receivers stop reading
@@ -276,6 +279,17 @@ impl<B: Bus> NodeCtx<B> {
                 self.resume = true;
                 continue;
             }
+            if c.kind == CommandKind::Noop as u32 {
+                continue;
+            }
+            if c.kind == CommandKind::CountdownHold as u32 {
+                self.countdown = Some(None);
+                continue;
+            }
+            if c.kind == CommandKind::CountdownResume as u32 {
+                self.countdown = Some(Some(c.arg));
+                continue;
+            }
             if c.kind == CommandKind::FaultOn as u32 || c.kind == CommandKind::FaultOff as u32 {
                 let on = c.kind == CommandKind::FaultOn as u32;
                 tracing::info!(service = ?self.service, fault = c.arg, on, "fault switched by command");
@@ -310,6 +324,13 @@ impl<B: Bus> NodeCtx<B> {
             }
             self.cmd.wait(limits::LOOP_TIMEOUT)?;
         }
+    }
+
+    /// The countdown's change since the last call, if any: `Some(None)` a hold (liftoff
+    /// disarmed), `Some(Some(k))` a resume arming liftoff at sample `k`. A service applies it
+    /// only while it is before its armed liftoff (flightctl accepts a hold only well before).
+    pub fn take_countdown(&mut self) -> Option<Option<u64>> {
+        self.countdown.take()
     }
 
     /// Take the fault switches commanded since the last call: (fault index, on).

@@ -293,7 +293,7 @@ pub fn sequence<B: Bus>(
             started,
             last_sample,
         };
-        ground.poll(phase, &mut cmd, &mut ev)?;
+        ground.poll(phase, &mut ev)?;
         if let Some((svc, name, how, ok)) = children.poll_exit() {
             if !ok {
                 let mut e =

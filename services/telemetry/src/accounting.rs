@@ -3,13 +3,15 @@
 use padnav_messages::Topic;
 
 /// Names of the service ids (padnav_messages::status::ServiceId) for the table.
-pub const SOURCE_NAMES: [&str; 6] = [
+pub const SOURCE_NAMES: [&str; 8] = [
     "all",
     "sensor",
     "alignment",
     "navigation",
     "telemetry",
     "flightctl",
+    "operator",
+    "ground",
 ];
 
 /// Accounting of one topic's `seq` stream.
@@ -81,7 +83,7 @@ pub fn source_of(topic: Topic, payload: &[u8]) -> u32 {
         Topic::SequenceEvents if payload.len() == core::mem::size_of::<SequenceEvent>() => {
             bytemuck::pod_read_unaligned::<SequenceEvent>(payload).source
         }
-        // flightctl's sequence and an operator's commands number apart
+        // flightctl's sequence, an operator's and the ground's commands number apart
         Topic::ControlCommand
             if payload.len() == core::mem::size_of::<padnav_messages::ControlCommand>() =>
         {

@@ -163,6 +163,9 @@ struct Countdown {
 /// The ground link (module doc).
 pub struct GroundLink<B: Bus> {
     uplink: Option<UplinkSocket>,
+    /// The ground's own `control/command` publisher: its commands number apart from
+    /// flightctl's (the recording accounts each source's `header.seq` on its own).
+    cmd: B::Pub<ControlCommand>,
     ack: B::Pub<TelecommandAck>,
     ident: B::Pub<RunIdentity>,
     corr: B::Pub<TimeCorrelation>,
@@ -184,6 +187,13 @@ impl<B: Bus> GroundLink<B> {
     /// the countdown's T0 as the scenario plans it.
     pub fn open(bus: &B, sc: &Scenario, mode: Mode, liftoff: u64) -> Result<Self, GroundError> {
         let ack = bus.publisher::<TelecommandAck>(&event_pub(mode, Topic::UplinkTelecommand))?;
+        // like flightctl's: delivery is the services' business (they take commands between
+        // samples), none is required
+        let cmd = bus.publisher::<ControlCommand>(&padnav_bus::PubConfig {
+            expected_subscribers: 0,
+            optional_subscribers: 0,
+            ..event_pub(mode, Topic::ControlCommand)
+        })?;
         let ident = bus.publisher::<RunIdentity>(&event_pub(mode, Topic::RunIdentity))?;
         let corr = bus.publisher::<TimeCorrelation>(&event_pub(mode, Topic::TimeCorrelation))?;
         let period_ns = (sc.dt_s() * 1e9).round() as u64;
@@ -228,6 +238,7 @@ impl<B: Bus> GroundLink<B> {
         identity.header.status = padnav_messages::status::VALID;
         Ok(GroundLink {
             uplink,
+            cmd,
             ack,
             ident,
             corr,
@@ -268,11 +279,11 @@ impl<B: Bus> GroundLink<B> {
     }
 
     /// One pass of flightctl's loop: announce when due, take the telecommands waiting
-    /// (at most [`MAX_TC_PER_POLL`]), check each, route the accepted ones onto `cmd`,
-    /// acknowledge every one. Never blocks on the socket.
-    pub fn poll<P, E>(&mut self, phase: Phase, cmd: &mut P, ev: &mut E) -> Result<(), BusError>
+    /// (at most [`MAX_TC_PER_POLL`]), check each, route the accepted ones onto
+    /// `control/command`, acknowledge every one (the event on flightctl's `ev`). Never
+    /// blocks on the socket.
+    pub fn poll<E>(&mut self, phase: Phase, ev: &mut E) -> Result<(), BusError>
     where
-        P: Publish<ControlCommand>,
         E: Publish<SequenceEvent>,
     {
         if phase.started
@@ -298,7 +309,7 @@ impl<B: Bus> GroundLink<B> {
             // sees it whole-length-wrong either way
             let len = n.min(uplink::MAX_TC_LEN + 1);
             let verdict = uplink::decode(&self.buf[..len]);
-            self.handle(verdict, phase, from, cmd, ev)?;
+            self.handle(verdict, phase, from, ev)?;
         }
         Ok(())
     }
@@ -422,16 +433,14 @@ impl<B: Bus> GroundLink<B> {
         Ok(c)
     }
 
-    fn handle<P, E>(
+    fn handle<E>(
         &mut self,
         verdict: Result<Received, Rejected>,
         phase: Phase,
         from: SocketAddr,
-        cmd: &mut P,
         ev: &mut E,
     ) -> Result<(), BusError>
     where
-        P: Publish<ControlCommand>,
         E: Publish<SequenceEvent>,
     {
         let (got, outcome) = match verdict {
@@ -456,8 +465,8 @@ impl<B: Bus> GroundLink<B> {
         match outcome {
             Ok(mut c) => {
                 self.counts.accepted += 1;
-                cmd.publish(&mut c)?;
-                cmd.flush()?;
+                self.cmd.publish(&mut c)?;
+                self.cmd.flush()?;
                 tracing::info!(%from, command = got.code.map_or("?", |c| c.name()), seq = got.seq_count, "telecommand accepted and routed");
                 routed = Some(c);
             }

@@ -24,7 +24,9 @@
 //! - `CommandMetaData`: the argument types with their `ValidRangeSet`, an abstract
 //!   `padnav_tc` meta-command holding the primary header (fixed values, the sequence count
 //!   and the packet length as arguments) and one meta-command per telecommand: its function
-//!   code (a fixed value), its arguments, the CRC.
+//!   code (a fixed value) and its arguments. The trailing CRC-16 is the ground link's to
+//!   append (Yamcs' `GenericCommandPostprocessor` with `errorDetection: CRC-16-CCIIT`
+//!   appends exactly it); the packet length each command assigns counts it.
 
 use crate::ccsds::apid;
 use crate::timecode::P_FIELD;
@@ -544,16 +546,6 @@ fn command_metadata(o: &mut String) {
     o.push_str("  <CommandMetaData>\n    <ArgumentTypeSet>\n");
     integer_type(o, "IntegerArgumentType", "tc_u14", 14, false, "");
     integer_type(o, "IntegerArgumentType", "tc_u16", 16, false, "");
-    integer_type_with(
-        o,
-        "IntegerArgumentType",
-        "tc_crc16_type",
-        16,
-        false,
-        "",
-        CRC_ALGORITHM,
-        "",
-    );
     for c in &TELECOMMANDS {
         for a in c.args {
             let name = arg_type_name(c.name(), a.name);
@@ -588,12 +580,11 @@ fn command_metadata(o: &mut String) {
     // the abstract telecommand: the primary header
     let _ = writeln!(
         o,
-        "      <MetaCommand name=\"{TC_BASE}\" abstract=\"true\" shortDescription=\"CCSDS 133.0-B-2 telecommand space packet: version 0, type 1, no secondary header, APID {TC_APID:#05x}, unsegmented; then the function code, the arguments and a CRC-16-CCITT (0x1021, init 0xFFFF) over everything before it\">"
+        "      <MetaCommand name=\"{TC_BASE}\" abstract=\"true\" shortDescription=\"CCSDS 133.0-B-2 telecommand space packet: version 0, type 1, no secondary header, APID {TC_APID:#05x}, unsegmented; then the function code, the arguments and a CRC-16-CCITT (0x1021, init 0xFFFF) over everything before it, which the ground link appends (Yamcs: GenericCommandPostprocessor, errorDetection CRC-16-CCIIT); ccsds_length counts it\">"
     );
     o.push_str("        <ArgumentList>\n");
     o.push_str("          <Argument name=\"ccsds_seq_count\" argumentTypeRef=\"tc_u14\" initialValue=\"0\" shortDescription=\"packet sequence count, set by the ground\"/>\n");
     o.push_str("          <Argument name=\"ccsds_length\" argumentTypeRef=\"tc_u16\" shortDescription=\"packet data length minus one, octets (fixed per command)\"/>\n");
-    o.push_str("          <Argument name=\"ccsds_crc16\" argumentTypeRef=\"tc_crc16_type\" initialValue=\"0\" shortDescription=\"CRC-16-CCITT over the packet before it, computed by the ground (Yamcs: a command postprocessor with errorDetection CRC-16-CCIIT)\"/>\n");
     o.push_str("        </ArgumentList>\n");
     let _ = writeln!(o, "        <CommandContainer name=\"{TC_BASE}_packet\">");
     o.push_str("          <EntryList>\n");
@@ -649,7 +640,6 @@ fn command_metadata(o: &mut String) {
                 a.name
             );
         }
-        o.push_str("            <ArgumentRefEntry argumentRef=\"ccsds_crc16\"/>\n");
         o.push_str("          </EntryList>\n");
         let _ = writeln!(
             o,

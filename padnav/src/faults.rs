@@ -60,6 +60,18 @@ pub fn prepare(sc: &mut Scenario, origin: &str, cli: &[String]) -> Result<()> {
                     name(i)
                 );
             }
+            let ground = [
+                Topic::UplinkTelecommand,
+                Topic::RunIdentity,
+                Topic::TimeCorrelation,
+            ];
+            if ground.iter().any(|t| t.name() == topic) {
+                bail!(
+                    "{}: faults on `{topic}` are not supported: flightctl's ground link \
+                     publishes it for the ground station, outside the fault-injection edge",
+                    name(i)
+                );
+            }
         }
     }
     Ok(())

@@ -70,7 +70,8 @@ struct Ground {
 impl Ground {
     fn new() -> Ground {
         let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
-        sock.set_read_timeout(Some(Duration::from_millis(50))).unwrap();
+        sock.set_read_timeout(Some(Duration::from_millis(50)))
+            .unwrap();
         let port = sock.local_addr().unwrap().port();
         let got = Arc::new(Mutex::new(Vec::new()));
         let stop = Arc::new(AtomicBool::new(false));
@@ -96,7 +97,13 @@ impl Ground {
         let at = 12 + field_offset(Topic::RunIdentity, "uplink_port");
         let t = Instant::now();
         while t.elapsed() < within {
-            if let Some(d) = self.got.lock().unwrap().iter().find(|d| apid(d) == IDENTITY_APID) {
+            if let Some(d) = self
+                .got
+                .lock()
+                .unwrap()
+                .iter()
+                .find(|d| apid(d) == IDENTITY_APID)
+            {
                 return u32::from_be_bytes(d[at..at + 4].try_into().unwrap()) as u16;
             }
             std::thread::sleep(Duration::from_millis(20));
@@ -132,7 +139,13 @@ fn scenario_file(scratch: &Scratch, sc: &Scenario, name: &str) -> PathBuf {
     p
 }
 
-fn spawn_run(scratch: &Scratch, sc: &Scenario, name: &str, extra: &[&str], dir: &Path) -> std::process::Child {
+fn spawn_run(
+    scratch: &Scratch,
+    sc: &Scenario,
+    name: &str,
+    extra: &[&str],
+    dir: &Path,
+) -> std::process::Child {
     std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
         .args(["run", "--realtime"])
         .args(extra)
@@ -176,7 +189,8 @@ fn witness(dir: &Path, run: &Path, datagrams: &[Vec<u8>], sc: &Scenario) -> serd
     });
     let p = dir.join("witness.json");
     std::fs::write(&p, cfg.to_string()).unwrap();
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../services/telemetry/tests/ground/witness.py");
+    let script =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../services/telemetry/tests/ground/witness.py");
     let out = std::process::Command::new("python3")
         .arg(script)
         .arg(&p)
@@ -216,7 +230,13 @@ fn a_ground_station_commands_a_realtime_run_and_reads_its_time() {
     let ground = Ground::new();
     let sc = mission(8.0, 3.0, ground.port);
     let dir = scratch.join("tc");
-    let run = spawn_run(&scratch, &sc, "tc", &["--fault", "imu/samples:drop:p=0.05"], &dir);
+    let run = spawn_run(
+        &scratch,
+        &sc,
+        "tc",
+        &["--fault", "imu/samples:drop:p=0.05"],
+        &dir,
+    );
     let port = ground.uplink_port(Duration::from_secs(60));
     assert_ne!(port, 0, "the run announces its uplink");
     let t0 = Instant::now();
@@ -337,7 +357,10 @@ fn a_ground_station_commands_a_realtime_run_and_reads_its_time() {
         imu.gaps
     );
     for (a, b) in &imu.gaps {
-        assert!(*b <= off_at + 5, "samples {a}..={b} dropped after fault_off at {off_at}");
+        assert!(
+            *b <= off_at + 5,
+            "samples {a}..={b} dropped after fault_off at {off_at}"
+        );
     }
     // the ground's azimuth was taken by the alignment, like the theodolite's
     let faults: serde_json::Value =
@@ -399,14 +422,29 @@ fn two_concurrent_runs_on_different_ports_do_not_mix() {
         .unwrap()
         .send_to(&tc(TC_APID, 1, 1, &[]), ("127.0.0.1", pa))
         .unwrap();
-    let (oa, ob) = (ra.wait_with_output().unwrap(), rb.wait_with_output().unwrap());
-    assert!(oa.status.success(), "{}", String::from_utf8_lossy(&oa.stderr));
-    assert!(ob.status.success(), "{}", String::from_utf8_lossy(&ob.stderr));
+    let (oa, ob) = (
+        ra.wait_with_output().unwrap(),
+        rb.wait_with_output().unwrap(),
+    );
+    assert!(
+        oa.status.success(),
+        "{}",
+        String::from_utf8_lossy(&oa.stderr)
+    );
+    assert!(
+        ob.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ob.stderr)
+    );
     let (xa, xb) = (ga.finish(), gb.finish());
     let id_at = 12 + field_offset(Topic::RunIdentity, "run_id_fnv64");
     let mut ids = Vec::new();
     for (dir, got) in [(&da, &xa), (&db, &xb)] {
-        let name = run_dir(dir).file_name().unwrap().to_string_lossy().into_owned();
+        let name = run_dir(dir)
+            .file_name()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
         // FNV-1a 64 of the run folder's name, computed here
         let fnv = name.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
             (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
@@ -431,7 +469,11 @@ fn two_concurrent_runs_on_different_ports_do_not_mix() {
     }
     assert_ne!(ids[0], ids[1]);
     let acks = |got: &[Vec<u8>]| got.iter().filter(|d| apid(d) == ACK_APID).count();
-    assert_eq!((acks(&xa), acks(&xb)), (1, 0), "the no-op reached run a only");
+    assert_eq!(
+        (acks(&xa), acks(&xb)),
+        (1, 0),
+        "the no-op reached run a only"
+    );
 }
 
 /// The OPM of a run carries the summary's state at separation, and the OPM and OEM have
@@ -453,7 +495,11 @@ fn orbit_messages_follow_the_odm_and_carry_the_summary_state() {
         .arg(&dir)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let d = run_dir(&dir);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
@@ -487,14 +533,34 @@ fn orbit_messages_follow_the_odm_and_carry_the_summary_state() {
         // the standard's mandatory keywords, in its order
         let required: &[&str] = if kind == "OPM" {
             &[
-                "CCSDS_OPM_VERS", "CREATION_DATE", "ORIGINATOR", "OBJECT_NAME", "OBJECT_ID",
-                "CENTER_NAME", "REF_FRAME", "TIME_SYSTEM", "EPOCH", "X", "Y", "Z", "X_DOT",
-                "Y_DOT", "Z_DOT",
+                "CCSDS_OPM_VERS",
+                "CREATION_DATE",
+                "ORIGINATOR",
+                "OBJECT_NAME",
+                "OBJECT_ID",
+                "CENTER_NAME",
+                "REF_FRAME",
+                "TIME_SYSTEM",
+                "EPOCH",
+                "X",
+                "Y",
+                "Z",
+                "X_DOT",
+                "Y_DOT",
+                "Z_DOT",
             ]
         } else {
             &[
-                "CCSDS_OEM_VERS", "CREATION_DATE", "ORIGINATOR", "OBJECT_NAME", "OBJECT_ID",
-                "CENTER_NAME", "REF_FRAME", "TIME_SYSTEM", "START_TIME", "STOP_TIME",
+                "CCSDS_OEM_VERS",
+                "CREATION_DATE",
+                "ORIGINATOR",
+                "OBJECT_NAME",
+                "OBJECT_ID",
+                "CENTER_NAME",
+                "REF_FRAME",
+                "TIME_SYSTEM",
+                "START_TIME",
+                "STOP_TIME",
             ]
         };
         let mut at = 0;
@@ -508,8 +574,11 @@ fn orbit_messages_follow_the_odm_and_carry_the_summary_state() {
         assert_eq!(get(&format!("CCSDS_{kind}_VERS")), Some("2.0"));
         assert_eq!(get("CENTER_NAME"), Some("EARTH"));
         assert!(
-            ["EME2000", "GCRF", "GRC", "ICRF", "ITRF2000", "ITRF-93", "ITRF-97", "MCI", "TDR", "TEME", "TOD"]
-                .contains(&get("REF_FRAME").unwrap()),
+            [
+                "EME2000", "GCRF", "GRC", "ICRF", "ITRF2000", "ITRF-93", "ITRF-97", "MCI", "TDR",
+                "TEME", "TOD"
+            ]
+            .contains(&get("REF_FRAME").unwrap()),
             "{file}: REF_FRAME"
         );
         assert_eq!(get("TIME_SYSTEM"), Some("UTC"));
@@ -517,15 +586,24 @@ fn orbit_messages_follow_the_odm_and_carry_the_summary_state() {
         if kind == "OPM" {
             assert_eq!(get("EPOCH"), sep["epoch_utc"].as_str(), "{file}");
             let (r, v) = (&sep[format!("{who}_r_e_m")], &sep[format!("{who}_v_e_mps")]);
-            for (i, (kp, kv_)) in [("X", "X_DOT"), ("Y", "Y_DOT"), ("Z", "Z_DOT")].iter().enumerate() {
+            for (i, (kp, kv_)) in [("X", "X_DOT"), ("Y", "Y_DOT"), ("Z", "Z_DOT")]
+                .iter()
+                .enumerate()
+            {
                 let (p, u) = get(kp).unwrap().split_once(' ').unwrap();
                 assert_eq!(u, "[km]", "{file}: {kp} unit");
                 let want = r[i].as_f64().unwrap() / 1e3;
-                assert!((p.parse::<f64>().unwrap() - want).abs() < 1e-9, "{file}: {kp} {p} vs {want}");
+                assert!(
+                    (p.parse::<f64>().unwrap() - want).abs() < 1e-9,
+                    "{file}: {kp} {p} vs {want}"
+                );
                 let (p, u) = get(kv_).unwrap().split_once(' ').unwrap();
                 assert_eq!(u, "[km/s]", "{file}: {kv_} unit");
                 let want = v[i].as_f64().unwrap() / 1e3;
-                assert!((p.parse::<f64>().unwrap() - want).abs() < 1e-9, "{file}: {kv_}");
+                assert!(
+                    (p.parse::<f64>().unwrap() - want).abs() < 1e-9,
+                    "{file}: {kv_}"
+                );
             }
         } else {
             assert!(text.contains("\nMETA_START\n") && text.contains("\nMETA_STOP\n"));
@@ -547,7 +625,11 @@ fn orbit_messages_follow_the_odm_and_carry_the_summary_state() {
                 assert!(epoch_re(l[0]) && l[0] >= start && l[0] <= stop && l[0] > prev.as_str());
                 prev = l[0].to_string();
                 // km: a launch vehicle's position is 6,300–7,500 km from the centre
-                let r: f64 = l[1..4].iter().map(|x| x.parse::<f64>().unwrap().powi(2)).sum::<f64>().sqrt();
+                let r: f64 = l[1..4]
+                    .iter()
+                    .map(|x| x.parse::<f64>().unwrap().powi(2))
+                    .sum::<f64>()
+                    .sqrt();
                 assert!((6_300.0..7_500.0).contains(&r), "{file}: |r| {r} km");
             }
             assert_eq!(lines.first().unwrap()[0], start);

@@ -205,6 +205,26 @@ pub enum TlmCommand {
         /// A recording (`recording.pnr`).
         recording: PathBuf,
     },
+    /// Send one telecommand to a running `padnav run --realtime` (its uplink).
+    Send(SendArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct SendArgs {
+    /// The run's uplink, `ADDR:PORT` (`[uplink]`; `run/identity` in its downlink says the
+    /// port).
+    #[arg(long)]
+    pub to: String,
+    /// Packet sequence count (0..=16383).
+    #[arg(long, default_value_t = 0)]
+    pub seq: u16,
+    /// The command: noop, fault_on, fault_off, optical_azimuth, countdown_hold,
+    /// countdown_resume.
+    pub command: String,
+    /// Its arguments in order: fault_on/fault_off FAULT_INDEX; optical_azimuth AZIMUTH_RAD
+    /// SIGMA_RAD.
+    #[arg(allow_hyphen_values = true)]
+    pub args: Vec<String>,
 }
 
 #[derive(Debug, Args)]
@@ -212,10 +232,11 @@ pub struct DecodeArgs {
     /// A recording (`recording.pnr`); or give `--udp`.
     #[arg(required_unless_present = "udp", conflicts_with = "udp")]
     pub recording: Option<PathBuf>,
-    /// Listen for CCSDS space packets on this UDP port (127.0.0.1) until interrupted, or
-    /// for `--seconds`.
+    /// Listen for CCSDS space packets on `[ADDR:]PORT` (any interface unless ADDR is given;
+    /// port 0: any free one, printed) until interrupted, or for `--seconds`; reports per
+    /// APID the packets, gaps and missing packets, and the kernel's drops.
     #[arg(long)]
-    pub udp: Option<u16>,
+    pub udp: Option<String>,
     /// How long to listen with `--udp` (s); default: until Ctrl-C.
     #[arg(long)]
     pub seconds: Option<f64>,

@@ -52,17 +52,28 @@ pub fn prepare(sc: &mut Scenario, origin: &str, cli: &[String]) -> Result<()> {
                     name(i)
                 );
             }
-            if topic == Topic::ControlCommand.name() {
-                bail!(
-                    "{}: faults on `{topic}` are not supported: it is the sequencer's own \
-                     channel (start, liftoff, stop), without retries; inject on the data topics, \
-                     heartbeats or events instead",
-                    name(i)
-                );
+            if let Some(why) = Topic::from_name(topic).and_then(refused_topic) {
+                bail!("{}: faults on `{topic}` are not supported: {why}", name(i));
             }
         }
     }
     Ok(())
+}
+
+/// Why faults on `t` are refused, if they are: the topics only flightctl publishes pass
+/// no fault-injection edge — its command channel (start, liftoff, stop, without retries)
+/// and its ground link (telecommand acknowledgements, the run's identity and time
+/// correlation for the ground station).
+pub fn refused_topic(t: Topic) -> Option<&'static str> {
+    match t {
+        Topic::ControlCommand => Some(
+            "it is the sequencer's own channel (start, liftoff, stop), without retries; inject on the data topics, heartbeats or events instead",
+        ),
+        _ if t.publishers() == [ServiceId::Flightctl] => Some(
+            "flightctl's ground link publishes it for the ground station, outside the fault-injection edge",
+        ),
+        _ => None,
+    }
 }
 
 /// The banner a run with faults prints first and the report shows at its top.

@@ -91,6 +91,10 @@ pub struct NavigationFacts {
     pub position_error_d_m: Option<f64>,
     pub velocity_error_mps: Option<f64>,
     pub attitude_error_arcsec: Option<f64>,
+    /// The state at separation (the OPM's): UTC epoch, ECEF position and Earth-relative
+    /// velocity of the navigation and of the truth; absent when the last state is not the
+    /// separation or the recording has no time correlation.
+    pub separation: Option<padnav_telemetry::odm::Separation>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -347,6 +351,11 @@ pub fn build(sc: &Scenario, scenario_name: &str, o: Option<&Outcome>, run: &Chai
             position_error_d_m: e.map(|e| e.pos_ned_m[2]),
             velocity_error_mps: e.map(|e| e.vel_mps),
             attitude_error_arcsec: e.map(|e| e.att_total_arcsec),
+            separation: o
+                .ascent
+                .as_ref()
+                .filter(|_| at_separation)
+                .and_then(|a| padnav_telemetry::odm::separation_of(a).ok()),
         });
         if let (true, Some(ts)) = (at_separation, truth) {
             let on = elements_from_ecef(
@@ -389,6 +398,7 @@ pub fn build(sc: &Scenario, scenario_name: &str, o: Option<&Outcome>, run: &Chai
                 position_error_d_m: None,
                 velocity_error_mps: None,
                 attitude_error_arcsec: None,
+                separation: None,
             });
         }
     }
@@ -658,6 +668,20 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
         run.dir.join(SUMMARY_FILE).display(),
         run.dir.join(REPORT_FILE).display()
     );
+    if s.navigation
+        .as_ref()
+        .is_some_and(|n| n.separation.is_some())
+    {
+        println!(
+            "orbit messages: {}",
+            [
+                padnav_telemetry::odm::OPM_NAVIGATION,
+                padnav_telemetry::odm::OEM_NAVIGATION,
+            ]
+            .map(|f| run.dir.join(f).display().to_string())
+            .join("   ")
+        );
+    }
     println!("{}", verdict_line(s));
 }
 
@@ -691,5 +715,12 @@ pub fn conclude(
     let o = Outcome::read(&run.dir, sc)?;
     let s = build(sc, scenario_name, o.as_ref(), run);
     write(sc, &s, o.as_ref(), run)?;
+    // the state at separation and the ascent for flight dynamics (CCSDS OPM, OEM)
+    if let (Some(a), Some(n)) = (o.as_ref().and_then(|o| o.ascent.as_ref()), &s.navigation) {
+        if n.at_separation {
+            padnav_telemetry::odm::write_ascent(&run.dir, &s.run.run_id, a)
+                .map_err(anyhow::Error::msg)?;
+        }
+    }
     Ok((s, o))
 }

@@ -168,10 +168,10 @@ fn drops_and_bursts_are_counted_and_lose_no_integrated_motion() {
 
 #[test]
 fn corrupted_messages_on_every_topic_are_all_caught_by_their_crc_and_none_is_used() {
-    // every topic a fault may target (control/command is refused: see faults::prepare)
+    // every topic a fault may target (flightctl's own are refused: see faults::prepare)
     let topics: Vec<Topic> = Topic::ALL
         .into_iter()
-        .filter(|t| *t != Topic::ControlCommand)
+        .filter(|t| padnav::faults::refused_topic(*t).is_none())
         .collect();
     // 1 % on each; a fast run beats only a few times (ready, running, then 10 Hz while it
     // lasts; its closing beats go out clean), so 75 % there: a corrupted ready beat delays

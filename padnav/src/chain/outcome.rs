@@ -223,6 +223,10 @@ pub struct Outcome {
     /// The telemetry's view of the detections: what a ground station finds decoding the
     /// recording (CRC, gaps, duplicates, late messages per topic and publisher).
     pub tlm_detections: padnav_runtime::detect::Detections,
+    /// The ascent for the orbit messages (every `OEM_EVERY`-th navigation state and the
+    /// last, with the truth at the same samples), when the recording has its time
+    /// correlation.
+    pub ascent: Option<padnav_telemetry::odm::Ascent>,
     /// The report's series.
     pub pad: PadSeries,
     pub imu: ImuSeries,
@@ -285,9 +289,40 @@ struct Builder {
     watch: crate::faults::RecordingWatch,
     pending_nav: std::collections::VecDeque<NavState>,
     pending_align: std::collections::VecDeque<AlignState>,
+    /// The orbit messages' inputs.
+    corr: Option<padnav_messages::TimeCorrelation>,
+    ident: Option<padnav_messages::RunIdentity>,
+    oem_samples: Vec<u64>,
+    oem_nav: Vec<padnav_telemetry::odm::State>,
+    oem_truth: Vec<Option<padnav_telemetry::odm::State>>,
 }
 
 impl Builder {
+    /// The outcome, once every record is in.
+    fn finish(mut self) -> Outcome {
+        self.o
+            .events
+            .sort_by_key(|e| (e.header.sample_seq, e.header.t_pub_ns));
+        self.o.tlm_detections = self.watch.detections().clone();
+        if let (Some(c), Some(last)) = (self.corr, self.o.nav_last) {
+            use padnav_telemetry::odm::State;
+            let mut nav = std::mem::take(&mut self.oem_nav);
+            let mut truth = std::mem::take(&mut self.oem_truth);
+            if self.oem_samples.last() != Some(&last.header.sample_seq) {
+                nav.push(State::of_nav(&last));
+                truth.push(self.o.truth_at_nav_last.as_ref().map(State::of_truth));
+            }
+            let truth: Option<Vec<State>> = truth.into_iter().collect();
+            self.o.ascent = Some(padnav_telemetry::odm::Ascent {
+                utc_start_unix_ns: i128::from(c.utc_start_unix_ns),
+                run_id_fnv64: self.ident.map(|i| i.run_id_fnv64),
+                navigation: nav,
+                truth: truth.unwrap_or_default(),
+            });
+        }
+        self.o
+    }
+
     /// A navigation state against the truth at its sample.
     fn compare_nav(&mut self, n: &NavState, t: &Truth) {
         let o = &mut self.o;
@@ -306,6 +341,9 @@ impl Builder {
         }
         if o.nav_last.is_some_and(|l| l.header.sample_seq == k) {
             o.truth_at_nav_last = Some(*t);
+        }
+        if let Ok(j) = self.oem_samples.binary_search(&k) {
+            self.oem_truth[j] = Some(padnav_telemetry::odm::State::of_truth(t));
         }
     }
 
@@ -360,6 +398,7 @@ impl Builder {
                 truncation: None,
                 trailing_bytes: 0,
                 damaged_bytes: 0,
+                ascent: None,
                 tlm_detections: padnav_runtime::detect::Detections::new(
                     padnav_messages::status::ServiceId::Telemetry,
                 ),
@@ -402,6 +441,11 @@ impl Builder {
             watch: crate::faults::RecordingWatch::default(),
             pending_nav: std::collections::VecDeque::new(),
             pending_align: std::collections::VecDeque::new(),
+            corr: None,
+            ident: None,
+            oem_samples: Vec::new(),
+            oem_nav: Vec::new(),
+            oem_truth: Vec::new(),
         }
     }
 
@@ -533,6 +577,11 @@ impl Builder {
                 o.nav_states += 1;
                 o.nav_first.get_or_insert(n);
                 o.nav_last = Some(n);
+                if (o.nav_states - 1).is_multiple_of(padnav_telemetry::odm::OEM_EVERY as u64) {
+                    self.oem_samples.push(k);
+                    self.oem_nav.push(padnav_telemetry::odm::State::of_nav(&n));
+                    self.oem_truth.push(None);
+                }
                 match self.ring.get(k).copied() {
                     Some(t) => self.compare_nav(&n, &t),
                     None => {
@@ -561,7 +610,17 @@ impl Builder {
                     o.events.push(e);
                 }
             }
-            Topic::HealthHeartbeat | Topic::ControlCommand => {}
+            Topic::TimeCorrelation => {
+                if let Some(c) = rec.decode::<padnav_messages::TimeCorrelation>() {
+                    self.corr.get_or_insert(c);
+                }
+            }
+            Topic::RunIdentity => {
+                if let Some(i) = rec.decode::<padnav_messages::RunIdentity>() {
+                    self.ident.get_or_insert(i);
+                }
+            }
+            _ => {}
         }
     }
 }
@@ -588,12 +647,9 @@ impl Outcome {
             };
             b.push(topic, &r.payload, &rr);
         }
-        b.o.events
-            .sort_by_key(|e| (e.header.sample_seq, e.header.t_pub_ns));
-        b.o.tlm_detections = b.watch.detections().clone();
         b.o.truncation = rec.truncation.clone();
         b.o.trailing_bytes = rec.trailing_bytes as u64;
-        b.o
+        b.finish()
     }
 
     /// Read every segment of the recording in `dir` once and keep what the run's products
@@ -646,11 +702,8 @@ impl Outcome {
                 }
             }
         }
-        b.o.events
-            .sort_by_key(|e| (e.header.sample_seq, e.header.t_pub_ns));
-        b.o.tlm_detections = b.watch.detections().clone();
         b.o.truncation = (!notes.is_empty()).then(|| notes.join("; "));
-        Ok(Some(b.o))
+        Ok(Some(b.finish()))
     }
 }
 

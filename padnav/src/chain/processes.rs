@@ -33,6 +33,12 @@ pub fn run_processes_with(
     let plan = padnav_faults::process::ProcessFaults::new(&sc.faults)
         .context("the scenario's process faults")?;
     crate::flightctl::sequencer::check_plan(&plan, mode).map_err(crate::Refused)?;
+    // mission time 0 is now in UTC unless `[time] utc_start` says otherwise; every process
+    // of the run reads it from the resolved scenario below
+    let mut sc = sc.clone();
+    sc.time
+        .resolve_utc_start(padnav_telemetry::timecode::wall_clock_unix_ns());
+    let sc = &sc;
     let run_id = RunId::unique("run");
     let dir = out_root.join(run_id.as_str());
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;

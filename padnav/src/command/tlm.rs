@@ -9,40 +9,23 @@
 //! round-trip form, so a value read back is the recorded value bit for bit.
 
 use crate::cli::TlmCommand;
-use crate::tlm::{decode_recording, decode_udp, load, parse_topic, Sinks};
+use crate::tlm::{decode_recording, decode_udp, parse_topic, send, stats, Sinks};
 use anyhow::{bail, Result};
-use padnav_telemetry::accounting::Accounting;
-use padnav_telemetry::record::topic_of;
 
 pub fn run(cmd: &TlmCommand) -> Result<()> {
     match cmd {
         TlmCommand::Stats { recording } => {
-            let rec = load(recording)?;
-            let mut acc = Accounting::new();
-            for r in &rec.records {
-                if let Some(t) = topic_of(r.topic) {
-                    acc.push_raw(t, &r.payload);
-                }
-            }
-            println!(
-                "{} — {} records{}",
-                recording.display(),
-                rec.records.len(),
-                rec.truncation
-                    .as_ref()
-                    .map(|t| format!(" (truncated: {t})"))
-                    .unwrap_or_default()
-            );
-            print!("{}", acc.table());
+            print!("{}", stats(recording)?);
             Ok(())
         }
+        TlmCommand::Send(a) => send(a),
         TlmCommand::Decode(a) => {
             let only = a.topic.as_deref().map(parse_topic).transpose()?;
             let mut sinks = Sinks::new(only, a.csv.clone(), a.udp.is_some())?;
-            match (&a.recording, a.udp) {
+            match (&a.recording, &a.udp) {
                 (Some(p), _) => decode_recording(p, &mut sinks)?,
-                (None, Some(port)) => decode_udp(port, a.seconds, &mut sinks)?,
-                (None, None) => bail!("give a recording or --udp PORT"),
+                (None, Some(at)) => decode_udp(at, a.seconds, &mut sinks)?,
+                (None, None) => bail!("give a recording or --udp [ADDR:]PORT"),
             }
             let rows = sinks.finish()?;
             if a.csv.is_some() {

@@ -115,6 +115,8 @@ pub fn sequence<B: Bus>(
         ..event_pub(mode, Topic::ControlCommand)
     })?;
     let mut ev = bus.publisher::<SequenceEvent>(&event_pub(mode, Topic::SequenceEvents))?;
+    // the ground segment: telecommand uplink, countdown holds, identity and time correlation
+    let mut ground = padnav_telemetry::ground::GroundLink::open(bus, sc, mode, sc.pad_samples())?;
     let attach = (|| -> Result<_, String> {
         let hbs = watched(children, "the services' heartbeat publishers", |t| {
             bus.subscriber::<Heartbeat>(&padnav_bus::SubConfig {
@@ -159,6 +161,14 @@ pub fn sequence<B: Bus>(
         while let Some(e) = evs.receive()? {
             seq.on_event(&e.msg, now);
         }
+        // the ground's telecommands, checked and routed onto control/command
+        ground.poll(
+            padnav_telemetry::ground::Phase {
+                started: seq.started(),
+                last_sample: seq.progress().1,
+            },
+            &mut ev,
+        )?;
         while let Some((svc, how, ok)) = children.poll_exit() {
             seq.on_child_exit(svc, &how, ok, now);
         }
@@ -202,7 +212,13 @@ pub fn sequence<B: Bus>(
                 }
             }
         }
+        // a countdown hold moves the liftoff: the ground link knows the armed one
         let (text, k) = seq.progress();
+        let text = match (text, ground.liftoff_sample()) {
+            ("pad" | "flight", Some(t0)) if k <= t0 => "pad",
+            ("pad" | "flight", Some(_)) => "flight",
+            (t, _) => t,
+        };
         progress(text, k, seq.live());
         if seq.end().is_some() {
             break;

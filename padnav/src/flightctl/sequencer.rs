@@ -485,9 +485,9 @@ impl Sequencer {
         s.last_sample = h.last_sample_seq;
         s.fate.last_state = state_name(h.state);
         s.fate.last_sample = h.last_sample_seq;
-        let has_status = h.state == hb::RUNNING
-            && h.status != [0.0; 2]
-            && h.status.iter().all(|v| v.is_finite());
+        let status = h.live_status().filter(|v| {
+            h.state == hb::RUNNING && *v != [0.0; 2] && v.iter().all(|x| x.is_finite())
+        });
         match SERVICES[i] {
             ServiceId::Sensor => {
                 if h.last_sample_seq != self.last_sample {
@@ -495,8 +495,8 @@ impl Sequencer {
                 }
                 self.last_sample = h.last_sample_seq;
             }
-            ServiceId::Alignment if has_status => self.live.align = Some(h.status),
-            ServiceId::Navigation if has_status => self.live.nav = Some(h.status),
+            ServiceId::Alignment if status.is_some() => self.live.align = status,
+            ServiceId::Navigation if status.is_some() => self.live.nav = status,
             _ => {}
         }
         self.step(now_s);
@@ -818,7 +818,8 @@ impl Sequencer {
             String::new()
         } else {
             format!(
-                " (the fault plan injects into health/heartbeat: {})",
+                " (the fault plan injects into {}: {})",
+                Topic::HealthHeartbeat.name(),
                 self.heartbeat_faults.join("; ")
             )
         }

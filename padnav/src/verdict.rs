@@ -141,7 +141,12 @@ pub fn checks(e: &Evidence) -> Vec<Reason> {
             .or_else(|| {
                 (!f.killed_by.is_empty()).then(|| format!("killed by fault {:?}", f.killed_by))
             })
-            .unwrap_or_else(|| format!("{} at sample {}", f.last_state, f.last_sample));
+            .unwrap_or_else(|| {
+                format!(
+                    "stopped unfinished when the run ended (last {} at sample {})",
+                    f.last_state, f.last_sample
+                )
+            });
         let optional = padnav_runtime::plan::OPTIONAL
             .iter()
             .any(|s| s.name() == f.service);

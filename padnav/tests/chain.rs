@@ -749,3 +749,46 @@ fn an_operator_switches_a_fault_off_while_the_run_goes_on() {
         }
     }
 }
+
+/// A child of another build — the example `foreign_build`, the same services reporting
+/// another build identity, as a stale or separately installed executable would — is
+/// refused by name, and the run fails (FAILED, exit 5) without a navigation result.
+#[test]
+fn a_child_of_another_build_is_refused_by_name() {
+    let padnav = std::path::Path::new(env!("CARGO_BIN_EXE_padnav"));
+    let foreign = padnav.parent().unwrap().join("examples/foreign_build");
+    assert!(
+        foreign.is_file(),
+        "{} is missing: `cargo test --workspace` builds the padnav examples (or: cargo build -p padnav --example foreign_build)",
+        foreign.display()
+    );
+    let scratch = Scratch::new("chain");
+    let sc = scenario_file(&scratch, &ten_second_mission(), "foreign");
+    let out = std::process::Command::new(padnav)
+        .args(["run", "--scenario"])
+        .arg(&sc)
+        .arg("--service-exe")
+        .arg(format!("navigation={}", foreign.display()))
+        .arg("--out")
+        .arg(scratch.join("foreign"))
+        .output()
+        .expect("start padnav run");
+    let all = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(5),
+        "a foreign child must fail the run: {all}"
+    );
+    assert!(
+        all.contains("navigation (pid") && all.contains("is another build: 0.0.1"),
+        "the refusal does not name the child and its build: {all}"
+    );
+    // the other services are this build: none of them is named
+    for s in ["sensor (pid", "alignment (pid", "telemetry (pid"] {
+        assert!(!all.contains(s), "{s} is this build, yet named: {all}");
+    }
+}

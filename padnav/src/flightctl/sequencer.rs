@@ -527,6 +527,12 @@ impl Sequencer {
             return;
         };
         let name = service.name();
+        if matches!(self.phase, Phase::Ended) {
+            // the run is decided: this exit is the stop (or kill) that followed its end,
+            // neither a dead node nor a process fault
+            self.svc[i].down = true;
+            return;
+        }
         if !ok {
             self.svc[i].fate.died = Some(how.to_string());
             let e = self.det.own.note(
@@ -663,6 +669,11 @@ impl Sequencer {
     // ---- transitions ---------------------------------------------------------------------
 
     fn fail(&mut self, reason: String) {
+        if matches!(self.end, Some(End::Failed(_))) {
+            // the first failure is the run's reason; what follows is its consequence
+            tracing::warn!("{reason} (after the run had failed)");
+            return;
+        }
         tracing::error!("{reason}");
         self.actions.push(Action::KillAll);
         for s in self.svc.iter_mut() {

@@ -797,9 +797,15 @@ impl<M: Message> Receive<M> for IpcSub<M> {
             // 0 notifications is not a timeout: the listener also wakes on a wake-up datagram
             // whose event bit an earlier `clear_wake` already consumed (measured), so sleep on
             // for the rest of the timeout
-            let n = listener
-                .timed_wait(|_| {}, left)
-                .map_err(|e| BusError::iox(&self.name, "listener wait", e))?;
+            let n = match listener.timed_wait(|_| {}, left) {
+                Ok(n) => n,
+                // a signal (SIGTERM/SIGINT: a stop) interrupted the wait: return to the
+                // caller's loop, which checks whether it was told to stop
+                Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => {
+                    return Ok(self.has_data()?)
+                }
+                Err(e) => return Err(BusError::iox(&self.name, "listener wait", e)),
+            };
             if n > 0 {
                 return Ok(true);
             }

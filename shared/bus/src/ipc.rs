@@ -802,7 +802,7 @@ impl<M: Message> Receive<M> for IpcSub<M> {
                 // a signal (SIGTERM/SIGINT: a stop) interrupted the wait: return to the
                 // caller's loop, which checks whether it was told to stop
                 Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => {
-                    return Ok(self.has_data()?)
+                    return self.has_data()
                 }
                 Err(e) => return Err(BusError::iox(&self.name, "listener wait", e)),
             };

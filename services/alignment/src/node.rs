@@ -52,7 +52,7 @@ pub fn run_with<B: Bus>(
 ) -> Result<AlignReport, NodeError> {
     let mut svc = AlignmentService::new(sc);
     let resumed: Option<AlignCheckpoint> = ckpts.load()?;
-    let mut resume = Resume::none();
+    let mut resume = Resume::of(ckpts.resume, None);
     if let Some(c) = &resumed {
         let bad = |e: String| NodeError::Logic(format!("alignment checkpoint: {e}"));
         let (snap, last) = c.snapshot().map_err(|e| bad(e.to_string()))?;
@@ -87,7 +87,7 @@ pub fn run_with<B: Bus>(
     )?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Alignment, mode, hbp)?;
     let t = handshake_timeout();
-    if resumed.is_none() {
+    if !resume.is_replacement() {
         // a replacement's subscribers announced themselves to the first process long ago
         // (padnav-bus: a restarted publisher skips the handshake); they are all there
         state_pub.wait_for_subscribers(n_state, t)?;
@@ -99,7 +99,7 @@ pub fn run_with<B: Bus>(
     let mut liftoff = resumed
         .as_ref()
         .map_or(sc.pad_samples(), |c| c.liftoff_sample);
-    if resumed.is_none() {
+    if !resume.is_replacement() {
         // a replacement joins a running mission: the start was long ago
         ctx.wait_for_start()?;
     }
@@ -114,6 +114,10 @@ pub fn run_with<B: Bus>(
     let mut det = Detections::new(me);
     let mut imu_watch = resume.imu_watch();
     let mut opt_watch = TopicWatch::new(Topic::OpticalAzimuth);
+    if resume.is_replacement() {
+        // a replacement joins the theodolite's stream under way
+        opt_watch.seq = padnav_messages::seq::SeqMonitor::joining();
+    }
     let mut report = AlignReport {
         handoff: None,
         liftoff_detected_sample: None,

@@ -51,7 +51,7 @@ pub fn run_with<B: Bus>(
 ) -> Result<NavReport, NodeError> {
     let mut svc = NavigationService::new(sc);
     let resumed: Option<NavCheckpoint> = ckpts.load()?;
-    let mut resume = Resume::none();
+    let mut resume = Resume::of(ckpts.resume, None);
     if let Some(c) = &resumed {
         let snap = c
             .snapshot()
@@ -79,13 +79,13 @@ pub fn run_with<B: Bus>(
         faulty_sub::<B, AlignHandoff>(bus, &sub(Topic::AlignHandoff.publishers().len()), sc, me)?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Navigation, mode, hbp)?;
     let t = handshake_timeout();
-    if resumed.is_none() {
+    if !resume.is_replacement() {
         // a replacement's subscribers announced themselves to the first process long ago
         nav_pub.wait_for_subscribers(n_nav, t)?;
         ev.wait_for_subscribers(n_ev, t)?;
     }
     ctx.set_state(hb::READY)?;
-    if resumed.is_none() {
+    if !resume.is_replacement() {
         // a replacement joins a running mission: the start was long ago
         ctx.wait_for_start()?;
     }

@@ -67,8 +67,9 @@ impl Checkpoints {
             .map_err(|e| NodeError::Logic(format!("writing {}: {e}", path.display())))
     }
 
-    /// The checkpoint to resume from: `None` when not resuming. Resuming without a readable
-    /// checkpoint is an error naming the file.
+    /// The checkpoint to resume from: `None` when not resuming, or when resuming before the
+    /// first checkpoint was written (a cold restart: [`Resume::cold`]). A checkpoint that
+    /// exists but cannot be read or decoded is an error naming the file.
     pub fn load<T: serde::de::DeserializeOwned>(&self) -> Result<Option<T>, NodeError> {
         if !self.resume {
             return Ok(None);
@@ -78,8 +79,19 @@ impl Checkpoints {
                 "--resume, but this run does not restart the service (no checkpoint)".into(),
             ));
         };
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| NodeError::Logic(format!("reading {}: {e}", path.display())))?;
+        let text = match std::fs::read_to_string(path) {
+            Ok(t) => t,
+            // killed before its first checkpoint: a cold restart, from the beginning of its
+            // own work ([`Resume::cold`])
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                tracing::warn!(
+                    "{} does not exist (killed before its first checkpoint): starting from the beginning of the work on the sensor's history",
+                    path.display()
+                );
+                return Ok(None);
+            }
+            Err(e) => return Err(NodeError::Logic(format!("reading {}: {e}", path.display()))),
+        };
         serde_json::from_str(&text)
             .map(Some)
             .map_err(|e| NodeError::Logic(format!("{}: {e}", path.display())))
@@ -104,6 +116,9 @@ pub fn catchup_sub() -> padnav_bus::SubConfig {
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Resume {
     after: Option<u64>,
+    /// A replacement without a checkpoint (killed before its first one): it joins the
+    /// running mission and starts its work from the beginning, on the sensor's history.
+    cold: bool,
     /// History samples skipped because the checkpoint already holds them (re-deliveries,
     /// not faults).
     pub replayed: u64,
@@ -124,23 +139,52 @@ impl Resume {
         }
     }
 
+    /// A replacement with no checkpoint to resume from (see [`Checkpoints::load`]).
+    pub fn cold() -> Self {
+        Resume {
+            cold: true,
+            ..Resume::default()
+        }
+    }
+
+    /// The resume of a process: from its checkpoint's last sample, cold (a replacement
+    /// without one), or a first start.
+    pub fn of(resuming: bool, checkpoint_last_seq: Option<u64>) -> Self {
+        match (checkpoint_last_seq, resuming) {
+            (Some(seq), _) => Resume::after(seq),
+            (None, true) => Resume::cold(),
+            (None, false) => Resume::none(),
+        }
+    }
+
     pub fn is_resumed(&self) -> bool {
         self.after.is_some()
     }
 
+    /// A replacement (from a checkpoint or cold): it joins a running mission, whose start
+    /// and handshakes were long ago.
+    pub fn is_replacement(&self) -> bool {
+        self.after.is_some() || self.cold
+    }
+
     /// The `imu/samples` subscription: with the sensor's history for a replacement.
     pub fn imu_sub(&self) -> padnav_bus::SubConfig {
-        match self.after {
-            Some(_) => catchup_sub(),
-            None => crate::sub(padnav_messages::Topic::ImuSamples.publishers().len()),
+        if self.is_replacement() {
+            catchup_sub()
+        } else {
+            crate::sub(padnav_messages::Topic::ImuSamples.publishers().len())
         }
     }
 
-    /// The receiver's IMU watch: a replacement expects the sample after its checkpoint.
+    /// The receiver's IMU watch: a replacement expects the sample after its checkpoint; a
+    /// cold one takes the stream from the oldest sample of the sensor's history (what came
+    /// before is the outage, accounted as the process fault, not as lost samples).
     pub fn imu_watch(&self) -> crate::detect::ImuWatch {
         let mut w = crate::detect::ImuWatch::default();
         if let Some(r0) = self.after {
             w.topic.seq = padnav_messages::seq::SeqMonitor::new(r0 + 1);
+        } else if self.cold {
+            w.topic.seq = padnav_messages::seq::SeqMonitor::joining();
         }
         w
     }

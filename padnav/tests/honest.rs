@@ -1,0 +1,130 @@
+//! Honest outcomes at the edges (issue 13), through the real processes as a user runs them:
+//! `padnav run …`, its exit status, and its `summary.json` (`verdict`, `reasons`). Each test
+//! asserts the verdict, the exit code and the named reason of one class of edge.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+mod common;
+use common::Scratch;
+
+/// Exit statuses of `padnav run` (README "Verdicts and exit codes").
+const EXIT_NOMINAL: i32 = 0;
+
+/// One `padnav run` of the default mission (fast mode) with the given faults.
+struct Outcome {
+    code: Option<i32>,
+    text: String,
+    summary: Value,
+}
+
+fn padnav_run(scratch: &Scratch, tag: &str, args: &[&str]) -> Outcome {
+    let out_dir = scratch.join(tag);
+    let out = Command::new(env!("CARGO_BIN_EXE_padnav"))
+        .arg("run")
+        .args(args)
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .expect("start padnav run");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = run_folder(&out_dir)
+        .map(|d| d.join("summary.json"))
+        .and_then(|p| std::fs::read_to_string(p).ok())
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .unwrap_or(Value::Null);
+    Outcome {
+        code: out.status.code(),
+        text,
+        summary,
+    }
+}
+
+fn run_folder(out: &Path) -> Option<PathBuf> {
+    std::fs::read_dir(out)
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| p.is_dir())
+}
+
+fn num(v: &Value, path: &[&str]) -> f64 {
+    path.iter()
+        .fold(v, |v, k| &v[*k])
+        .as_f64()
+        .unwrap_or_else(|| panic!("summary.json has no number at {path:?}: {v}"))
+}
+
+/// The handoff's attitude errors (roll, pitch, yaw; arcsec) and the position error at
+/// separation (N, E, D; m).
+fn results(o: &Outcome) -> ([f64; 3], [f64; 3]) {
+    let s = &o.summary;
+    (
+        [
+            "roll_error_arcsec",
+            "pitch_error_arcsec",
+            "yaw_error_arcsec",
+        ]
+        .map(|k| num(s, &["alignment", k])),
+        [
+            "position_error_n_m",
+            "position_error_e_m",
+            "position_error_d_m",
+        ]
+        .map(|k| num(s, &["navigation", k])),
+    )
+}
+
+/// Issue 13: a service killed before its first checkpoint restarts cold — the navigation on
+/// the pad (it had not started integrating) waits for the handoff again, the alignment
+/// starts over from coarse alignment on the sensor's history — and the run ends NOMINAL
+/// within 1″ of the fault-free handoff and 1 m of its separation (the issue's bounds).
+#[test]
+fn a_service_killed_before_its_first_checkpoint_restarts_cold_and_the_run_is_nominal() {
+    let scratch = Scratch::new("honest");
+    let free = padnav_run(&scratch, "free", &[]);
+    assert_eq!(free.code, Some(EXIT_NOMINAL), "{}", free.text);
+    let (h0, p0) = results(&free);
+    for (tag, fault) in [
+        ("nav200", "navigation:kill:at_s=200,restart=true"),
+        ("align0", "alignment:kill:at_s=0,restart=true"),
+    ] {
+        let o = padnav_run(&scratch, tag, &["--fault", fault]);
+        assert_eq!(o.code, Some(EXIT_NOMINAL), "{fault}: {}", o.text);
+        assert_eq!(o.summary["verdict"], "NOMINAL", "{fault}: {}", o.text);
+        let restarted = o.summary["reasons"]
+            .as_array()
+            .expect("reasons")
+            .iter()
+            .any(|r| {
+                r["check"] == "services"
+                    && r["detail"]
+                        .as_str()
+                        .is_some_and(|d| d.contains("restarted 1×"))
+            });
+        assert!(
+            restarted,
+            "{fault}: the restart is not among the reasons: {}",
+            o.summary["reasons"]
+        );
+        let (h, p) = results(&o);
+        for i in 0..3 {
+            assert!(
+                (h[i] - h0[i]).abs() < 1.0,
+                "{fault}: handoff axis {i}: {} against {}″",
+                h[i],
+                h0[i]
+            );
+            assert!(
+                (p[i] - p0[i]).abs() < 1.0,
+                "{fault}: separation axis {i}: {} against {} m",
+                p[i],
+                p0[i]
+            );
+        }
+    }
+}

@@ -290,6 +290,40 @@ pub fn run(
     })
 }
 
+/// What makes the matrix fail its own check, one line per case (empty: it holds): a case
+/// that injected nothing tests nothing; a missed detection, a false alarm, a failed run, or
+/// a fault-free run with any detection.
+pub fn problems(m: &Matrix) -> Vec<String> {
+    let mut v = Vec::new();
+    if m.fault_free_detections > 0 {
+        v.push(format!(
+            "the fault-free run counted {} detections (false alarms of the baseline)",
+            m.fault_free_detections
+        ));
+    }
+    for r in &m.rows {
+        let fault = r["fault"].as_str().unwrap_or("?");
+        let n = |k: &str| r[k].as_u64().unwrap_or(0);
+        if n("injected") == 0 {
+            v.push(format!("{fault}: injected nothing, so it tests nothing"));
+        }
+        if n("missed") > 0 {
+            v.push(format!(
+                "{fault}: {} of {} missed",
+                n("missed"),
+                n("injected")
+            ));
+        }
+        if n("false_alarms") > 0 {
+            v.push(format!("{fault}: {} false alarms", n("false_alarms")));
+        }
+        if r["run_failed"].as_bool().unwrap_or(false) {
+            v.push(format!("{fault}: the run failed"));
+        }
+    }
+    v
+}
+
 /// The matrix as a text table.
 pub fn text(m: &Matrix) -> String {
     table(&m.rows, m.fault_free_detections)
@@ -310,4 +344,47 @@ pub fn write(root: &Path, m: &Matrix) -> Result<(PathBuf, PathBuf)> {
     std::fs::write(&hp, html(&m.rows, &m.origin, m.fault_free_detections))
         .with_context(|| format!("writing {}", hp.display()))?;
     Ok((jp, hp))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn matrix(rows: Vec<serde_json::Value>, fault_free: u64) -> Matrix {
+        Matrix {
+            origin: "test".into(),
+            seed: 1,
+            fault_free_detections: fault_free,
+            rows,
+        }
+    }
+
+    fn row(fault: &str, injected: u64, detected: u64, false_alarms: u64) -> serde_json::Value {
+        serde_json::json!({"fault": fault, "injected": injected, "detected": detected,
+            "missed": injected.saturating_sub(detected), "false_alarms": false_alarms,
+            "run_failed": false})
+    }
+
+    #[test]
+    fn a_case_that_injected_nothing_fails_the_matrix_naming_it() {
+        let m = matrix(
+            vec![
+                row("imu/samples:drop:p=0.01", 10, 10, 0),
+                row("health/heartbeat:corrupt:p=0.2", 0, 0, 0),
+            ],
+            0,
+        );
+        let p = problems(&m);
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert!(p[0].starts_with("health/heartbeat:corrupt:p=0.2: injected nothing"));
+    }
+
+    #[test]
+    fn misses_false_alarms_and_a_noisy_baseline_fail_it() {
+        let m = matrix(vec![row("a", 10, 9, 0), row("b", 5, 5, 2)], 3);
+        let p = problems(&m);
+        assert_eq!(p.len(), 3, "{p:?}");
+        assert!(matrix(vec![row("a", 10, 10, 0)], 0).rows.len() == 1);
+        assert!(problems(&matrix(vec![row("a", 10, 10, 0)], 0)).is_empty());
+    }
 }

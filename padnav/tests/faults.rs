@@ -497,6 +497,10 @@ fn the_fault_matrix_detects_every_standard_fault_without_false_alarms() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("matrix: PASSED"),
+        "the matrix's own check is not printed"
+    );
     let text = std::fs::read_to_string(dir.join("faults-matrix/faults-matrix.json")).unwrap();
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["fault_free_detections"], 0);
@@ -507,8 +511,10 @@ fn the_fault_matrix_detects_every_standard_fault_without_false_alarms() {
         assert_eq!(c["missed"], 0, "{f}: missed detections");
         assert_eq!(c["false_alarms"], 0, "{f}: false alarms");
         assert_eq!(c["increments_lost"], 0, "{f}: increments lost");
+        // every case, the heartbeat's in fast mode too: a case that injects nothing tests
+        // nothing (and fails the matrix's own check)
+        assert!(c["injected"].as_u64().unwrap() > 0, "{f}: nothing injected");
         if f.starts_with("imu/samples") {
-            assert!(c["injected"].as_u64().unwrap() > 0, "{f}: nothing injected");
             // the 0.5″ bound is the for lost and rejected samples; a 3 s frozen
             // stream is 3 s without a reference for a loop 80 s into its 200 s period
             if f.contains(":freeze:") {

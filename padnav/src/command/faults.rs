@@ -14,10 +14,12 @@ pub fn run(c: &FaultsCommand) -> Result<i32> {
             return Ok(0);
         }
     };
-    matrix(a).map(|()| 0)
+    matrix(a)
 }
 
-fn matrix(a: &MatrixArgs) -> Result<()> {
+/// Exit 0 when every case injected, was detected whole and raised no false alarm, and the
+/// fault-free run counted nothing; 5 (FAILED) otherwise, each problem named.
+fn matrix(a: &MatrixArgs) -> Result<i32> {
     let sc = scenario::load(
         a.scenario.as_deref(),
         scenario::DEFAULT_MISSION,
@@ -52,5 +54,13 @@ fn matrix(a: &MatrixArgs) -> Result<()> {
     print!("{}", crate::matrix::text(&m));
     let (jp, hp) = crate::matrix::write(&root, &m)?;
     println!("matrix: {}   {}", jp.display(), hp.display());
-    Ok(())
+    let problems = crate::matrix::problems(&m);
+    if problems.is_empty() {
+        println!(
+            "matrix: PASSED — every case injected and was detected whole, no false alarm, the fault-free run counted none"
+        );
+        return Ok(0);
+    }
+    println!("matrix: FAILED — {}", problems.join("; "));
+    Ok(crate::verdict::Verdict::Failed.exit_code())
 }

@@ -64,7 +64,7 @@ pub fn run_with<B: Bus>(
             "alignment: resuming from its checkpoint"
         );
     }
-    let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc)?;
+    let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc, ServiceId::Alignment)?;
     let n_state = Topic::AlignState.subscribers().len();
     let n_handoff = Topic::AlignHandoff.subscribers().len();
     let n_ev = Topic::SequenceEvents.subscribers().len();

@@ -63,7 +63,7 @@ pub fn run_with<B: Bus>(
             "navigation: resuming from its checkpoint"
         );
     }
-    let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc)?;
+    let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc, ServiceId::Navigation)?;
     let n_nav = Topic::NavState.subscribers().len();
     let n_ev = Topic::SequenceEvents.subscribers().len();
     let me = ServiceId::Navigation;

@@ -46,7 +46,7 @@ fn batched(cfg: PubConfig, mode: Mode) -> PubConfig {
 pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, NodeError> {
     let mut sim = SensorSim::new(sc).map_err(|e| NodeError::Logic(e.to_string()))?;
     // publishers first (padnav-runtime start-up rule)
-    let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc)?;
+    let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc, ServiceId::Sensor)?;
     let n_imu = Topic::ImuSamples.subscribers().len();
     let n_opt = Topic::OpticalAzimuth.subscribers().len();
     let n_truth = Topic::SimTruth.subscribers().len();

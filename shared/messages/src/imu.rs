@@ -62,11 +62,22 @@ pub struct ImuCounters {
 /// persistent offset (a re-powered IMU) must not stop the consumer forever.
 pub const MAX_CONSECUTIVE_IMPLAUSIBLE: u32 = 10;
 
-/// Samples with every count unchanged after which an IMU stream is declared frozen: the
-/// earth rate alone (15.04 deg/h, ≥ 8.7″/s on the most exposed of three orthogonal axes)
-/// moves at least one 2″ gyro channel by 2 pulses in 0.5 s, so 50 unchanged samples at
-/// 100 Hz do not happen with a live IMU, on the pad or in flight.
-pub const FROZEN_SAMPLES: u64 = 50;
+/// WGS-84 earth rotation rate on the most exposed of three orthogonal axes (rad/s):
+/// `ω_ie / √3` — however the IMU is mounted, one of its gyros sees at least this much.
+const EARTH_RATE_MIN_AXIS_RADPS: f64 = 7.292_115e-5 / 1.732_050_807_568_877_2;
+
+/// Shortest frozen window (s): half a second, longer than any dropout burst the link
+/// faults model, at every sample rate.
+pub const FROZEN_MIN_WINDOW_S: f64 = 0.5;
+
+/// How long every count of a live IMU can stand still (s): the time the earth rate alone
+/// needs to move the most exposed gyro channel by 2 pulses, `2 q / (ω_ie/√3)`, and at least
+/// [`FROZEN_MIN_WINDOW_S`]. A window in time, not in samples, so a 1 kHz IMU is held to the
+/// same physics as a 100 Hz one, and a coarse quantum gets the longer window it needs
+/// (2″: 0.46 s → 0.5 s; 20″: 4.6 s).
+pub fn frozen_window_s(gyro_quantum_rad: f64) -> f64 {
+    (2.0 * gyro_quantum_rad / EARTH_RATE_MIN_AXIS_RADPS).max(FROZEN_MIN_WINDOW_S)
+}
 
 /// Whether both pulse weights of a sample are finite and positive (a NaN, an infinity or a
 /// zero weight makes every increment meaningless).
@@ -181,13 +192,14 @@ impl ImuDecoder {
 }
 
 /// Detection of a frozen IMU stream: fresh sequence numbers whose counts stopped changing
-/// on every axis for [`FROZEN_SAMPLES`]. Fed every new (in-order, CRC-good) sample,
-/// whatever the consumer then does with it.
+/// on every axis for longer than [`frozen_window_s`] of the stream's own pulse weight, in
+/// sample time. Fed every new (in-order, CRC-good) sample, whatever the consumer then does
+/// with it.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct FreezeMonitor {
     last: Option<(u64, [i64; 3], [i64; 3])>,
-    /// Intervals with every count unchanged, in a row.
-    unchanged: u64,
+    /// Sample time of the last sample whose counts changed (ns).
+    changed_ns: i64,
     frozen: bool,
 }
 
@@ -201,21 +213,27 @@ impl FreezeMonitor {
         self.frozen
     }
 
-    /// Feed one new sample; `Some(true)` when the stream has just been found frozen (at the
-    /// [`FROZEN_SAMPLES`]-th unchanged interval), `Some(false)` when it moves again.
+    /// How long the counts have stood still at the last sample (s).
+    pub fn still_s(&self, s: &ImuSample) -> f64 {
+        s.header.t_sample_ns.saturating_sub(self.changed_ns) as f64 * 1e-9
+    }
+
+    /// Feed one new sample; `Some(true)` when the stream has just been found frozen (its
+    /// counts unchanged for longer than the window), `Some(false)` when it moves again.
     pub fn push(&mut self, s: &ImuSample) -> Option<bool> {
         let cur = (s.header.seq, s.gyro_counts, s.accel_counts);
-        let (seq, g, a) = self.last.replace(cur)?;
+        let Some((seq, g, a)) = self.last.replace(cur) else {
+            self.changed_ns = s.header.t_sample_ns;
+            return None;
+        };
         if s.header.seq <= seq {
             self.last = Some((seq, g, a));
             return None;
         }
-        if g == s.gyro_counts && a == s.accel_counts {
-            self.unchanged += s.header.seq - seq;
-        } else {
-            self.unchanged = 0;
+        if g != s.gyro_counts || a != s.accel_counts {
+            self.changed_ns = s.header.t_sample_ns;
         }
-        let now = self.unchanged >= FROZEN_SAMPLES;
+        let now = self.still_s(s) >= frozen_window_s(s.gyro_quantum_rad) - 1e-9;
         if now != self.frozen {
             self.frozen = now;
             return Some(now);
@@ -249,8 +267,28 @@ mod tests {
                 assert_eq!(r, Some(false));
             }
         }
-        // the counts of sample 100 repeat from 101 on: the 50th unchanged interval ends at 150
-        assert_eq!(onset, Some(100 + FROZEN_SAMPLES));
+        // 100 Hz, q = 1e-5 rad: the window is max(0.5 s, 2q/(ω_ie/√3) = 0.475 s) = 0.5 s;
+        // the counts of sample 100 repeat from 101 on: 0.5 s after sample 100 is sample 150
+        assert_eq!(onset, Some(150));
+    }
+
+    #[test]
+    fn the_window_is_in_time_and_follows_the_quantum() {
+        // 2″ (ALGORITHMS.md's gyro pulse weight): 0.46 s of earth rate → the 0.5 s floor
+        let q2 = 2.0 / 206_264.806;
+        assert_eq!(frozen_window_s(q2), FROZEN_MIN_WINDOW_S);
+        // 20″: 2 pulses of ω_ie/√3 = 8.68″/s take 4.61 s
+        let w = frozen_window_s(10.0 * q2);
+        assert!((w - 4.608).abs() < 0.01, "{w}");
+        // a live 1 kHz stream standing still 100 samples (0.1 s) between pulses is not frozen
+        let mut m = FreezeMonitor::new();
+        for k in 0..5_000u64 {
+            let c = (k / 100) as i64;
+            let mut s = sample(k, c, c);
+            s.header.t_sample_ns = k as i64 * 1_000_000;
+            s.seal();
+            assert_ne!(m.push(&s), Some(true), "false alarm at sample {k}");
+        }
     }
 
     fn sample(seq: u64, g: i64, a: i64) -> ImuSample {
@@ -262,6 +300,7 @@ mod tests {
             ..Default::default()
         };
         s.header.seq = seq;
+        s.header.t_sample_ns = seq as i64 * 10_000_000;
         s.seal();
         s
     }

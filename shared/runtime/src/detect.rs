@@ -13,7 +13,7 @@ use crate::NodeError;
 use padnav_bus::{Bus, PubConfig, SubConfig};
 use padnav_config::Scenario;
 use padnav_faults::{BusInjector, FaultReport, FaultyPublisher, FaultyReceiver};
-use padnav_messages::imu::{FreezeMonitor, ImuCounters, FROZEN_SAMPLES};
+use padnav_messages::imu::{FreezeMonitor, ImuCounters};
 use padnav_messages::seq::{SeqMonitor, SeqVerdict};
 use padnav_messages::status::{self, EventKind, ServiceId};
 use padnav_messages::{ImuSample, Message, SequenceEvent, Topic};
@@ -236,18 +236,13 @@ impl ImuWatch {
             }
             match self.freeze.push(s) {
                 Some(true) => {
+                    let still_s = self.freeze.still_s(s);
                     tracing::warn!(
                         sample = k,
                         topic = Topic::ImuSamples.name(),
-                        "frozen: every count unchanged for {FROZEN_SAMPLES} samples"
+                        "frozen: every count unchanged for {still_s:.2} s"
                     );
-                    emit(det.note(
-                        EventKind::Frozen,
-                        Some(Topic::ImuSamples),
-                        k,
-                        t,
-                        FROZEN_SAMPLES as f64,
-                    ));
+                    emit(det.note(EventKind::Frozen, Some(Topic::ImuSamples), k, t, still_s));
                 }
                 Some(false) => {
                     tracing::info!(sample = k, topic = Topic::ImuSamples.name(), "moving again")

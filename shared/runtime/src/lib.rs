@@ -60,6 +60,11 @@ pub mod limits {
     use core::time::Duration;
     /// Heartbeat period (wall clock): 10 Hz, ARCHITECTURE.md.
     pub const HEARTBEAT_PERIOD: Duration = Duration::from_millis(100);
+    /// Fast mode also beats every this many samples (10 s of mission time at 100 Hz): a
+    /// fast mission lasts a second or two of wall clock, a few beats at 10 Hz, too few for
+    /// a heartbeat fault to meet any; at most one beat per 1000 samples keeps the receivers'
+    /// load negligible.
+    pub const FAST_HEARTBEAT_SAMPLES: u64 = 1000;
     /// Longest sleep of a node loop: keeps heartbeats at 10 Hz when no data flows.
     pub const LOOP_TIMEOUT: Duration = Duration::from_millis(100);
     /// How long a node waits for its subscribers to attach (the handshake): every process of
@@ -134,6 +139,8 @@ pub struct NodeCtx<B: Bus> {
     hb: detect::FaultyPub<B, Heartbeat>,
     cmd: B::Sub<ControlCommand>,
     last_hb: std::time::Instant,
+    /// `last_sample_seq` at the last beat (fast mode's mission-time beats).
+    last_hb_sample: u64,
     pub state: u32,
     pub last_sample_seq: u64,
     /// Carried by every heartbeat ([`Heartbeat::status`]): the node sets it from its last
@@ -172,8 +179,18 @@ impl<B: Bus> NodeCtx<B> {
     pub fn publishers_with_faults(
         bus: &B,
         sc: &padnav_config::Scenario,
+        service: ServiceId,
     ) -> Result<detect::FaultyPub<B, Heartbeat>, NodeError> {
-        detect::faulty_pub::<B, Heartbeat>(bus, &heartbeat_pub(), sc)
+        // each service's heartbeats draw their own faults: one seed in the four publishers
+        // of the topic would hit the same beats of all four (the golden-ratio constant
+        // spreads the service ids over the seed's bits)
+        let seed = sc.run.seed ^ (service as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let inj = padnav_faults::BusInjector::<Heartbeat>::for_publisher(&sc.faults, seed)
+            .map_err(|e| NodeError::Logic(e.to_string()))?;
+        Ok(padnav_faults::FaultyPublisher::new(
+            bus.publisher::<Heartbeat>(&heartbeat_pub())?,
+            inj,
+        ))
     }
 
     /// What the heartbeat faults did.
@@ -197,6 +214,7 @@ impl<B: Bus> NodeCtx<B> {
             hb,
             cmd,
             last_hb: std::time::Instant::now() - limits::HEARTBEAT_PERIOD,
+            last_hb_sample: 0,
             state: hb::STARTING,
             last_sample_seq: 0,
             status: [0.0; 2],
@@ -239,6 +257,7 @@ impl<B: Bus> NodeCtx<B> {
             self.hb.publish(&mut h)?;
         }
         self.last_hb = std::time::Instant::now();
+        self.last_hb_sample = self.last_sample_seq;
         Ok(())
     }
 
@@ -253,7 +272,9 @@ impl<B: Bus> NodeCtx<B> {
         if shell::terminate_requested() {
             self.stop_requested = true;
         }
-        if self.last_hb.elapsed() >= limits::HEARTBEAT_PERIOD {
+        let mission_beat = self.mode == Mode::Fast
+            && self.last_sample_seq >= self.last_hb_sample + limits::FAST_HEARTBEAT_SAMPLES;
+        if mission_beat || self.last_hb.elapsed() >= limits::HEARTBEAT_PERIOD {
             self.beat()?;
         }
         while let Some(r) = self.cmd.receive()? {

@@ -128,3 +128,31 @@ fn a_service_killed_before_its_first_checkpoint_restarts_cold_and_the_run_is_nom
         }
     }
 }
+
+/// Issue 13: losing the optical azimuth entirely (2.2° of yaw error, 89 km at separation in
+/// the issue's run) is no longer silent: the alignment flags its gyrocompass fallback in its
+/// states and handoff (AZIMUTH_GYROCOMPASS), and the run is DEGRADED (exit 4) naming it.
+#[test]
+fn a_lost_theodolite_degrades_the_run_and_the_alignment_flags_its_gyrocompass_azimuth() {
+    let scratch = Scratch::new("honest");
+    let o = padnav_run(
+        &scratch,
+        "optical",
+        &["--fault", "optical/azimuth:drop:p=1"],
+    );
+    assert_eq!(o.code, Some(4), "{}", o.text);
+    assert_eq!(o.summary["verdict"], "DEGRADED", "{}", o.text);
+    let optical = o.summary["reasons"]
+        .as_array()
+        .expect("reasons")
+        .iter()
+        .find(|r| r["check"] == "optical")
+        .cloned()
+        .expect("an optical check");
+    assert_eq!(optical["ok"], false);
+    let d = optical["detail"].as_str().unwrap_or("");
+    assert!(
+        d.contains("gyrocompass") && d.contains("the alignment flagged it"),
+        "the optical reason does not say the alignment flagged its fallback: {d}"
+    );
+}

@@ -253,6 +253,11 @@ impl AlignmentService {
         if self.imu_fault || self.stuck.flagged().is_some() {
             st |= status::IMU_FAULT;
         }
+        if self.optical_accepted == 0 && !self.resumed && self.aligner.phase() == Phase::Fine {
+            // no theodolite reading ever arrived: the azimuth is the gyrocompass's (coarse
+            // alignment's fallback, tens of arcmin instead of the theodolite's 2″)
+            st |= status::AZIMUTH_GYROCOMPASS;
+        }
         st
     }
 

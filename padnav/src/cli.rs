@@ -132,9 +132,15 @@ pub struct FlyArgs {
     /// Navigation output CSV (one row per flight sample).
     #[arg(long = "nav-csv")]
     pub nav_csv: Option<PathBuf>,
-    /// Truth CSV in the same columns.
+    /// Truth CSV in the same columns (velocity in the NED of the true position).
     #[arg(long = "truth-csv")]
     pub truth_csv: Option<PathBuf>,
+    /// The frame of the navigation CSV's velocity columns: `own` = the local NED of the
+    /// navigation's own position (INTERFACES.md); `truth` = the local NED of the true
+    /// position at the same sample, so that the navigation CSV minus the truth CSV is the
+    /// velocity error the summary reports.
+    #[arg(long = "nav-velocity-frame", value_enum, default_value = "own")]
+    pub nav_velocity_frame: VelocityFrame,
     /// Write the flight's IMU increments in the replay format (for `padnav replay`).
     #[arg(long = "imu-csv")]
     pub imu_csv: Option<PathBuf>,
@@ -144,6 +150,15 @@ pub struct FlyArgs {
     /// Also run the error budget: each error source alone.
     #[arg(long)]
     pub budget: bool,
+}
+
+/// Which local NED a navigation CSV's velocity is resolved in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum VelocityFrame {
+    /// The NED of the navigation's own position.
+    Own,
+    /// The NED of the true position at the same sample.
+    Truth,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

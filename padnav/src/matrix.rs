@@ -100,29 +100,28 @@ fn run_one(base: &Scenario, origin: &str, faults: &[String], root: &Path) -> Res
     })
 }
 
-const COLS: [(&str, &str); 11] = [
-    ("fault", "fault"),
-    ("injected", "injected"),
-    ("detected", "detected"),
-    ("missed", "missed"),
-    ("false_alarms", "false alarms"),
-    ("follow_on", "follow-on"),
-    ("alignment_effect_arcsec", "align Δ (″)"),
-    ("position_effect_m", "pos Δ (m)"),
-    ("velocity_effect_mps", "vel Δ (m/s)"),
-    ("navigation_own_position_effect_m", "nav own pos Δ (m)"),
-    ("increments_lost", "increments lost"),
+/// Columns: JSON key, heading, unit of its numbers (`None`: text or counts).
+const COLS: [(&str, &str, Option<&str>); 11] = [
+    ("fault", "fault", None),
+    ("injected", "injected", None),
+    ("detected", "detected", None),
+    ("missed", "missed", None),
+    ("false_alarms", "false alarms", None),
+    ("follow_on", "follow-on", None),
+    ("alignment_effect_arcsec", "align Δ (″)", Some("arcsec")),
+    ("position_effect_m", "pos Δ (m)", Some("m")),
+    ("velocity_effect_mps", "vel Δ (m/s)", Some("m/s")),
+    ("navigation_own_position_effect_m", "nav own pos Δ (m)", Some("m")),
+    ("increments_lost", "increments lost", None),
 ];
 
-fn cell(v: &serde_json::Value) -> String {
+/// A cell: a number in its column's unit precision ([`crate::report::fmt`]), counts as
+/// integers, absent values as `—`.
+fn cell(v: &serde_json::Value, unit: Option<&str>) -> String {
     match v {
         serde_json::Value::Number(n) if n.is_f64() => {
             let x = n.as_f64().unwrap_or(f64::NAN);
-            if x.abs() < 1e-3 && x != 0.0 {
-                format!("{x:.2e}")
-            } else {
-                format!("{x:.3}")
-            }
+            crate::report::fmt::unit(x, unit.unwrap_or("ratio"))
         }
         serde_json::Value::Null => "—".into(),
         serde_json::Value::String(s) => s.clone(),
@@ -135,14 +134,14 @@ fn table(rows: &[serde_json::Value], false_free: u64) -> String {
         "fault matrix (fast mode, five processes; Δ against the fault-free run, which counted {false_free} detections)\n"
     );
     s += &format!("{:<58}", COLS[0].1);
-    for (_, h) in &COLS[1..] {
+    for (_, h, _) in &COLS[1..] {
         s += &format!(" {h:>17}");
     }
     s += "\n";
     for r in rows {
-        s += &format!("{:<58}", cell(&r[COLS[0].0]));
-        for (k, _) in &COLS[1..] {
-            s += &format!(" {:>17}", cell(&r[*k]));
+        s += &format!("{:<58}", cell(&r[COLS[0].0], None));
+        for (k, _, u) in &COLS[1..] {
+            s += &format!(" {:>17}", cell(&r[*k], *u));
         }
         s += "\n";
     }
@@ -159,22 +158,26 @@ fn html(rows: &[serde_json::Value], origin: &str, false_free: u64) -> String {
     let mut s = format!(
         "<!doctype html><html><head><meta charset=\"utf-8\"><title>padnav fault matrix</title>\
          <style>body{{font-family:sans-serif}}td,th{{padding:2px 8px;border-bottom:1px solid #ccc}}\
-         td{{text-align:right}}td.t{{text-align:left}}</style></head><body>\
+         td{{text-align:right;white-space:nowrap}}td.t{{text-align:left}}</style></head><body>\
          <h1>Fault matrix</h1><p>Scenario {}; fast mode through the five processes; each fault \
          against the same fault-free run (which counted {false_free} detections).</p>\
          <table id=\"tbl-fault-matrix\" data-points=\"{}\"><tr>",
         esc(origin),
         rows.len()
     );
-    for (_, h) in &COLS {
+    for (_, h, _) in &COLS {
         s += &format!("<th>{}</th>", esc(h));
     }
     s += "</tr>\n";
     for r in rows {
         s += "<tr>";
-        for (i, (k, _)) in COLS.iter().enumerate() {
-            let c = if i == 0 { " class=\"t\"" } else { "" };
-            s += &format!("<td{c}>{}</td>", esc(&cell(&r[*k])));
+        for (i, (k, _, u)) in COLS.iter().enumerate() {
+            let c = match (i, u) {
+                (0, _) => " class=\"t\"".to_string(),
+                (_, Some(u)) if r[*k].is_f64() => format!(" data-unit=\"{u}\""),
+                _ => String::new(),
+            };
+            s += &format!("<td{c}>{}</td>", esc(&cell(&r[*k], *u)));
         }
         s += "</tr>\n";
     }

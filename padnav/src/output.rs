@@ -5,7 +5,15 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
-/// Navigation output / truth columns (INTERFACES.md).
+/// Navigation output / truth columns (INTERFACES.md). Velocity frames: `vn_mps, ve_mps,
+/// vd_mps` are the Earth-relative velocity resolved in the local NED of *that file's own
+/// position* (the navigation's for a navigation file, the truth's for a truth file). Two
+/// files' velocity columns therefore differ by the rotation between the two NED frames as
+/// well as by the velocity error (|v| × the angle between the verticals, ≈ |v|·Δp/R: 0.1
+/// m/s for 100 m at 7.5 km/s), while the summary, the report and the Monte Carlo resolve
+/// navigation − truth in the true position's NED ([`crate::compare::nav_error`]).
+/// `padnav fly --nav-velocity-frame truth` writes the navigation file's velocity in the
+/// truth's NED instead, so that the two files subtract to the reported error.
 pub const NAV_HEADER: &str =
     "t_s,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,roll_deg,pitch_deg,yaw_deg";
 /// Alignment time-series columns (INTERFACES.md).

@@ -604,11 +604,16 @@ fn padnav_run_writes_a_report_that_matches_its_summary() {
             .and_then(|r| r.split('"').next())
             .and_then(|v| v.parse().ok())
             .unwrap_or_else(|| panic!("{id} has no data-points: {tag}"));
-        // faults: none injected in this run, so the table is empty by design
-        if *id != "tbl-faults" {
+        // faults: none injected in this run, so the table is empty by design; 5 s after
+        // liftoff the state is sub-orbital, so there are no orbit elements, only the statement
+        if *id != "tbl-faults" && *id != "tbl-orbit" {
             assert!(n > 0, "{id} has no data");
         }
     }
+    assert!(
+        html.contains("<p id=\"tbl-orbit\" data-points=\"0\"") && html.contains("sub-orbital"),
+        "a 5 s flight ends sub-orbital and the page says so"
+    );
     let leaves = padnav::report::summary_leaves(&summary);
     assert!(leaves.len() > 30, "summary has {} numbers", leaves.len());
     for (path, v) in leaves {
@@ -619,15 +624,27 @@ fn padnav_run_writes_a_report_that_matches_its_summary() {
         let Some(text) = padnav::report::scalar_text(v) else {
             continue;
         };
+        // the cell keeps the exact value in `data-value` and shows it in its unit's precision
         let id = padnav::report::summary_id(&path);
-        let needle = format!("id=\"{id}\">");
+        let needle = format!("id=\"{id}\" data-value=\"");
         let at = html
             .find(&needle)
             .unwrap_or_else(|| panic!("summary value {path} missing"));
         let cell = &html[at + needle.len()..];
-        let cell = &cell[..cell.find('<').unwrap()];
-        assert_eq!(cell, text, "{path}");
-        assert_eq!(v.as_f64(), cell.parse::<f64>().ok(), "{path} reads back");
+        let exact = &cell[..cell.find('"').unwrap()];
+        assert_eq!(exact, text, "{path}");
+        assert_eq!(v.as_f64(), exact.parse::<f64>().ok(), "{path} reads back");
+        let shown = &cell[cell.find('>').unwrap() + 1..];
+        let shown = &shown[..shown.find('<').unwrap()];
+        match (v.is_f64(), padnav::report::fmt::unit_of_key(&path)) {
+            (true, Some(u)) => assert_eq!(
+                shown,
+                padnav::report::fmt::unit(v.as_f64().unwrap(), u),
+                "{path} in {u}"
+            ),
+            (false, _) => assert_eq!(shown, text, "{path}: an integer as it is"),
+            (true, None) => {}
+        }
     }
     assert!(
         summary["latency"]["navigation compute"]["count"].as_u64() == Some(sc.flight_samples())

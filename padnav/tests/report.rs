@@ -1,9 +1,12 @@
-//! The run report (issue 5): every figure of the issue is on the page with data, the
-//! summary numbers on the page are the summary JSON's, and the page stands alone.
+//! The run report (issues 5 and 21): every figure of the issue is on the page with data, the
+//! summary numbers on the page are the summary JSON's, the page stands alone, and it reads
+//! without squinting: each series of a figure its own colour and line style, numbers to
+//! their unit's precision, ticks without spurious decimals, one line where there is nothing
+//! to show.
 
 use padnav::chain::threads::run_threads;
 use padnav::chain::Outcome;
-use padnav::report::{self, data, FIGURE_IDS};
+use padnav::report::{self, data, fmt, plot, FIGURE_IDS};
 use padnav_config::{Scenario, SwayKind};
 use padnav_runtime::Mode;
 use padnav_telemetry::record::Recording;
@@ -43,7 +46,12 @@ fn full_summary() -> Value {
             "navigation→telemetry": {"count": 10000, "p50_us": 8.0, "p99_us": 30.0,
                                      "p999_us": 60.0, "max_us": 75.0,
                                      "histogram": [[10.0, 6000], [20.0, 3900], [50.0, 0],
-                                                   [100.0, 100]]}},
+                                                   [100.0, 100]]},
+            "navigation compute": {"count": 10000, "p50_us": 0.471, "p99_us": 0.812,
+                                   "p999_us": 4.711, "max_us": 467.199,
+                                   "mean_us": 0.507084537037037,
+                                   "histogram": [[0.999, 9000], [1.249, 580], [1.561, 250],
+                                                 [1.952, 65], [500.0, 105]]}},
         "jitter": {"sensor period error": {"count": 20000, "p50_us": -0.5, "p99_us": 20.0,
                                            "p999_us": 45.0, "max_us": 60.0,
                                            "histogram": [[-20.0, 10], [-10.0, 400], [0.0, 9000],
@@ -128,14 +136,17 @@ fn leaves(v: &Value, path: String, out: &mut Vec<(String, Value)>) {
     }
 }
 
-/// The text of `<td … id="id">text</td>`.
-fn cell_text(html: &str, id: &str) -> String {
-    let key = format!("id=\"{id}\">");
+/// The exact value (`data-value`) and the shown text of `<td … id="id" data-value="…" …>text</td>`.
+fn cell_value(html: &str, id: &str) -> (String, String) {
+    let key = format!("id=\"{id}\" data-value=\"");
     let i = html
         .find(&key)
         .unwrap_or_else(|| panic!("no summary cell {id}"))
         + key.len();
-    unescape(&html[i..i + html[i..].find("</td>").expect("cell closed")])
+    let value = &html[i..i + html[i..].find('"').expect("attribute closed")];
+    let j = i + html[i..].find('>').expect("tag closed") + 1;
+    let text = &html[j..j + html[j..].find("</td>").expect("cell closed")];
+    (unescape(value), unescape(text))
 }
 
 fn assert_self_contained(html: &str) {
@@ -186,16 +197,18 @@ fn report_has_every_figure_with_data_and_the_summary_numbers() {
         }
     }
     // 80 s of fine alignment at 100 Hz = 8,000 states: decimated to [1000, 2000] points,
-    // plus the two 2-point ±1 mm/s reference lines
+    // their 1 s means (80, or 81 with the liftoff sample's own window), plus the two
+    // 2-point ±1 mm/s reference lines
     let vz = data_points(&html, "fig-vz").unwrap_or(0);
-    assert!((1004..=2004).contains(&vz), "fig-vz plots {vz} points");
+    assert!((1084..=2085).contains(&vz), "fig-vz plots {vz} points");
     // two complete frequency-response curves
     assert_eq!(
         data_points(&html, "fig-cf-response"),
         Some(2 * data::FREQ_POINTS)
     );
 
-    // every scalar of the summary, and nothing else, with its exact value
+    // every scalar of the summary, and nothing else, with its exact value (`data-value`)
+    // and shown to its unit's precision
     let mut expect = Vec::new();
     leaves(&summary, String::new(), &mut expect);
     assert_eq!(
@@ -208,7 +221,10 @@ fn report_has_every_figure_with_data_and_the_summary_numbers() {
         expect.len()
     );
     for (path, v) in &expect {
-        let text = cell_text(&html, &report::summary_id(path));
+        let (text, shown) = cell_value(&html, &report::summary_id(path));
+        if let (Some(f), Some(u)) = (v.as_f64().filter(|_| v.is_f64()), fmt::unit_of_key(path)) {
+            assert_eq!(shown, fmt::unit(f, u), "{path} shown in {u}");
+        }
         match v {
             Value::Number(n) if n.is_u64() => {
                 assert_eq!(text.parse::<u64>().ok(), n.as_u64(), "{path}: {text}")
@@ -251,17 +267,23 @@ fn missing_summary_keys_leave_the_figures_in_place_saying_no_data() {
     for id in FIGURE_IDS {
         assert!(data_points(&html, id).is_some(), "{id} missing");
     }
-    for id in ["fig-latency", "fig-jitter"] {
+    for id in ["fig-latency", "fig-compute", "fig-jitter"] {
         assert_eq!(data_points(&html, id), Some(0), "{id}");
         assert!(
             figure(&html, id).contains("no data"),
             "{id} says why it is empty"
         );
     }
-    // what the recording alone gives is still there: orbit and accounting from the recording
-    for id in ["fig-vz", "fig-nav-error", "tbl-orbit", "tbl-accounting"] {
+    // what the recording alone gives is still there: accounting from the recording, and
+    // the orbit from its last navigation state — which, 100 s after liftoff, is sub-orbital
+    for id in ["fig-vz", "fig-nav-error", "tbl-accounting"] {
         assert!(data_points(&html, id).unwrap_or(0) > 0, "{id} has data");
     }
+    let orbit = blocks(&html, "<p id=\"tbl-orbit\"", "</p>");
+    assert!(
+        orbit.len() == 1 && orbit[0].contains("sub-orbital") && orbit[0].contains("T+100"),
+        "{orbit:?}"
+    );
     assert_eq!(data_points(&html, "tbl-faults"), Some(0));
     assert!(
         !html.contains("id=\"faults-banner\""),
@@ -338,4 +360,217 @@ fn full_mission_page_is_under_2_mb() {
         assert!(data_points(&html, id).unwrap_or(0) > 0, "{id} has no data");
     }
     assert!(html.len() < 2_000_000, "page is {} bytes", html.len());
+}
+
+/// The attribute `name` of the first tag in `tag`.
+fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
+    let key = format!(" {name}=\"");
+    let i = tag.find(&key)? + key.len();
+    Some(&tag[i..i + tag[i..].find('"')?])
+}
+
+/// Every `<open …>…</close>` block of `html`.
+fn blocks<'a>(html: &'a str, open: &str, close: &str) -> Vec<&'a str> {
+    let mut out = Vec::new();
+    let mut rest = html;
+    while let Some(i) = rest.find(open) {
+        let Some(j) = rest[i..].find(close) else {
+            break;
+        };
+        out.push(&rest[i..i + j + close.len()]);
+        rest = &rest[i + j + close.len()..];
+    }
+    out
+}
+
+/// Each `<td …>text</td>` of a table: (the tag, the text).
+fn cells(table: &str) -> Vec<(&str, String)> {
+    blocks(table, "<td", "</td>")
+        .into_iter()
+        .map(|c| {
+            let gt = c.find('>').expect("td tag closed");
+            (&c[..gt], unescape(&c[gt + 1..c.len() - 5]))
+        })
+        .collect()
+}
+
+/// A cell's text as a number (a trailing ` %` and a leading `+` allowed), if it is one.
+fn number(text: &str) -> Option<&str> {
+    let t = text.trim().trim_end_matches(" %");
+    let t = t.strip_prefix('+').unwrap_or(t);
+    t.parse::<f64>().ok().map(|_| t)
+}
+
+/// Decimals of a number's text; an exponent form (`1.50e300`) is only for magnitudes from
+/// `fmt::EXPONENT_FROM` on, with 3 significant digits (counts as unbounded otherwise).
+fn decimals(t: &str) -> usize {
+    if let Some((m, _)) = t.split_once(['e', 'E']) {
+        let v: f64 = t.parse().unwrap_or(0.0);
+        let md = m.split_once('.').map_or(0, |(_, d)| d.len());
+        return if v.abs() >= fmt::EXPONENT_FROM && md <= 2 { 0 } else { usize::MAX };
+    }
+    t.split_once('.').map_or(0, |(_, d)| d.len())
+}
+
+/// Every table number is in its unit's precision: a cell naming a unit has at most the
+/// unit's decimals (arcsec 2, m 2, m/s 4, µs 1 …, `fmt::UNITS`), a cell naming none holds an
+/// integer; no number is a negative zero; no table is headings only.
+fn assert_table_numbers(html: &str, page: &str) {
+    let tables = blocks(html, "<table", "</table>");
+    assert!(!tables.is_empty(), "{page}: no tables");
+    for t in tables {
+        let cs = cells(t);
+        assert!(!cs.is_empty(), "{page}: a table with headings only: {}", &t[..t.len().min(200)]);
+        for (tag, text) in cs {
+            let Some(n) = number(&text) else { continue };
+            let v: f64 = n.parse().unwrap();
+            assert!(
+                !(v == 0.0 && n.starts_with('-')),
+                "{page}: negative zero {text:?} in {tag}"
+            );
+            match attr(tag, "data-unit") {
+                Some(u) => {
+                    let d = fmt::digits_for(u).unwrap_or_else(|| panic!("{page}: unknown unit {u}"));
+                    assert!(
+                        decimals(n) <= d,
+                        "{page}: {text:?} has more than the {d} decimals of {u}"
+                    );
+                }
+                None => assert!(
+                    decimals(n) == 0,
+                    "{page}: {text:?} is not an integer and its cell names no unit ({tag})"
+                ),
+            }
+        }
+    }
+}
+
+/// Tick and legend numbers in a figure's SVG: no `-0`, no trailing zeros (`2500000.0`).
+fn assert_tick_labels(svg: &str, id: &str) {
+    for t in blocks(svg, "<text", "</text>") {
+        let gt = t.find('>').unwrap();
+        let label = unescape(&t[gt + 1..t.len() - 7]);
+        let label = label.trim();
+        let Ok(v) = label.parse::<f64>() else { continue };
+        assert!(!(v == 0.0 && label != "0"), "{id}: tick {label:?}");
+        if label.contains('.') && !label.contains('e') {
+            assert!(
+                !label.ends_with('0') && !label.ends_with('.'),
+                "{id}: tick {label:?} has spurious decimals"
+            );
+        }
+    }
+}
+
+/// The stroke colours of an SVG other than black and greys (axes, grid, references).
+fn series_colours(svg: &str) -> std::collections::BTreeSet<String> {
+    svg.match_indices("stroke=\"#")
+        .map(|(i, _)| svg[i + 9..i + 15].to_ascii_uppercase())
+        .filter(|c| {
+            let b = |k: usize| u8::from_str_radix(&c[k..k + 2], 16).unwrap_or(0);
+            !(b(0) == b(2) && b(2) == b(4))
+        })
+        .collect()
+}
+
+fn fast_summary() -> Value {
+    let mut s = full_summary();
+    s["run"]["mode"] = json!("fast");
+    s.as_object_mut().unwrap().remove("jitter");
+    s["faults"] = json!([]);
+    // a short flight's end state: the conic through it dips into the Earth
+    s["orbit"] = json!({
+        "nav": {"perigee_km": -6370.61850468816, "apogee_km": -6.033798003673554,
+                "inclination_deg": 34.25077385567322, "a_km": 3189.810848654083,
+                "e": 0.997642965157319, "raan_deg": 37.82192939533466},
+        "truth": {"perigee_km": -6370.618224420676, "apogee_km": -6.0338772271052,
+                  "inclination_deg": 34.250772017726284, "a_km": 3189.8109491761093,
+                  "e": 0.9976428773682445, "raan_deg": 37.81926545140745}});
+    s
+}
+
+/// Issue 21: the page's structure. Every figure is there with data and keeps its series
+/// apart (no more series than the palette has colours, each series a palette colour); the
+/// smoothed traces lie over a faint raw band; ticks carry no spurious decimals or `-0`;
+/// every table number is in its unit's precision; events are in sample order. A fast
+/// run's page says "real time only" in one line for the jitter, and a sub-orbital end
+/// state gets a statement, not an orbit table.
+#[test]
+fn the_page_keeps_series_apart_and_numbers_in_their_units() {
+    let sc = short_mission();
+    let rec = recording(&sc);
+    let o = Outcome::from_recording(&rec, &sc);
+    let palette: Vec<String> = plot::PALETTE
+        .iter()
+        .map(|c| format!("{:02X}{:02X}{:02X}", c.0, c.1, c.2))
+        .collect();
+
+    let html = report::render(&sc, &o, &full_summary()).expect("report renders");
+    dump(&html, "structure");
+    for id in FIGURE_IDS.iter().filter(|id| id.starts_with("fig-")) {
+        let f = figure(&html, id);
+        assert!(data_points(&html, id).unwrap_or(0) > 0, "{id} has no data");
+        let tag = &f[..f.find('>').unwrap()];
+        let n: usize = attr(tag, "data-series")
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("{id}: no data-series"));
+        assert!(
+            (1..=plot::PALETTE.len()).contains(&n),
+            "{id}: {n} series for {} colours",
+            plot::PALETTE.len()
+        );
+        let colours = series_colours(f);
+        assert!(
+            !colours.is_empty() && colours.len() <= plot::PALETTE.len(),
+            "{id}: colours {colours:?}"
+        );
+        for c in &colours {
+            assert!(palette.contains(c), "{id}: {c} is not a palette colour");
+        }
+        assert_tick_labels(f, id);
+    }
+    // the latency figure: hops and end to end in two panels, compute on its own axis
+    let lat = figure(&html, "fig-latency");
+    assert!(lat.contains("sensor→navigation") && !lat.contains("navigation compute"));
+    assert!(figure(&html, "fig-compute").contains("navigation compute"));
+    // where quantization ripple makes a band: a faint raw line under a 2 px mean
+    for id in ["fig-vz", "fig-pitch-error", "fig-roll-error", "fig-yaw-error", "fig-nav-error"] {
+        let f = figure(&html, id);
+        assert!(f.contains("opacity=\"0.3\""), "{id}: no faint raw band");
+        assert!(f.contains("stroke-width=\"2\""), "{id}: no smoothed trace");
+        assert!(f.contains("1 s mean"), "{id}: the smoothed trace is not in the legend");
+    }
+    // the yaw figure compares with the run's theodolite error
+    assert!(figure(&html, "fig-yaw-error").contains("theodolite azimuth error"));
+    assert_table_numbers(&html, "report (real time)");
+    // events in sample order
+    let ev = blocks(&html, "<table id=\"tbl-events\"", "</table>");
+    let samples: Vec<u64> = blocks(ev[0], "<tr><td>", "</td>")
+        .iter()
+        .map(|r| r[8..r.len() - 5].parse().expect("a sample number"))
+        .collect();
+    assert!(samples.len() >= 3, "events: {samples:?}");
+    assert!(samples.windows(2).all(|w| w[0] <= w[1]), "events: {samples:?}");
+
+    // a fast run with a short flight
+    let html = report::render(&sc, &o, &fast_summary()).expect("report renders");
+    dump(&html, "structure-fast");
+    let jit = figure(&html, "fig-jitter");
+    assert!(
+        jit.contains("class=\"empty\"") && jit.contains("real time only") && !jit.contains("<svg"),
+        "fast mode: {jit}"
+    );
+    assert!(!html.contains("jitter statistics"), "no headings-only jitter table");
+    let orbit = blocks(&html, "<p id=\"tbl-orbit\"", "</p>");
+    assert!(
+        orbit.len() == 1 && orbit[0].contains("sub-orbital"),
+        "a sub-orbital state is stated: {orbit:?}"
+    );
+    assert!(!html.contains("Orbit elements at separation (two-body"), "no orbit table");
+    let flight = &html[html.find("<h2>Flight").unwrap()..html.find("<h2>Timing").unwrap()];
+    assert!(!flight.contains("-6370.6"), "no perigee of a conic that does not fly");
+    let faults = blocks(&html, "<p id=\"tbl-faults\"", "</p>");
+    assert!(faults.len() == 1 && faults[0].contains("Faults: none injected."), "{faults:?}");
+    assert_table_numbers(&html, "report (fast)");
+    assert_self_contained(&html);
 }

@@ -148,24 +148,27 @@ pub fn print_stats(s: &CampaignStats) {
             "                              {:>9} {:>9} {:>9} {:>9}",
             "mean", "1σ", "3σ", "max|·|"
         );
-        for (n, st, p) in flight_rows(f) {
+        for (n, st, u) in flight_rows(f) {
+            let p = crate::report::fmt::digits_for(u).unwrap_or(4);
             println!("  {n:<27} {}", stat_cols(st, 9, p));
         }
     }
 }
 
-fn flight_rows(f: &super::FlightStats) -> [(&'static str, &Stat, usize); 10] {
+/// The flight statistics' rows: label, statistic, unit (its precision from
+/// [`crate::report::fmt::UNITS`]).
+fn flight_rows(f: &super::FlightStats) -> [(&'static str, &Stat, &'static str); 10] {
     [
-        ("position N (m)", &f.pos_n_m, 2),
-        ("position E (m)", &f.pos_e_m, 2),
-        ("position D (m)", &f.pos_d_m, 2),
-        ("|position| (m)", &f.pos_m, 2),
-        ("velocity N (m/s)", &f.vel_n_mps, 4),
-        ("velocity E (m/s)", &f.vel_e_mps, 4),
-        ("velocity D (m/s)", &f.vel_d_mps, 4),
-        ("|velocity| (m/s)", &f.vel_mps, 4),
-        ("attitude (arcsec)", &f.att_total_arcsec, 2),
-        ("inclination (deg)", &f.incl_err_deg, 5),
+        ("position N (m)", &f.pos_n_m, "m"),
+        ("position E (m)", &f.pos_e_m, "m"),
+        ("position D (m)", &f.pos_d_m, "m"),
+        ("|position| (m)", &f.pos_m, "m"),
+        ("velocity N (m/s)", &f.vel_n_mps, "m/s"),
+        ("velocity E (m/s)", &f.vel_e_mps, "m/s"),
+        ("velocity D (m/s)", &f.vel_d_mps, "m/s"),
+        ("|velocity| (m/s)", &f.vel_mps, "m/s"),
+        ("attitude (arcsec)", &f.att_total_arcsec, "arcsec"),
+        ("inclination (deg)", &f.incl_err_deg, "deg"),
     ]
 }
 
@@ -230,7 +233,15 @@ pub fn histogram_svg(values: &[f64], x_desc: &str, theory: Option<(f64, f64)>) -
             .disable_x_mesh()
             .x_desc(x_desc)
             .y_desc("runs")
-            .y_label_formatter(&|v| format!("{v:.0}"))
+            .x_label_formatter(&|v| crate::report::fmt::tick(*v, hi - lo))
+            // run counts: whole ticks only
+            .y_label_formatter(&|v| {
+                if (v - v.round()).abs() < 1e-9 {
+                    crate::report::fmt::tick(v.round(), ymax)
+                } else {
+                    String::new()
+                }
+            })
             .light_line_style(WHITE)
             .label_style(("sans-serif", 13))
             .draw()
@@ -252,18 +263,28 @@ pub fn histogram_svg(values: &[f64], x_desc: &str, theory: Option<(f64, f64)>) -
     Ok(svg)
 }
 
-fn html_stat_row(out: &mut String, name: &str, s: &Stat, prec: usize, extra: &str) {
-    let _ = writeln!(
-        out,
-        "<tr><td>{name}</td><td>{:.prec$}</td><td>{:.prec$}</td><td>{:.prec$}</td><td>{:.prec$}</td>{extra}</tr>",
-        s.mean, s.sigma, s.three_sigma, s.max_abs
-    );
+/// A statistics row: every number in `unit`'s precision, its cell naming the unit.
+fn html_stat_row(out: &mut String, name: &str, s: &Stat, unit: &str, extra: &str) {
+    let _ = write!(out, "<tr><td>{name}</td>");
+    for v in [s.mean, s.sigma, s.three_sigma, s.max_abs] {
+        let _ = write!(out, "{}", td(v, unit));
+    }
+    let _ = writeln!(out, "{extra}</tr>");
 }
 
-fn figure(out: &mut String, svg: &str, caption: &str) {
+/// A number cell in `unit`'s precision ([`crate::report::fmt`]).
+fn td(v: f64, unit: &str) -> String {
+    format!(
+        "<td data-unit=\"{unit}\">{}</td>",
+        crate::report::fmt::unit(v, unit)
+    )
+}
+
+/// A histogram figure; `data-points` = the runs it counts.
+fn figure(out: &mut String, svg: &str, runs: usize, caption: &str) {
     let _ = writeln!(
         out,
-        "<figure>{svg}<figcaption>{caption}</figcaption></figure>"
+        "<figure data-points=\"{runs}\">{svg}<figcaption>{caption}</figcaption></figure>"
     );
 }
 
@@ -305,21 +326,26 @@ pub fn report_html(c: &Campaign) -> Result<String> {
         ("yaw", &s.yaw, 2),
     ];
     for (n, a, _) in &axes {
+        let rel = crate::report::fmt::unit(100.0 * a.sigma_rel_err, "%");
+        let sign = if rel.starts_with('-') || rel.trim_start_matches(['0', '.']).is_empty() {
+            ""
+        } else {
+            "+"
+        };
         let extra = format!(
-            "<td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{:+.1} %</td>",
-            a.theory_mean,
-            a.theory_sigma,
-            3.0 * a.theory_sigma,
-            100.0 * a.sigma_rel_err
+            "{}{}{}<td data-unit=\"%\">{sign}{rel} %</td>",
+            td(a.theory_mean, "arcsec"),
+            td(a.theory_sigma, "arcsec"),
+            td(3.0 * a.theory_sigma, "arcsec"),
         );
-        html_stat_row(&mut h, &format!("{n} measured"), &a.measured, 3, &extra);
+        html_stat_row(&mut h, &format!("{n} measured"), &a.measured, "arcsec", &extra);
     }
     for (n, a, _) in &axes {
         html_stat_row(
             &mut h,
             &format!("{n} theory per run"),
             &a.theory,
-            3,
+            "arcsec",
             "<td colspan=\"4\"></td>",
         );
     }
@@ -328,7 +354,7 @@ pub fn report_html(c: &Campaign) -> Result<String> {
             &mut h,
             &format!("{n} residual (measured − theory)"),
             &a.residual,
-            3,
+            "arcsec",
             "<td colspan=\"4\"></td>",
         );
     }
@@ -340,9 +366,11 @@ pub fn report_html(c: &Campaign) -> Result<String> {
         figure(
             &mut h,
             &svg,
+            v.len(),
             &format!(
-                "{n} error at liftoff (arcsec); red: theory N({:.2}, {:.2}²)",
-                a.theory_mean, a.theory_sigma
+                "{n} error at liftoff (arcsec); red: theory N({}, {}²)",
+                crate::report::fmt::unit(a.theory_mean, "arcsec"),
+                crate::report::fmt::unit(a.theory_sigma, "arcsec")
             ),
         );
     }
@@ -356,6 +384,7 @@ pub fn report_html(c: &Campaign) -> Result<String> {
         figure(
             &mut h,
             &svg,
+            v.len(),
             &format!("{n} residual beyond the theoretical offset (arcsec)"),
         );
     }
@@ -365,8 +394,8 @@ pub fn report_html(c: &Campaign) -> Result<String> {
             "<h2>Navigation error at separation (T+{:.1} s, navigation − truth)</h2>\n<table><tr><th></th><th>mean</th><th>1σ</th><th>3σ</th><th>max |·|</th></tr>",
             f.t_since_liftoff_s
         );
-        for (n, st, p) in flight_rows(f) {
-            html_stat_row(&mut h, n, st, p, "");
+        for (n, st, u) in flight_rows(f) {
+            html_stat_row(&mut h, n, st, u, "");
         }
         h.push_str("</table>\n");
         let flights: Vec<&super::FlightResult> =
@@ -385,7 +414,7 @@ pub fn report_html(c: &Campaign) -> Result<String> {
         for (n, unit, get) in plots {
             let v: Vec<f64> = flights.iter().map(|r| get(r)).collect();
             let svg = histogram_svg(&v, unit, None)?;
-            figure(&mut h, &svg, &format!("{n} at separation ({unit})"));
+            figure(&mut h, &svg, v.len(), &format!("{n} at separation ({unit})"));
         }
     }
     h.push_str("</body></html>\n");

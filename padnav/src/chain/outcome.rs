@@ -70,6 +70,15 @@ pub struct Line {
     pub n: u64,
     /// The last point pushed.
     pub last: Option<(f64, f64)>,
+    /// The running mean over windows of samples, when asked for ([`Line::with_mean`]).
+    mean: Option<MeanBins>,
+}
+
+/// Sums over consecutive windows of `window` samples: `(Σx, Σy, n)` per window.
+#[derive(Debug, Clone)]
+struct MeanBins {
+    window: u64,
+    bins: Vec<(f64, f64, u32)>,
 }
 
 impl Line {
@@ -81,7 +90,38 @@ impl Line {
             buckets: vec![None; MAX_POINTS_PER_SERIES / 2],
             n: 0,
             last: None,
+            mean: None,
         }
+    }
+
+    /// A line over samples `k0..=k1` that also keeps the mean over consecutive windows of
+    /// `window` samples (a smoothed trace over the raw band): at most
+    /// `MAX_POINTS_PER_SERIES / 2` windows, longer ones when the range needs more.
+    pub fn with_mean(k0: u64, k1: u64, window: u64) -> Line {
+        let mut l = Line::new(k0, k1);
+        let max = (MAX_POINTS_PER_SERIES / 2) as u64;
+        let window = window.max(1).max(l.span.div_ceil(max));
+        l.mean = Some(MeanBins {
+            window,
+            bins: vec![(0.0, 0.0, 0); l.span.div_ceil(window) as usize],
+        });
+        l
+    }
+
+    /// The samples each point of [`Line::mean_points`] averages, if the line keeps a mean.
+    pub fn mean_window(&self) -> Option<u64> {
+        self.mean.as_ref().map(|m| m.window)
+    }
+
+    /// The window means `(mean x, mean y)` in sample order (windows without a point left
+    /// out); empty if the line keeps no mean.
+    pub fn mean_points(&self) -> Vec<(f64, f64)> {
+        self.mean
+            .iter()
+            .flat_map(|m| m.bins.iter())
+            .filter(|b| b.2 > 0)
+            .map(|&(x, y, n)| (x / n as f64, y / n as f64))
+            .collect()
     }
 
     /// Add the point `(x, y)` of sample `k` (non-finite values and samples outside the
@@ -96,6 +136,11 @@ impl Line {
         };
         self.n += 1;
         self.last = Some((x, y));
+        if let Some(m) = &mut self.mean {
+            if let Some(w) = m.bins.get_mut(((k - self.k0) / m.window) as usize) {
+                *w = (w.0 + x, w.1 + y, w.2 + 1);
+            }
+        }
         match slot {
             None => *slot = Some([(k, x, y), (k, x, y)]),
             Some([lo, hi]) => {
@@ -133,13 +178,13 @@ impl Line {
 /// against time since power-on (s).
 #[derive(Debug, Clone)]
 pub struct PadSeries {
-    /// Estimated − true roll, pitch, yaw (arcsec).
+    /// Estimated − true roll, pitch, yaw (arcsec), with 1 s means.
     pub err_arcsec: [Line; 3],
     /// Gyro bias estimate in S (deg/h).
     pub bias_gyro_s_degph: [Line; 3],
     /// The estimator's vertical accelerometer bias (µg).
     pub vertical_bias_ug: Line,
-    /// Vertical velocity estimate (mm/s).
+    /// Vertical velocity estimate (mm/s), with 1 s means.
     pub vz_mmps: Line,
     /// The last fine-alignment row.
     pub last: Option<PadRow>,
@@ -169,7 +214,8 @@ pub struct FlightSeries {
     pub speed_mps: Line,
     /// |specific force| the accelerometers sense (m/s²).
     pub specific_force_mps2: Line,
-    /// Navigation − truth, N/E/D: position (m), velocity (m/s), attitude (arcsec).
+    /// Navigation − truth, N/E/D: position (m), velocity (m/s), attitude (arcsec); velocity
+    /// and attitude with 1 s means.
     pub pos_err_m: [Line; 3],
     pub vel_err_mps: [Line; 3],
     pub att_err_arcsec: [Line; 3],
@@ -237,6 +283,11 @@ pub struct Outcome {
 
 fn lines3(k0: u64, k1: u64) -> [Line; 3] {
     [Line::new(k0, k1), Line::new(k0, k1), Line::new(k0, k1)]
+}
+
+/// Three lines that also keep their `window`-sample means.
+fn mean_lines3(k0: u64, k1: u64, window: u64) -> [Line; 3] {
+    [0, 1, 2].map(|_| Line::with_mean(k0, k1, window))
 }
 
 /// States whose truth was not recorded yet kept for when it comes (the recorder may take a
@@ -371,6 +422,8 @@ impl Builder {
         let liftoff = sc.pad_samples();
         let end = liftoff + sc.flight_samples();
         let fine0 = sc.coarse_samples();
+        // the smoothed traces' window: 1 s of samples
+        let second = (1.0 / dt_s).round().max(1.0) as u64;
         Builder {
             o: Outcome {
                 handoff: None,
@@ -403,10 +456,10 @@ impl Builder {
                     padnav_messages::status::ServiceId::Telemetry,
                 ),
                 pad: PadSeries {
-                    err_arcsec: lines3(fine0, liftoff),
+                    err_arcsec: mean_lines3(fine0, liftoff, second),
                     bias_gyro_s_degph: lines3(fine0, liftoff),
                     vertical_bias_ug: Line::new(fine0, liftoff),
-                    vz_mmps: Line::new(fine0, liftoff),
+                    vz_mmps: Line::with_mean(fine0, liftoff, second),
                     last: None,
                 },
                 imu: ImuSeries {
@@ -424,8 +477,8 @@ impl Builder {
                     speed_mps: Line::new(liftoff + 1, end),
                     specific_force_mps2: Line::new(liftoff + 1, end),
                     pos_err_m: lines3(liftoff + 1, end),
-                    vel_err_mps: lines3(liftoff + 1, end),
-                    att_err_arcsec: lines3(liftoff + 1, end),
+                    vel_err_mps: mean_lines3(liftoff + 1, end, second),
+                    att_err_arcsec: mean_lines3(liftoff + 1, end, second),
                     compared: 0,
                     last_error: None,
                 },

@@ -265,6 +265,20 @@ pub fn nav_row_msg(t_s: f64, s: &NavState) -> NavRow {
     }
 }
 
+/// A navigation row from a nav/state message with its velocity resolved in the local NED
+/// of another position `r_e_m` (ECEF, m), e.g. the truth's at the same sample: then the
+/// velocity columns of this row minus the truth row's are the navigation − truth velocity
+/// error the summary and the report give ([`crate::compare::nav_error`], in the true
+/// position's NED). Position and attitude columns are the navigation's own.
+pub fn nav_row_msg_in_ned_of(t_s: f64, s: &NavState, r_e_m: &Vector3<f64>) -> NavRow {
+    let g = ecef_to_geodetic(r_e_m);
+    let c_e_n = c_n_e(g.lat_rad, g.lon_rad).transpose();
+    NavRow {
+        v_ned_mps: (c_e_n * Vector3::from(s.v_e_mps)).into(),
+        ..nav_row_msg(t_s, s)
+    }
+}
+
 /// A truth row in the navigation columns.
 pub fn truth_row(t: &TruthState) -> NavRow {
     let g = ecef_to_geodetic(&t.r_e_m);

@@ -1,7 +1,9 @@
-//! `padnav fly --scenario F [--json F] [--nav-csv F] [--truth-csv F] [--budget]`: pad + flight in one process.
+//! `padnav fly --scenario F [--json F] [--nav-csv F [--nav-velocity-frame own|truth]] [--truth-csv F] [--budget]`: pad + flight in one process.
 
-use crate::chain::plain::{nav_row_msg, run_mission, truth_row, HandoffSource, MissionOutcome};
-use crate::cli::FlyArgs;
+use crate::chain::plain::{
+    nav_row_msg, nav_row_msg_in_ned_of, run_mission, truth_row, HandoffSource, MissionOutcome,
+};
+use crate::cli::{FlyArgs, VelocityFrame};
 use crate::flight::{print_summary, summarize};
 use crate::output::{write_json, Csv, NAV_HEADER};
 use crate::replay::initial_state;
@@ -40,10 +42,24 @@ fn write_files(a: &FlyArgs, sc: &Scenario, out: &MissionOutcome) -> Result<()> {
     if let Some(p) = &a.nav_csv {
         let mut csv = Csv::create(p, NAV_HEADER)?;
         for (i, n) in out.nav.iter().enumerate() {
-            csv.nav_row(&nav_row_msg(t0 + (i + 1) as f64 * out.dt_s, n))?;
+            let t_s = t0 + (i + 1) as f64 * out.dt_s;
+            let row = match a.nav_velocity_frame {
+                VelocityFrame::Own => nav_row_msg(t_s, n),
+                VelocityFrame::Truth => {
+                    let t = out.truth.get(i).with_context(|| {
+                        format!("no truth at flight sample {} for the truth-NED velocity", i + 1)
+                    })?;
+                    nav_row_msg_in_ned_of(t_s, n, &t.r_e_m)
+                }
+            };
+            csv.nav_row(&row)?;
         }
         csv.finish()?;
-        println!("navigation: {}", p.display());
+        let frame = match a.nav_velocity_frame {
+            VelocityFrame::Own => "its own position's NED",
+            VelocityFrame::Truth => "the true position's NED",
+        };
+        println!("navigation: {} (velocity in {frame})", p.display());
     }
     if let Some(p) = &a.truth_csv {
         let mut csv = Csv::create(p, NAV_HEADER)?;
@@ -53,7 +69,7 @@ fn write_files(a: &FlyArgs, sc: &Scenario, out: &MissionOutcome) -> Result<()> {
             csv.nav_row(&r)?;
         }
         csv.finish()?;
-        println!("truth: {}", p.display());
+        println!("truth: {} (velocity in the true position's NED)", p.display());
     }
     if let Some(p) = &a.imu_csv {
         let mut csv = Csv::create(p, padnav_sensor::replay::IMU_HEADER)?;

@@ -28,6 +28,10 @@ pub struct Truths {
     /// oscillate about these.
     pub still_pad_rate_s_radps: [f64; 3],
     pub still_pad_force_s_mps2: [f64; 3],
+    /// The simulated theodolite's azimuth error of this run (arcsec; a constant drawn from
+    /// the run's seed): the yaw the fine alignment settles to follows it. `None` when the
+    /// scenario builds no simulator.
+    pub optical_error_arcsec: Option<f64>,
 }
 
 /// What the figures draw from: the run's outcome (its series decimated as it was read)
@@ -60,6 +64,9 @@ pub fn truths(sc: &Scenario) -> Truths {
         unobservable_pitch_arcsec: pitch / ARCSEC,
         still_pad_rate_s_radps: rate.into(),
         still_pad_force_s_mps2: force.into(),
+        optical_error_arcsec: padnav_sensor::SensorSim::new(sc)
+            .ok()
+            .map(|s| s.optical_error_rad() / ARCSEC),
     }
 }
 

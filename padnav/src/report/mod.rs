@@ -8,9 +8,15 @@
 //! profile, navigation − truth in flight, orbit elements at separation, latency and jitter
 //! histograms, sequence accounting, faults, and every scalar of the run's summary JSON.
 //!
-//! Every figure is a `<figure id=… data-points=N>` (N = points plotted, 0 = no data, then
-//! the figure says why); every table a `<table id=… data-points=N>` (N = data rows). Time
-//! series are min/max-decimated to [`data::MAX_POINTS_PER_SERIES`] points per line.
+//! Every figure is a `<figure id=… data-points=N data-series=S>` (N = points plotted,
+//! S = distinct measured series, each its own colour and line style; N = 0: no data, and
+//! the figure is one line saying why); every table a `<table id=… data-points=N>` (N = data
+//! rows), or, with nothing to show, one line `<p id=… data-points="0">` saying so. Every
+//! number in a table is printed to its unit's precision ([`fmt`]) and its cell names the
+//! unit (`data-unit`); cells without one hold integers. The summary table keeps each exact
+//! JSON value in `data-value`. Time series are min/max-decimated to
+//! [`data::MAX_POINTS_PER_SERIES`] points per line; where quantization ripple hides the
+//! trend the raw band is drawn faint under a 1 s mean.
 //!
 //! The summary JSON (built by `padnav run`) is read defensively; the shape this page
 //! understands:
@@ -23,6 +29,7 @@
 
 pub mod data;
 mod figures;
+pub mod fmt;
 pub mod plot;
 mod tables;
 
@@ -41,6 +48,7 @@ pub const FIGURE_IDS: &[&str] = &[
     "fig-accel-bias",
     "fig-pitch-error",
     "fig-roll-error",
+    "fig-yaw-error",
     "fig-gyro-bias-x",
     "fig-gyro-bias-y",
     "fig-gyro-bias-z",
@@ -49,6 +57,7 @@ pub const FIGURE_IDS: &[&str] = &[
     "fig-nav-error",
     "tbl-orbit",
     "fig-latency",
+    "fig-compute",
     "fig-jitter",
     "tbl-accounting",
     "tbl-faults",
@@ -173,11 +182,44 @@ h1{margin-bottom:.2em}h2{border-bottom:1px solid #ccc;margin-top:1.6em}\
 .fault{background:#fde2e1;border:1px solid #d62728;color:#8b0000}\
 .warn{background:#fff4d6;border:1px solid #e0a800}\
 figure{margin:1.2em 0;border:1px solid #e4e4e4;padding:.4em}figure svg{max-width:100%;height:auto}\
+figure.empty{border:none;padding:0;margin:.6em 0}\
 figcaption{font-size:.92em;color:#333;margin-top:.3em}\
 table{border-collapse:collapse;margin:.6em 0;font-size:.92em}\
-td,th{border:1px solid #ddd;padding:.2em .6em;text-align:right}th{background:#f4f4f4}\
+td,th{border:1px solid #ddd;padding:.2em .6em;text-align:right;white-space:nowrap}th{background:#f4f4f4}\
 td:first-child{text-align:left}td.key,td.txt{text-align:left;font-family:monospace}td.val{font-family:monospace}\
-.nodata{color:#888;font-style:italic}caption{text-align:left;font-weight:bold;padding:.3em 0}";
+caption{text-align:left;font-weight:bold;padding:.3em 0;white-space:nowrap}\
+.nodata{color:#666;font-style:italic;white-space:nowrap}p.nodata{margin:.6em 0}";
+
+/// A table cell: its HTML (already escaped) and, for a number, its unit (the cell then
+/// carries `data-unit`, and the number is in the unit's precision).
+pub(crate) struct Td {
+    pub html: String,
+    pub unit: Option<&'static str>,
+}
+
+impl Td {
+    /// Text (escaped here).
+    pub(crate) fn text(s: &str) -> Td {
+        Td {
+            html: esc(s),
+            unit: None,
+        }
+    }
+    /// An integer (a count, a sample number).
+    pub(crate) fn int(n: impl std::fmt::Display) -> Td {
+        Td {
+            html: n.to_string(),
+            unit: None,
+        }
+    }
+    /// A number in `unit`, to the unit's precision (`—` if absent or not finite).
+    pub(crate) fn num(v: Option<f64>, unit: &'static str) -> Td {
+        Td {
+            html: v.map(|v| fmt::unit(v, unit)).unwrap_or_else(|| "—".into()),
+            unit: Some(unit),
+        }
+    }
+}
 
 impl Page {
     pub(crate) fn raw(&mut self, s: &str) {
@@ -189,56 +231,61 @@ impl Page {
         let _ = writeln!(self.body, "<h2>{}</h2>", esc(title));
     }
 
-    /// A figure with a chart, or with the reason there is none (`chart` = `None`).
+    /// A figure with a chart, or one line saying why there is none (`Err(why)`, or
+    /// `Ok(None)`: no data): `title: why`.
     pub(crate) fn figure(
         &mut self,
         id: &str,
+        title: &str,
         chart: Result<Option<plot::Chart>, String>,
         caption_html: &str,
     ) -> Result<()> {
-        let (svg, points) = match chart {
+        let why = match chart {
             Ok(Some(c)) => {
                 let s = plot::render(&c).with_context(|| format!("figure {id}"))?;
-                (s.svg, s.points)
+                let _ = writeln!(
+                    self.body,
+                    "<figure id=\"{id}\" data-points=\"{}\" data-series=\"{}\">\n{}\n<figcaption>{caption_html}</figcaption>\n</figure>",
+                    s.points, s.series, s.svg
+                );
+                return Ok(());
             }
-            Ok(None) => (no_data_svg("no data"), 0),
-            Err(why) => (no_data_svg(&format!("no data: {why}")), 0),
+            Ok(None) => "no data".to_string(),
+            Err(why) => why,
         };
-        let _ = writeln!(
-            self.body,
-            "<figure id=\"{id}\" data-points=\"{points}\">\n{svg}\n<figcaption>{caption_html}</figcaption>\n</figure>"
-        );
+        self.empty_figure(id, title, &why);
         Ok(())
     }
 
-    /// A table: `head` column names, `rows` already-escaped cells (`<td>` contents).
-    pub(crate) fn table(&mut self, id: &str, caption: &str, head: &[&str], rows: &[Vec<String>]) {
+    /// A figure with nothing to show, as one line: `title: why`.
+    pub(crate) fn empty_figure(&mut self, id: &str, title: &str, why: &str) {
         let _ = writeln!(
             self.body,
-            "<table id=\"{id}\" data-points=\"{}\">\n<caption>{}</caption>",
-            rows.len(),
-            esc(caption)
+            "<figure id=\"{id}\" data-points=\"0\" data-series=\"0\" class=\"empty\">\
+             <figcaption class=\"nodata\">{}: {}</figcaption></figure>",
+            esc(title),
+            esc(why)
         );
-        self.body.push_str("<tr>");
-        for h in head {
-            let _ = write!(self.body, "<th>{}</th>", esc(h));
-        }
-        self.body.push_str("</tr>\n");
-        for r in rows {
-            self.body.push_str("<tr>");
-            for c in r {
-                let _ = write!(self.body, "<td>{c}</td>");
-            }
-            self.body.push_str("</tr>\n");
-        }
+    }
+
+    /// A table: `head` headings, `rows` cells. Without rows: one line, `empty`.
+    pub(crate) fn table(
+        &mut self,
+        id: &str,
+        caption: &str,
+        head: &[&str],
+        rows: &[Vec<Td>],
+        empty: &str,
+    ) {
         if rows.is_empty() {
             let _ = writeln!(
                 self.body,
-                "<tr><td class=\"nodata\" colspan=\"{}\">none</td></tr>",
-                head.len().max(1)
+                "<p id=\"{id}\" data-points=\"0\" class=\"nodata\">{}</p>",
+                esc(empty)
             );
+            return;
         }
-        self.body.push_str("</table>\n");
+        self.body.push_str(&table_html(Some(id), caption, head, rows));
     }
 
     fn finish(self) -> String {
@@ -250,12 +297,34 @@ impl Page {
     }
 }
 
-fn no_data_svg(text: &str) -> String {
-    format!(
-        "<svg width=\"960\" height=\"60\" viewBox=\"0 0 960 60\" xmlns=\"http://www.w3.org/2000/svg\">\
-         <text x=\"20\" y=\"36\" font-family=\"sans-serif\" font-size=\"16\" fill=\"#888\">{}</text></svg>",
-        esc(text)
-    )
+/// A table's markup (`id`: with `data-points` = rows); number cells carry `data-unit`.
+pub(crate) fn table_html(id: Option<&str>, caption: &str, head: &[&str], rows: &[Vec<Td>]) -> String {
+    let mut b = match id {
+        Some(id) => format!("<table id=\"{id}\" data-points=\"{}\">\n", rows.len()),
+        None => "<table>\n".to_string(),
+    };
+    let _ = writeln!(b, "<caption>{}</caption>", esc(caption));
+    b.push_str("<tr>");
+    for h in head {
+        let _ = write!(b, "<th>{}</th>", esc(h));
+    }
+    b.push_str("</tr>\n");
+    for r in rows {
+        b.push_str("<tr>");
+        for c in r {
+            match c.unit {
+                Some(u) => {
+                    let _ = write!(b, "<td data-unit=\"{}\">{}</td>", esc(u), c.html);
+                }
+                None => {
+                    let _ = write!(b, "<td>{}</td>", c.html);
+                }
+            }
+        }
+        b.push_str("</tr>\n");
+    }
+    b.push_str("</table>\n");
+    b
 }
 
 fn header(p: &mut Page, sc: &Scenario, o: &Outcome, summary: &Value) {

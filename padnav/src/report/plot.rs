@@ -3,30 +3,67 @@
 
 use anyhow::{anyhow, Result};
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 /// Plot width and height of one panel (px).
 const WIDTH_PX: u32 = 960;
 const PANEL_HEIGHT_PX: u32 = 250;
 
-/// Series colours (the matplotlib "tab10" cycle, readable on white and in greyscale print).
-pub const PALETTE: [RGBColor; 6] = [
+/// Series colours: eight that stay apart on white and from each other (the matplotlib
+/// "tab10" cycle without its grey and olive, which read as axis lines and as green). A
+/// figure never draws more series than this: each series of a figure has its own colour
+/// and line style ([`render`] refuses two alike in one panel).
+pub const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
     RGBColor(214, 39, 40),
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
 ];
 /// Reference lines (truth, expected values): dashed black.
 pub const REFERENCE: RGBColor = RGBColor(0, 0, 0);
 
+/// A line's dash pattern (dash and gap lengths in px), drawn the same in the legend.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Dash {
+    Solid,
+    /// 7 px dashes, 4 px gaps.
+    Dashed,
+    /// 2 px dots, 3 px gaps.
+    Dotted,
+    /// 14 px dashes, 4 px gaps.
+    LongDash,
+}
+
+impl Dash {
+    fn pattern(self) -> Option<(i32, i32)> {
+        match self {
+            Dash::Solid => None,
+            Dash::Dashed => Some((7, 4)),
+            Dash::Dotted => Some((2, 3)),
+            Dash::LongDash => Some((14, 4)),
+        }
+    }
+}
+
 /// One plotted line.
 pub struct Series {
+    /// Legend text; empty: not in the legend (a faint raw band under its mean, a second
+    /// reference line).
     pub label: String,
     pub points: Vec<(f64, f64)>,
     pub color: RGBColor,
-    pub dashed: bool,
+    pub dash: Dash,
+    /// Stroke width (px).
+    pub width: u32,
+    /// Drawn light (the raw samples under a smoothed trace).
+    pub faint: bool,
+    /// A reference line (truth, an expected value), not a measured series.
+    pub reference: bool,
 }
 
 impl Series {
@@ -36,17 +73,54 @@ impl Series {
             label: label.into(),
             points,
             color: PALETTE[i % PALETTE.len()],
-            dashed: false,
+            dash: Dash::Solid,
+            width: 1,
+            faint: false,
+            reference: false,
+        }
+    }
+    /// A line in palette colour `i` with dash pattern `dash` (2 px wide so the pattern shows).
+    pub fn styled(label: impl Into<String>, points: Vec<(f64, f64)>, i: usize, dash: Dash) -> Series {
+        Series {
+            dash,
+            width: if dash == Dash::Solid { 1 } else { 2 },
+            ..Series::line(label, points, i)
+        }
+    }
+    /// The raw samples under a smoothed trace: palette colour `i`, light, not in the legend.
+    pub fn faint(points: Vec<(f64, f64)>, i: usize) -> Series {
+        Series {
+            faint: true,
+            ..Series::line("", points, i)
+        }
+    }
+    /// A smoothed trace over its faint raw band: palette colour `i`, 2 px.
+    pub fn smooth(label: impl Into<String>, points: Vec<(f64, f64)>, i: usize) -> Series {
+        Series {
+            width: 2,
+            ..Series::line(label, points, i)
         }
     }
     /// A dashed black reference line at constant `y` over `[x0, x1]`.
     pub fn reference(label: impl Into<String>, x0: f64, x1: f64, y: f64) -> Series {
+        Series::reference_line(label, vec![(x0, y), (x1, y)])
+    }
+    /// A dashed black reference line through `points`.
+    pub fn reference_line(label: impl Into<String>, points: Vec<(f64, f64)>) -> Series {
         Series {
             label: label.into(),
-            points: vec![(x0, y), (x1, y)],
+            points,
             color: REFERENCE,
-            dashed: true,
+            dash: Dash::Dashed,
+            width: 1,
+            faint: false,
+            reference: true,
         }
+    }
+    /// What tells this series apart from the others of its panel.
+    fn style_key(&self) -> ([u8; 3], Dash, bool, bool) {
+        let c = self.color;
+        ([c.0, c.1, c.2], self.dash, self.faint, self.reference)
     }
 }
 
@@ -69,6 +143,9 @@ pub struct Svg {
     pub svg: String,
     /// Points plotted over every series (after filtering what the axes cannot show).
     pub points: usize,
+    /// Distinct measured series (colour and line style; reference lines and faint raw
+    /// bands not counted) with at least one point.
+    pub series: usize,
 }
 
 fn usable(c: &Chart, p: (f64, f64)) -> bool {
@@ -94,9 +171,11 @@ fn range(vals: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     (lo - 0.05 * span, hi + 0.05 * span)
 }
 
-/// Draw `series` on a chart with the given coordinate ranges (linear or log per axis).
+/// Draw `series` on a chart with the given coordinate ranges (linear or log per axis);
+/// tick labels from [`super::fmt`] (no spurious decimals, no `-0`).
 macro_rules! draw_panel {
-    ($area:expr, $xr:expr, $yr:expr, $x_desc:expr, $panel:expr, $ok:expr, $legend:expr) => {{
+    ($area:expr, $xr:expr, $yr:expr, $fmt:expr, $x_desc:expr, $panel:expr, $ok:expr, $legend:expr) => {{
+        let (xf, yf) = $fmt;
         let mut chart = ChartBuilder::on($area)
             .margin(8)
             .margin_right(20)
@@ -107,6 +186,8 @@ macro_rules! draw_panel {
             .configure_mesh()
             .x_desc($x_desc)
             .y_desc($panel.y_desc.as_str())
+            .x_label_formatter(xf)
+            .y_label_formatter(yf)
             .light_line_style(RGBColor(238, 238, 238))
             .label_style(("sans-serif", 13))
             .axis_desc_style(("sans-serif", 14))
@@ -114,24 +195,23 @@ macro_rules! draw_panel {
         let mut labelled = false;
         for s in &$panel.series {
             let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|&p| $ok(p)).collect();
-            let color = s.color;
-            let anno = if s.dashed {
-                chart.draw_series(DashedLineSeries::new(
-                    pts,
-                    8,
-                    5,
-                    ShapeStyle::from(&color).stroke_width(1),
-                ))?
-            } else {
-                chart.draw_series(LineSeries::new(
-                    pts,
-                    ShapeStyle::from(&color).stroke_width(1),
-                ))?
+            let color = if s.faint { s.color.mix(0.3) } else { s.color.to_rgba() };
+            let style = ShapeStyle::from(&color).stroke_width(s.width);
+            let anno = match s.dash.pattern() {
+                Some((on, off)) => chart.draw_series(DashedLineSeries::new(pts, on, off, style))?,
+                None => chart.draw_series(LineSeries::new(pts, style))?,
             };
             if !s.label.is_empty() {
                 labelled = true;
+                let dash = s.dash;
+                // the legend's sample shows the line's own pattern and width
+                let lstyle = ShapeStyle::from(&color).stroke_width(s.width.max(2));
                 anno.label(s.label.as_str()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+                    let path = vec![(x - 2, y), (x + 26, y)];
+                    match dash.pattern() {
+                        Some((on, off)) => DashedPathElement::new(path, on, off, lstyle).into_dyn(),
+                        None => PathElement::new(path, lstyle).into_dyn(),
+                    }
                 });
             }
         }
@@ -139,6 +219,7 @@ macro_rules! draw_panel {
             chart
                 .configure_series_labels()
                 .position($legend)
+                .legend_area_size(34)
                 .background_style(WHITE.mix(0.85))
                 .border_style(RGBColor(180, 180, 180))
                 .label_font(("sans-serif", 13))
@@ -204,6 +285,16 @@ fn draw(root: &DrawingArea<SVGBackend<'_>, Shift>, c: &Chart) -> Result<()> {
     };
     let areas = root.split_evenly((c.panels.len().max(1), 1));
     let ok = |p: (f64, f64)| usable(c, p);
+    let ticks = |log: bool, span: f64| {
+        move |v: &f64| {
+            if log {
+                super::fmt::log_tick(*v)
+            } else {
+                super::fmt::tick(*v, span)
+            }
+        }
+    };
+    let xf = ticks(c.log_x, x1 - x0);
     for (area, panel) in areas.iter().zip(&c.panels) {
         let (y0, y1) = range(
             panel
@@ -214,16 +305,23 @@ fn draw(root: &DrawingArea<SVGBackend<'_>, Shift>, c: &Chart) -> Result<()> {
                 .map(|p| p.1),
             c.log_y,
         );
+        let yf = ticks(c.log_y, y1 - y0);
+        let f = (&xf as &dyn Fn(&f64) -> String, &yf as &dyn Fn(&f64) -> String);
         let xd = c.x_desc.as_str();
         let lg = legend_corner(c, panel, (x0, x1), (y0, y1));
         match (c.log_x, c.log_y) {
-            (false, false) => draw_panel!(area, x0..x1, y0..y1, xd, panel, ok, lg),
-            (true, false) => draw_panel!(area, (x0..x1).log_scale(), y0..y1, xd, panel, ok, lg),
-            (false, true) => draw_panel!(area, x0..x1, (y0..y1).log_scale(), xd, panel, ok, lg),
+            (false, false) => draw_panel!(area, x0..x1, y0..y1, f, xd, panel, ok, lg),
+            (true, false) => {
+                draw_panel!(area, (x0..x1).log_scale(), y0..y1, f, xd, panel, ok, lg)
+            }
+            (false, true) => {
+                draw_panel!(area, x0..x1, (y0..y1).log_scale(), f, xd, panel, ok, lg)
+            }
             (true, true) => draw_panel!(
                 area,
                 (x0..x1).log_scale(),
                 (y0..y1).log_scale(),
+                f,
                 xd,
                 panel,
                 ok,
@@ -235,8 +333,30 @@ fn draw(root: &DrawingArea<SVGBackend<'_>, Shift>, c: &Chart) -> Result<()> {
     Ok(())
 }
 
-/// Render a chart to an SVG string.
+/// Render a chart to an SVG string. Two series of one panel drawn alike (same colour,
+/// line style and weight) are refused: the reader could not tell them apart.
 pub fn render(c: &Chart) -> Result<Svg> {
+    let mut styles = std::collections::HashSet::new();
+    for p in &c.panels {
+        let mut seen = std::collections::HashSet::new();
+        for s in p.series.iter().filter(|s| !s.points.is_empty()) {
+            // unlabelled reference lines repeat their labelled twin (a ±bound)
+            if s.reference && s.label.is_empty() {
+                continue;
+            }
+            if !seen.insert(s.style_key()) {
+                return Err(anyhow!(
+                    "chart ({}): two series drawn alike in the panel \"{}\" ({})",
+                    c.x_desc,
+                    p.y_desc,
+                    s.label
+                ));
+            }
+            if !s.reference && !s.faint && s.points.iter().any(|&q| usable(c, q)) {
+                styles.insert((s.style_key().0, s.dash));
+            }
+        }
+    }
     let points = c
         .panels
         .iter()
@@ -249,5 +369,9 @@ pub fn render(c: &Chart) -> Result<Svg> {
         let root = SVGBackend::with_string(&mut svg, (WIDTH_PX, h)).into_drawing_area();
         draw(&root, c).map_err(|e| anyhow!("drawing the chart ({}): {e}", c.x_desc))?;
     }
-    Ok(Svg { svg, points })
+    Ok(Svg {
+        svg,
+        points,
+        series: styles.len(),
+    })
 }

@@ -111,7 +111,11 @@ const COLS: [(&str, &str, Option<&str>); 11] = [
     ("alignment_effect_arcsec", "align Δ (″)", Some("arcsec")),
     ("position_effect_m", "pos Δ (m)", Some("m")),
     ("velocity_effect_mps", "vel Δ (m/s)", Some("m/s")),
-    ("navigation_own_position_effect_m", "nav own pos Δ (m)", Some("m")),
+    (
+        "navigation_own_position_effect_m",
+        "nav own pos Δ (m)",
+        Some("m"),
+    ),
     ("increments_lost", "increments lost", None),
 ];
 

@@ -524,7 +524,10 @@ fn the_fault_matrix_detects_every_standard_fault_without_false_alarms() {
             );
         }
     }
-    assert!(dir.join("faults-matrix/faults-matrix.html").exists());
+    // the page: one row per case, Δ's to their unit's precision (″ 2, m 2, m/s 4 decimals)
+    let html = std::fs::read_to_string(dir.join("faults-matrix/faults-matrix.html")).unwrap();
+    assert!(html.contains(&format!("data-points=\"{}\"", cases.len())));
+    common::pages::assert_table_numbers(&html, "faults-matrix.html");
 }
 
 /// Detections with no topic (dead node, restart, degraded) by `service`.

@@ -413,3 +413,54 @@ fn malformed_replay_file_names_the_line() {
         "{err}"
     );
 }
+
+/// The velocity frames of the navigation and truth CSVs (INTERFACES.md, `NAV_HEADER`):
+/// each file's velocity is in the local NED of its own position, so subtracting the files
+/// differs from the reported error (in the true position's NED) by the rotation between
+/// the two NED frames; `--nav-velocity-frame truth` rows subtract to the reported error.
+///
+/// Closed form: the two local NED frames at geodetic (φ₁, λ₁) and (φ₂, λ₂) differ by a
+/// rotation of angle θ ≤ |Δφ| + |Δλ|·cos φ… (small angles: the angle between the
+/// verticals plus the turn of north about them, ≤ |Δφ| + |Δλ|); a vector v resolved in the
+/// two differs by at most θ·|v| (first order, |2 sin(θ/2)| ≤ θ).
+#[test]
+fn navigation_csv_velocity_in_own_and_in_truth_ned() {
+    let mut sc = mission();
+    sc.run.coarse_duration_s = 20.0;
+    sc.run.pad_duration_s = 100.0;
+    sc.run.flight_duration_s = 300.0;
+    let out = run_mission(&sc, HandoffSource::Alignment, false).unwrap();
+    assert_eq!(out.nav.len(), out.truth.len());
+    let mut worst_own_vs_reported: f64 = 0.0;
+    for (n, t) in out.nav.iter().zip(&out.truth) {
+        let reported = Vector3::from(nav_error(n, t, 0.0).vel_ned_mps);
+        let truth_row = padnav::chain::plain::truth_row(t);
+        let in_truth = padnav::chain::plain::nav_row_msg_in_ned_of(0.0, n, &t.r_e_m);
+        let own = nav_row_msg(0.0, n);
+        let d_truth = Vector3::from(in_truth.v_ned_mps) - Vector3::from(truth_row.v_ned_mps);
+        // rounding: a few ulps of 8 km/s
+        assert!(
+            (d_truth - reported).norm() < 1e-9,
+            "truth-NED rows subtract to the reported error: {d_truth} vs {reported}"
+        );
+        // the own-NED rows differ from it by the NED rotation, bounded by θ·|v|
+        let d_own = Vector3::from(own.v_ned_mps) - Vector3::from(truth_row.v_ned_mps);
+        let theta = (own.lat_deg - truth_row.lat_deg).to_radians().abs()
+            + (own.lon_deg - truth_row.lon_deg).to_radians().abs();
+        let v = Vector3::from(n.v_e_mps).norm();
+        assert!(
+            (d_own - reported).norm() <= theta * v * 1.001 + 1e-9,
+            "own-NED difference {} beyond θ·|v| = {}",
+            (d_own - reported).norm(),
+            theta * v
+        );
+        worst_own_vs_reported = worst_own_vs_reported.max((d_own - reported).norm());
+    }
+    // and the difference is real: over 300 s the navigation drifts metres from the truth at
+    // km/s, so the two subtractions disagree by more than rounding
+    assert!(
+        worst_own_vs_reported > 1e-4,
+        "own vs truth NED differ by {worst_own_vs_reported} m/s at most"
+    );
+    println!("own-NED CSV difference vs reported error: up to {worst_own_vs_reported:e} m/s");
+}

@@ -177,8 +177,14 @@ fn the_command_writes_runs_stats_and_report() {
     assert!(stats["roll"]["measured"]["sigma"].as_f64().is_some());
     assert!(stats["flight"].is_null());
     let html = std::fs::read_to_string(out.join("montecarlo.html")).expect("report");
-    // three error histograms and three residual histograms
+    // three error histograms and three residual histograms, each counting every run
     assert_eq!(html.matches("<svg").count(), 6);
+    assert_eq!(html.matches("<figure data-points=\"6\">").count(), 6);
+    // numbers to their unit's precision (arcsec 2 decimals), ticks without spurious decimals
+    common::pages::assert_table_numbers(&html, "montecarlo.html");
+    for f in common::pages::blocks(&html, "<figure", "</figure>") {
+        common::pages::assert_tick_labels(f, "montecarlo histogram");
+    }
 }
 
 fn padnav(args: &[&str]) -> std::process::Output {

@@ -4,6 +4,8 @@
 //! their unit's precision, ticks without spurious decimals, one line where there is nothing
 //! to show.
 
+mod common;
+use common::pages::{assert_table_numbers, assert_tick_labels, attr, blocks};
 use padnav::chain::threads::run_threads;
 use padnav::chain::Outcome;
 use padnav::report::{self, data, fmt, plot, FIGURE_IDS};
@@ -362,106 +364,6 @@ fn full_mission_page_is_under_2_mb() {
     assert!(html.len() < 2_000_000, "page is {} bytes", html.len());
 }
 
-/// The attribute `name` of the first tag in `tag`.
-fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
-    let key = format!(" {name}=\"");
-    let i = tag.find(&key)? + key.len();
-    Some(&tag[i..i + tag[i..].find('"')?])
-}
-
-/// Every `<open …>…</close>` block of `html`.
-fn blocks<'a>(html: &'a str, open: &str, close: &str) -> Vec<&'a str> {
-    let mut out = Vec::new();
-    let mut rest = html;
-    while let Some(i) = rest.find(open) {
-        let Some(j) = rest[i..].find(close) else {
-            break;
-        };
-        out.push(&rest[i..i + j + close.len()]);
-        rest = &rest[i + j + close.len()..];
-    }
-    out
-}
-
-/// Each `<td …>text</td>` of a table: (the tag, the text).
-fn cells(table: &str) -> Vec<(&str, String)> {
-    blocks(table, "<td", "</td>")
-        .into_iter()
-        .map(|c| {
-            let gt = c.find('>').expect("td tag closed");
-            (&c[..gt], unescape(&c[gt + 1..c.len() - 5]))
-        })
-        .collect()
-}
-
-/// A cell's text as a number (a trailing ` %` and a leading `+` allowed), if it is one.
-fn number(text: &str) -> Option<&str> {
-    let t = text.trim().trim_end_matches(" %");
-    let t = t.strip_prefix('+').unwrap_or(t);
-    t.parse::<f64>().ok().map(|_| t)
-}
-
-/// Decimals of a number's text; an exponent form (`1.50e300`) is only for magnitudes from
-/// `fmt::EXPONENT_FROM` on, with 3 significant digits (counts as unbounded otherwise).
-fn decimals(t: &str) -> usize {
-    if let Some((m, _)) = t.split_once(['e', 'E']) {
-        let v: f64 = t.parse().unwrap_or(0.0);
-        let md = m.split_once('.').map_or(0, |(_, d)| d.len());
-        return if v.abs() >= fmt::EXPONENT_FROM && md <= 2 { 0 } else { usize::MAX };
-    }
-    t.split_once('.').map_or(0, |(_, d)| d.len())
-}
-
-/// Every table number is in its unit's precision: a cell naming a unit has at most the
-/// unit's decimals (arcsec 2, m 2, m/s 4, µs 1 …, `fmt::UNITS`), a cell naming none holds an
-/// integer; no number is a negative zero; no table is headings only.
-fn assert_table_numbers(html: &str, page: &str) {
-    let tables = blocks(html, "<table", "</table>");
-    assert!(!tables.is_empty(), "{page}: no tables");
-    for t in tables {
-        let cs = cells(t);
-        assert!(!cs.is_empty(), "{page}: a table with headings only: {}", &t[..t.len().min(200)]);
-        for (tag, text) in cs {
-            let Some(n) = number(&text) else { continue };
-            let v: f64 = n.parse().unwrap();
-            assert!(
-                !(v == 0.0 && n.starts_with('-')),
-                "{page}: negative zero {text:?} in {tag}"
-            );
-            match attr(tag, "data-unit") {
-                Some(u) => {
-                    let d = fmt::digits_for(u).unwrap_or_else(|| panic!("{page}: unknown unit {u}"));
-                    assert!(
-                        decimals(n) <= d,
-                        "{page}: {text:?} has more than the {d} decimals of {u}"
-                    );
-                }
-                None => assert!(
-                    decimals(n) == 0,
-                    "{page}: {text:?} is not an integer and its cell names no unit ({tag})"
-                ),
-            }
-        }
-    }
-}
-
-/// Tick and legend numbers in a figure's SVG: no `-0`, no trailing zeros (`2500000.0`).
-fn assert_tick_labels(svg: &str, id: &str) {
-    for t in blocks(svg, "<text", "</text>") {
-        let gt = t.find('>').unwrap();
-        let label = unescape(&t[gt + 1..t.len() - 7]);
-        let label = label.trim();
-        let Ok(v) = label.parse::<f64>() else { continue };
-        assert!(!(v == 0.0 && label != "0"), "{id}: tick {label:?}");
-        if label.contains('.') && !label.contains('e') {
-            assert!(
-                !label.ends_with('0') && !label.ends_with('.'),
-                "{id}: tick {label:?} has spurious decimals"
-            );
-        }
-    }
-}
-
 /// The stroke colours of an SVG other than black and greys (axes, grid, references).
 fn series_colours(svg: &str) -> std::collections::BTreeSet<String> {
     svg.match_indices("stroke=\"#")
@@ -534,11 +436,20 @@ fn the_page_keeps_series_apart_and_numbers_in_their_units() {
     assert!(lat.contains("sensor→navigation") && !lat.contains("navigation compute"));
     assert!(figure(&html, "fig-compute").contains("navigation compute"));
     // where quantization ripple makes a band: a faint raw line under a 2 px mean
-    for id in ["fig-vz", "fig-pitch-error", "fig-roll-error", "fig-yaw-error", "fig-nav-error"] {
+    for id in [
+        "fig-vz",
+        "fig-pitch-error",
+        "fig-roll-error",
+        "fig-yaw-error",
+        "fig-nav-error",
+    ] {
         let f = figure(&html, id);
         assert!(f.contains("opacity=\"0.3\""), "{id}: no faint raw band");
         assert!(f.contains("stroke-width=\"2\""), "{id}: no smoothed trace");
-        assert!(f.contains("1 s mean"), "{id}: the smoothed trace is not in the legend");
+        assert!(
+            f.contains("1 s mean"),
+            "{id}: the smoothed trace is not in the legend"
+        );
     }
     // the yaw figure compares with the run's theodolite error
     assert!(figure(&html, "fig-yaw-error").contains("theodolite azimuth error"));
@@ -550,7 +461,10 @@ fn the_page_keeps_series_apart_and_numbers_in_their_units() {
         .map(|r| r[8..r.len() - 5].parse().expect("a sample number"))
         .collect();
     assert!(samples.len() >= 3, "events: {samples:?}");
-    assert!(samples.windows(2).all(|w| w[0] <= w[1]), "events: {samples:?}");
+    assert!(
+        samples.windows(2).all(|w| w[0] <= w[1]),
+        "events: {samples:?}"
+    );
 
     // a fast run with a short flight
     let html = report::render(&sc, &o, &fast_summary()).expect("report renders");
@@ -560,17 +474,29 @@ fn the_page_keeps_series_apart_and_numbers_in_their_units() {
         jit.contains("class=\"empty\"") && jit.contains("real time only") && !jit.contains("<svg"),
         "fast mode: {jit}"
     );
-    assert!(!html.contains("jitter statistics"), "no headings-only jitter table");
+    assert!(
+        !html.contains("jitter statistics"),
+        "no headings-only jitter table"
+    );
     let orbit = blocks(&html, "<p id=\"tbl-orbit\"", "</p>");
     assert!(
         orbit.len() == 1 && orbit[0].contains("sub-orbital"),
         "a sub-orbital state is stated: {orbit:?}"
     );
-    assert!(!html.contains("Orbit elements at separation (two-body"), "no orbit table");
+    assert!(
+        !html.contains("Orbit elements at separation (two-body"),
+        "no orbit table"
+    );
     let flight = &html[html.find("<h2>Flight").unwrap()..html.find("<h2>Timing").unwrap()];
-    assert!(!flight.contains("-6370.6"), "no perigee of a conic that does not fly");
+    assert!(
+        !flight.contains("-6370.6"),
+        "no perigee of a conic that does not fly"
+    );
     let faults = blocks(&html, "<p id=\"tbl-faults\"", "</p>");
-    assert!(faults.len() == 1 && faults[0].contains("Faults: none injected."), "{faults:?}");
+    assert!(
+        faults.len() == 1 && faults[0].contains("Faults: none injected."),
+        "{faults:?}"
+    );
     assert_table_numbers(&html, "report (fast)");
     assert_self_contained(&html);
 }

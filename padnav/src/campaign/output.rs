@@ -338,7 +338,13 @@ pub fn report_html(c: &Campaign) -> Result<String> {
             td(a.theory_sigma, "arcsec"),
             td(3.0 * a.theory_sigma, "arcsec"),
         );
-        html_stat_row(&mut h, &format!("{n} measured"), &a.measured, "arcsec", &extra);
+        html_stat_row(
+            &mut h,
+            &format!("{n} measured"),
+            &a.measured,
+            "arcsec",
+            &extra,
+        );
     }
     for (n, a, _) in &axes {
         html_stat_row(
@@ -414,7 +420,12 @@ pub fn report_html(c: &Campaign) -> Result<String> {
         for (n, unit, get) in plots {
             let v: Vec<f64> = flights.iter().map(|r| get(r)).collect();
             let svg = histogram_svg(&v, unit, None)?;
-            figure(&mut h, &svg, v.len(), &format!("{n} at separation ({unit})"));
+            figure(
+                &mut h,
+                &svg,
+                v.len(),
+                &format!("{n} at separation ({unit})"),
+            );
         }
     }
     h.push_str("</body></html>\n");

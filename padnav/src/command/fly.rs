@@ -47,7 +47,10 @@ fn write_files(a: &FlyArgs, sc: &Scenario, out: &MissionOutcome) -> Result<()> {
                 VelocityFrame::Own => nav_row_msg(t_s, n),
                 VelocityFrame::Truth => {
                     let t = out.truth.get(i).with_context(|| {
-                        format!("no truth at flight sample {} for the truth-NED velocity", i + 1)
+                        format!(
+                            "no truth at flight sample {} for the truth-NED velocity",
+                            i + 1
+                        )
                     })?;
                     nav_row_msg_in_ned_of(t_s, n, &t.r_e_m)
                 }
@@ -69,7 +72,10 @@ fn write_files(a: &FlyArgs, sc: &Scenario, out: &MissionOutcome) -> Result<()> {
             csv.nav_row(&r)?;
         }
         csv.finish()?;
-        println!("truth: {} (velocity in the true position's NED)", p.display());
+        println!(
+            "truth: {} (velocity in the true position's NED)",
+            p.display()
+        );
     }
     if let Some(p) = &a.imu_csv {
         let mut csv = Csv::create(p, padnav_sensor::replay::IMU_HEADER)?;

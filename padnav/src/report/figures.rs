@@ -495,7 +495,10 @@ fn hop_style(name: &str) -> Option<(usize, usize, Dash)> {
 }
 
 /// Histograms on a log count axis (and a log x axis when every edge is positive).
-fn histogram_chart(x_desc: &str, panels: Vec<(String, Vec<(&str, &Vec<Value>, usize, Dash)>)>) -> Chart {
+fn histogram_chart(
+    x_desc: &str,
+    panels: Vec<(String, Vec<(&str, &Vec<Value>, usize, Dash)>)>,
+) -> Chart {
     const FLOOR: f64 = 0.5; // below one count: where empty buckets are drawn on the log axis
     let log_x = panels.iter().flat_map(|p| p.1.iter()).all(|(_, h, ..)| {
         h.iter()
@@ -592,7 +595,8 @@ pub(super) fn histograms(p: &mut Page, summary: &Value) -> Result<()> {
         },
         &format!(
             "Compute time per 100 Hz step (µs, receive of the IMU sample → publish of the \
-             state), on its own axis: it is two to four decades below the hops.{fast_note}"
+             state), on its own axis: below the hops, where their axis would squeeze it.\
+             {fast_note}"
         ),
     )?;
     p.raw(&super::tables::hop_stats(summary.get("latency"), "latency"));

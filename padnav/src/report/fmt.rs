@@ -107,6 +107,10 @@ pub fn tick(v: f64, span: f64) -> String {
         return String::new();
     }
     let a = v.abs();
+    // a tick at zero computed as k·step − …: rounding residue, not a value
+    if span > 0.0 && a < 1e-9 * span {
+        return "0".into();
+    }
     if a != 0.0 && !(1e-3..1e7).contains(&a) {
         return exponent(v);
     }
@@ -176,6 +180,7 @@ mod tests {
         assert_eq!(tick(2_500_000.0, 2_500_000.0), "2500000");
         assert_eq!(tick(-0.0, 10.0), "0");
         assert_eq!(tick(-1e-17, 1.0), "0");
+        assert_eq!(tick(-2.220446049250313e-16, 2.0), "0");
         assert_eq!(tick(20.0, 60.0), "20");
         assert_eq!(tick(0.30000000000000004, 1.2), "0.3");
         assert_eq!(tick(0.25, 0.45), "0.25");

@@ -188,7 +188,7 @@ table{border-collapse:collapse;margin:.6em 0;font-size:.92em}\
 td,th{border:1px solid #ddd;padding:.2em .6em;text-align:right;white-space:nowrap}th{background:#f4f4f4}\
 td:first-child{text-align:left}td.key,td.txt{text-align:left;font-family:monospace}td.val{font-family:monospace}\
 caption{text-align:left;font-weight:bold;padding:.3em 0;white-space:nowrap}\
-.nodata{color:#666;font-style:italic;white-space:nowrap}p.nodata{margin:.6em 0}";
+.nodata{color:#666;font-style:italic}p.nodata{margin:.6em 0}";
 
 /// A table cell: its HTML (already escaped) and, for a number, its unit (the cell then
 /// carries `data-unit`, and the number is in the unit's precision).
@@ -285,7 +285,8 @@ impl Page {
             );
             return;
         }
-        self.body.push_str(&table_html(Some(id), caption, head, rows));
+        self.body
+            .push_str(&table_html(Some(id), caption, head, rows));
     }
 
     fn finish(self) -> String {
@@ -298,7 +299,12 @@ impl Page {
 }
 
 /// A table's markup (`id`: with `data-points` = rows); number cells carry `data-unit`.
-pub(crate) fn table_html(id: Option<&str>, caption: &str, head: &[&str], rows: &[Vec<Td>]) -> String {
+pub(crate) fn table_html(
+    id: Option<&str>,
+    caption: &str,
+    head: &[&str],
+    rows: &[Vec<Td>],
+) -> String {
     let mut b = match id {
         Some(id) => format!("<table id=\"{id}\" data-points=\"{}\">\n", rows.len()),
         None => "<table>\n".to_string(),

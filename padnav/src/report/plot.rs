@@ -80,7 +80,12 @@ impl Series {
         }
     }
     /// A line in palette colour `i` with dash pattern `dash` (2 px wide so the pattern shows).
-    pub fn styled(label: impl Into<String>, points: Vec<(f64, f64)>, i: usize, dash: Dash) -> Series {
+    pub fn styled(
+        label: impl Into<String>,
+        points: Vec<(f64, f64)>,
+        i: usize,
+        dash: Dash,
+    ) -> Series {
         Series {
             dash,
             width: if dash == Dash::Solid { 1 } else { 2 },
@@ -195,7 +200,11 @@ macro_rules! draw_panel {
         let mut labelled = false;
         for s in &$panel.series {
             let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|&p| $ok(p)).collect();
-            let color = if s.faint { s.color.mix(0.3) } else { s.color.to_rgba() };
+            let color = if s.faint {
+                s.color.mix(0.3)
+            } else {
+                s.color.to_rgba()
+            };
             let style = ShapeStyle::from(&color).stroke_width(s.width);
             let anno = match s.dash.pattern() {
                 Some((on, off)) => chart.draw_series(DashedLineSeries::new(pts, on, off, style))?,
@@ -228,9 +237,16 @@ macro_rules! draw_panel {
     }};
 }
 
-/// The corner of the panel the fewest points fall in (the legend box covers about 40 % of
-/// the width and 30 % of the height there); upper right on a tie.
-fn legend_corner(c: &Chart, p: &Panel, x: (f64, f64), y: (f64, f64)) -> SeriesLabelPosition {
+/// The corner of the panel where a legend box of `(w, h)` (fractions of the plotting
+/// area) covers the least of the lines (each segment sampled at 9 points, so a line
+/// crossing the box between its vertices counts), and how much; upper right on a tie.
+fn legend_corner(
+    c: &Chart,
+    p: &Panel,
+    x: (f64, f64),
+    y: (f64, f64),
+    (w, h): (f64, f64),
+) -> (SeriesLabelPosition, usize) {
     let frac = |v: f64, (lo, hi): (f64, f64), log: bool| {
         if log {
             (v.ln() - lo.ln()) / (hi.ln() - lo.ln())
@@ -244,17 +260,36 @@ fn legend_corner(c: &Chart, p: &Panel, x: (f64, f64), y: (f64, f64)) -> SeriesLa
         (SeriesLabelPosition::LowerRight, true, false),
         (SeriesLabelPosition::LowerLeft, false, false),
     ];
+    let inside = |right: bool, upper: bool, (fx, fy): (f64, f64)| {
+        (if right { fx > 1.0 - w } else { fx < w }) && (if upper { fy > 1.0 - h } else { fy < h })
+    };
     let count = |right: bool, upper: bool| {
-        p.series
-            .iter()
-            .flat_map(|s| s.points.iter())
-            .filter(|&&q| usable(c, q))
-            .filter(|&&(a, b)| {
-                let (fx, fy) = (frac(a, x, c.log_x), frac(b, y, c.log_y));
-                (if right { fx > 0.6 } else { fx < 0.4 })
-                    && (if upper { fy > 0.7 } else { fy < 0.3 })
-            })
-            .count()
+        let mut n = 0;
+        for s in &p.series {
+            let f: Vec<(f64, f64)> = s
+                .points
+                .iter()
+                .filter(|&&q| usable(c, q))
+                .map(|&(a, b)| (frac(a, x, c.log_x), frac(b, y, c.log_y)))
+                .collect();
+            if f.len() == 1 && inside(right, upper, f[0]) {
+                n += 1;
+            }
+            for seg in f.windows(2) {
+                let (p0, p1) = (seg[0], seg[1]);
+                n += (0..=8)
+                    .map(|k| k as f64 / 8.0)
+                    .filter(|t| {
+                        inside(
+                            right,
+                            upper,
+                            (p0.0 + t * (p1.0 - p0.0), p0.1 + t * (p1.1 - p0.1)),
+                        )
+                    })
+                    .count();
+            }
+        }
+        n
     };
     let mut best = (SeriesLabelPosition::UpperRight, usize::MAX);
     for (pos, right, upper) in corners {
@@ -263,7 +298,33 @@ fn legend_corner(c: &Chart, p: &Panel, x: (f64, f64), y: (f64, f64)) -> SeriesLa
             best = (pos, n);
         }
     }
-    best.0
+    best
+}
+
+/// The legend box of a panel as fractions of its plotting area (width, height): rows of
+/// ~18 px, labels of ~7 px a character beside a 28 px sample, ~28 px of margins and border;
+/// the plotting area is ~850 × ~196 px of a 960 × 250 px panel.
+fn legend_box(p: &Panel) -> (f64, f64) {
+    let labels = p.series.iter().filter(|s| !s.label.is_empty());
+    let entries = labels.clone().count();
+    let chars = labels.map(|s| s.label.chars().count()).max().unwrap_or(0);
+    let plot_w = WIDTH_PX as f64 - 78.0 - 28.0;
+    let plot_h = PANEL_HEIGHT_PX as f64 - 38.0 - 16.0;
+    (
+        ((7.0 * chars as f64 + 70.0) / plot_w).min(0.9),
+        ((18.0 * entries as f64 + 28.0) / plot_h).min(0.6),
+    )
+}
+
+/// The y range `(y0, y1)` raised at the top by the fraction `f` of the new range, so a
+/// legend of that height over the upper corner covers no data.
+fn headroom((y0, y1): (f64, f64), f: f64, log: bool) -> (f64, f64) {
+    let k = f / (1.0 - f);
+    if log {
+        (y0, y1 * (y1 / y0).powf(k))
+    } else {
+        (y0, y1 + (y1 - y0) * k)
+    }
 }
 
 fn draw(root: &DrawingArea<SVGBackend<'_>, Shift>, c: &Chart) -> Result<()> {
@@ -305,10 +366,21 @@ fn draw(root: &DrawingArea<SVGBackend<'_>, Shift>, c: &Chart) -> Result<()> {
                 .map(|p| p.1),
             c.log_y,
         );
+        // where every corner has data under the legend, make room above the data for it
+        let lbox = legend_box(panel);
+        let (mut lg, covered) = legend_corner(c, panel, (x0, x1), (y0, y1), lbox);
+        let (y0, y1) = if covered == 0 {
+            (y0, y1)
+        } else {
+            lg = SeriesLabelPosition::UpperRight;
+            headroom((y0, y1), lbox.1, c.log_y)
+        };
         let yf = ticks(c.log_y, y1 - y0);
-        let f = (&xf as &dyn Fn(&f64) -> String, &yf as &dyn Fn(&f64) -> String);
+        let f = (
+            &xf as &dyn Fn(&f64) -> String,
+            &yf as &dyn Fn(&f64) -> String,
+        );
         let xd = c.x_desc.as_str();
-        let lg = legend_corner(c, panel, (x0, x1), (y0, y1));
         match (c.log_x, c.log_y) {
             (false, false) => draw_panel!(area, x0..x1, y0..y1, f, xd, panel, ok, lg),
             (true, false) => {
@@ -374,4 +446,66 @@ pub fn render(c: &Chart) -> Result<Svg> {
         points,
         series: styles.len(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chart(series: Vec<Series>) -> Chart {
+        Chart {
+            x_desc: "x".into(),
+            log_x: false,
+            log_y: false,
+            panels: vec![Panel {
+                y_desc: "y".into(),
+                series,
+            }],
+        }
+    }
+
+    fn ramp(k: f64) -> Vec<(f64, f64)> {
+        (0..50).map(|i| (i as f64, k * i as f64)).collect()
+    }
+
+    #[test]
+    fn two_series_drawn_alike_in_one_panel_are_refused() {
+        let c = chart(vec![
+            Series::line("a", ramp(1.0), 0),
+            Series::line("b", ramp(2.0), 0),
+        ]);
+        assert!(render(&c).is_err());
+        // the same colour with another dash, or the palette's next colour, is apart
+        let c = chart(vec![
+            Series::line("a", ramp(1.0), 0),
+            Series::styled("a publish", ramp(2.0), 0, Dash::Dashed),
+            Series::line("b", ramp(3.0), 1),
+        ]);
+        assert_eq!(render(&c).expect("renders").series, 3);
+        // a faint raw band under its mean counts once
+        let c = chart(vec![
+            Series::faint(ramp(1.0), 0),
+            Series::smooth("m", ramp(1.0), 0),
+        ]);
+        assert_eq!(render(&c).expect("renders").series, 1);
+    }
+
+    /// The legend's sample of a dashed line is dashed: black strokes 2 px wide (the legend's
+    /// weight; the reference line itself is 1 px) come as several short segments.
+    #[test]
+    fn a_dashed_line_shows_its_dashes_in_the_legend() {
+        let c = chart(vec![
+            Series::line("data", ramp(1.0), 0),
+            Series::reference("reference", 0.0, 49.0, 10.0),
+        ]);
+        let svg = render(&c).expect("renders").svg;
+        let legend_dashes = svg
+            .match_indices("<polyline")
+            .filter(|(i, _)| {
+                let tag = &svg[*i..*i + svg[*i..].find("/>").unwrap_or(0)];
+                tag.contains("stroke=\"#000000\"") && tag.contains("stroke-width=\"2\"")
+            })
+            .count();
+        assert!(legend_dashes >= 2, "{legend_dashes} legend segments");
+    }
 }

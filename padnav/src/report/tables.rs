@@ -18,7 +18,11 @@ const ELEMENTS: [(&str, &str, &str); 6] = [
     ("inclination_deg", "inclination", "deg"),
     ("a_km", "semi-major axis", "km"),
     ("e", "eccentricity", "ecc"),
-    ("raan_deg", "RAAN (from the epoch's Greenwich meridian)", "deg"),
+    (
+        "raan_deg",
+        "RAAN (from the epoch's Greenwich meridian)",
+        "deg",
+    ),
 ];
 
 fn element_values(o: &OrbitalElements) -> [f64; 6] {
@@ -245,19 +249,27 @@ pub(super) fn events(p: &mut Page, x: &Extract) {
             } else {
                 Td::num(Some(e.value), "ratio")
             };
+            // times of 100 Hz samples: hundredths of a second
+            let t = |s: f64| Td {
+                html: fmt::fixed(s, 2),
+                unit: Some("s"),
+            };
             vec![
                 Td::int(e.header.sample_seq),
-                Td::num(Some(e.header.sample_seq as f64 * dt), "s"),
+                t(e.header.sample_seq as f64 * dt),
                 Td::text(&event_name(e.kind)),
                 Td::text(service_name(e.source)),
-                Td::num(Some(e.header.t_sample_ns as f64 * 1e-9), "s"),
+                t(e.header.t_sample_ns as f64 * 1e-9),
                 value,
             ]
         })
         .collect();
     let more = x.outcome.events_total.saturating_sub(rows.len() as u64);
     let caption = if more > 0 {
-        format!("Sequence events in the recording, by sample (the first {}; {more} more)", rows.len())
+        format!(
+            "Sequence events in the recording, by sample (the first {}; {more} more)",
+            rows.len()
+        )
     } else {
         "Sequence events in the recording, by sample".to_string()
     };

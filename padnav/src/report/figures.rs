@@ -494,11 +494,11 @@ fn hop_style(name: &str) -> Option<(usize, usize, Dash)> {
     })
 }
 
+/// A histogram to draw: its name, its `[[upper_edge, count], …]`, palette colour, dash.
+type Hist<'a> = (&'a str, &'a Vec<Value>, usize, Dash);
+
 /// Histograms on a log count axis (and a log x axis when every edge is positive).
-fn histogram_chart(
-    x_desc: &str,
-    panels: Vec<(String, Vec<(&str, &Vec<Value>, usize, Dash)>)>,
-) -> Chart {
+fn histogram_chart(x_desc: &str, panels: Vec<(String, Vec<Hist>)>) -> Chart {
     const FLOOR: f64 = 0.5; // below one count: where empty buckets are drawn on the log axis
     let log_x = panels.iter().flat_map(|p| p.1.iter()).all(|(_, h, ..)| {
         h.iter()
@@ -540,7 +540,7 @@ pub(super) fn histograms(p: &mut Page, summary: &Value) -> Result<()> {
     };
     let lat = histograms_of(summary, "latency");
     // hops the page does not know go with the hops, in the colours left over
-    let mut panels: [Vec<(&str, &Vec<Value>, usize, Dash)>; 3] = Default::default();
+    let mut panels: [Vec<Hist>; 3] = Default::default();
     let mut spare = 4..super::plot::PALETTE.len();
     for &(k, h) in &lat {
         match hop_style(k) {

@@ -65,9 +65,12 @@ pub enum Command {
     Fly(FlyArgs),
     /// Monte Carlo campaign of the in-process pipeline: per-run CSV, statistics, HTML histograms.
     Montecarlo(MonteCarloArgs),
-    /// Fault injection: the standard fault matrix.
+    /// Fault injection: the standard fault matrix, fault campaigns.
     #[command(subcommand)]
     Faults(FaultsCommand),
+    /// Sharded campaigns: merge the shards' partial results.
+    #[command(subcommand)]
+    Campaign(CampaignCommand),
     /// Navigation on a recorded IMU file from a known initial state.
     Replay {
         /// IMU increments CSV (`t_s,dtheta_x_rad,…,dv_z_mps`, IMU frame).
@@ -271,6 +274,30 @@ pub struct MonteCarloArgs {
     /// Pad phase only, even if the scenario has a flight.
     #[arg(long = "pad-only")]
     pub pad_only: bool,
+    /// Run only shard K of N (1 ≤ K ≤ N): its block of run indices, written as a partial
+    /// result folder (`runs.csv`, `scenario.toml`, `shard.json`; default
+    /// `out/montecarlo-shard-K-of-N`) for `padnav campaign merge`. A run's seed depends only
+    /// on the campaign seed and its index.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<crate::campaign::shard::ShardSpec>,
+}
+
+#[derive(Debug, clap::Subcommand)]
+pub enum CampaignCommand {
+    /// Merge the shard folders of one campaign (`montecarlo --shard`, `faults campaign
+    /// --shard`) into the products of the single-machine campaign, byte for byte; a missing,
+    /// duplicate or foreign shard is refused, named.
+    Merge(MergeArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The shard folders, every shard of the campaign once (any order).
+    #[arg(required = true, value_name = "DIR")]
+    pub shards: Vec<PathBuf>,
+    /// Output folder for the merged products.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 #[derive(Debug, clap::Subcommand)]

@@ -57,6 +57,7 @@ fn dispatch(command: Command) -> anyhow::Result<i32> {
         Command::BusyLoad { give_up_s } => ok(command::latency::busy_load(give_up_s)),
         Command::Montecarlo(a) => ok(command::montecarlo::run(&a)),
         Command::Faults(c) => command::faults::run(&c),
+        Command::Campaign(c) => ok(command::campaign::run(&c)),
         Command::Replay {
             imu,
             initial,

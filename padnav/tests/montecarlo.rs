@@ -158,6 +158,7 @@ fn the_command_writes_runs_stats_and_report() {
         out: Some(out.clone()),
         seed: None,
         pad_only: false,
+        shard: None,
     };
     run_command(&args).expect("montecarlo command");
     let csv = std::fs::read_to_string(out.join("runs.csv")).expect("runs.csv");

@@ -14,7 +14,11 @@
 //! error (σ from `[montecarlo]` or `[optical]`) and its noise realization (the `[imu]`
 //! ARW/VRW levels).
 
+pub mod faults;
+pub mod merge;
 pub mod output;
+pub mod shard;
+pub mod summary;
 
 use crate::chain::plain::{run_mission, HandoffSource};
 use crate::compare::{euler_error_arcsec, nav_error};
@@ -30,6 +34,10 @@ use rand_chacha::ChaCha20Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use serde::Serialize;
+use summary::{Histograms, Summary};
+
+/// The kind of a Monte Carlo campaign's shards.
+pub const KIND: &str = "montecarlo";
 
 /// What run `i` drew, in edge units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -91,28 +99,13 @@ pub struct Stat {
 }
 
 impl Stat {
-    /// Statistics of `xs`, summed in the order given.
+    /// Statistics of `xs`, summed in the order given (the two passes of [`summary::Acc`]).
     pub fn of(xs: impl Iterator<Item = f64> + Clone) -> Stat {
-        let (mut n, mut sum, mut max_abs) = (0usize, 0.0, 0.0f64);
-        for x in xs.clone() {
-            n += 1;
-            sum += x;
-            max_abs = max_abs.max(x.abs());
-        }
-        let mean = if n > 0 { sum / n as f64 } else { f64::NAN };
-        let ss: f64 = xs.map(|x| (x - mean) * (x - mean)).sum();
-        let sigma = if n > 1 {
-            (ss / (n - 1) as f64).sqrt()
-        } else {
-            0.0
-        };
-        Stat {
-            n,
-            mean,
-            sigma,
-            three_sigma: 3.0 * sigma,
-            max_abs,
-        }
+        let mut a = summary::Acc::default();
+        xs.clone().for_each(|x| a.push1(x));
+        a.end_pass1();
+        xs.for_each(|x| a.push2(x));
+        a.stat()
     }
 }
 
@@ -181,6 +174,8 @@ pub struct CampaignStats {
 pub struct Campaign {
     pub runs: Vec<RunResult>,
     pub stats: CampaignStats,
+    /// The report's histograms.
+    pub histograms: Histograms,
 }
 
 /// How to run a campaign.
@@ -204,6 +199,19 @@ pub fn optical_sigma_arcsec(sc: &Scenario) -> f64 {
         .unwrap_or(sc.optical.azimuth_sigma_arcsec)
 }
 
+/// The ChaCha20 stream of run `run` of a campaign seeded `campaign_seed`: what the run draws
+/// depends on these two numbers only (not on the shards or the threads).
+pub fn run_stream(campaign_seed: u64, run: u64) -> ChaCha20Rng {
+    let mut rng = ChaCha20Rng::seed_from_u64(campaign_seed);
+    rng.set_stream(run);
+    rng
+}
+
+/// The `[run] seed` of run `run`: the first number of its stream.
+pub fn run_seed(campaign_seed: u64, run: u64) -> u64 {
+    run_stream(campaign_seed, run).next_u64()
+}
+
 /// The scenario of run `run` and what it drew. The draws come in a fixed order from the
 /// ChaCha20 stream `run` of the key `campaign_seed`, every one of them drawn even when its σ
 /// is 0 or its parameter fixed, so a draw never shifts another.
@@ -214,8 +222,7 @@ pub fn draw_run(
     pad_only: bool,
 ) -> (Scenario, RunDraw) {
     let mc = &base.montecarlo;
-    let mut rng = ChaCha20Rng::seed_from_u64(campaign_seed);
-    rng.set_stream(run);
+    let mut rng = run_stream(campaign_seed, run);
     let run_seed = rng.next_u64();
     let mut gauss = |sigma: f64| -> f64 {
         let n: f64 = StandardNormal.sample(&mut rng);
@@ -376,13 +383,33 @@ pub fn run_campaign(
     anyhow::ensure!(opts.threads >= 1, "--threads must be at least 1");
     let seed = opts.seed.unwrap_or(sc.montecarlo.seed);
     let pad_only = opts.pad_only || sc.run.flight_duration_s <= 0.0;
+    let runs = run_range(sc, seed, pad_only, opts.threads, 0..opts.runs, on_run_done)?;
+    let (stats, histograms) = campaign_stats(sc, &opts.scenario_name, seed, pad_only, &runs);
+    Ok(Campaign {
+        runs,
+        stats,
+        histograms,
+    })
+}
+
+/// Runs `range` of a campaign on `threads` threads, in index order (a shard runs its own
+/// range; each run depends only on `seed` and its index).
+pub fn run_range(
+    sc: &Scenario,
+    seed: u64,
+    pad_only: bool,
+    threads: usize,
+    range: std::ops::Range<u64>,
+    on_run_done: &(dyn Fn() + Sync),
+) -> Result<Vec<RunResult>> {
+    anyhow::ensure!(threads >= 1, "--threads must be at least 1");
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.threads)
+        .num_threads(threads)
         .thread_name(|i| format!("montecarlo-{i}"))
         .build()
         .context("starting the Monte Carlo worker threads")?;
-    let runs: Vec<RunResult> = pool.install(|| {
-        (0..opts.runs)
+    pool.install(|| {
+        range
             .into_par_iter()
             .map(|i| {
                 let r = run_one(sc, seed, i, pad_only);
@@ -390,76 +417,23 @@ pub fn run_campaign(
                 r
             })
             .collect::<Result<Vec<_>>>()
-    })?;
-    let stats = campaign_stats(sc, &opts.scenario_name, seed, pad_only, &runs);
-    Ok(Campaign { runs, stats })
+    })
 }
 
-/// Statistics of the runs, in index order.
+/// Statistics and histograms of the runs, streamed in index order (twice) through a
+/// [`Summary`], the same code a merge of shards runs.
 pub fn campaign_stats(
     sc: &Scenario,
     scenario_name: &str,
     seed: u64,
     pad_only: bool,
     runs: &[RunResult],
-) -> CampaignStats {
-    let sigma_th = theory_sigma_arcsec(sc);
-    let nominal = theory_offsets_arcsec(sc, &sc.imu.accel_bias_ug, 0.0);
-    let axis = |k: usize| -> AxisStats {
-        let measured = Stat::of(runs.iter().map(move |r| r.liftoff_err_arcsec[k]));
-        AxisStats {
-            measured,
-            theory: Stat::of(runs.iter().map(move |r| r.theory_err_arcsec[k])),
-            residual: Stat::of(
-                runs.iter()
-                    .map(move |r| r.liftoff_err_arcsec[k] - r.theory_err_arcsec[k]),
-            ),
-            theory_sigma: sigma_th[k],
-            theory_mean: nominal[k],
-            sigma_rel_err: if sigma_th[k] > 0.0 {
-                measured.sigma / sigma_th[k] - 1.0
-            } else {
-                f64::NAN
-            },
-        }
-    };
-    let flights: Vec<&FlightResult> = runs.iter().filter_map(|r| r.flight.as_ref()).collect();
-    let flight = (!flights.is_empty()).then(|| {
-        let st = |f: &dyn Fn(&FlightResult) -> f64| Stat::of(flights.iter().map(|r| f(r)));
-        FlightStats {
-            t_since_liftoff_s: flights[0].t_since_liftoff_s,
-            pos_n_m: st(&|r| r.pos_ned_m[0]),
-            pos_e_m: st(&|r| r.pos_ned_m[1]),
-            pos_d_m: st(&|r| r.pos_ned_m[2]),
-            pos_m: st(&|r| r.pos_m),
-            vel_n_mps: st(&|r| r.vel_ned_mps[0]),
-            vel_e_mps: st(&|r| r.vel_ned_mps[1]),
-            vel_d_mps: st(&|r| r.vel_ned_mps[2]),
-            vel_mps: st(&|r| r.vel_mps),
-            att_total_arcsec: st(&|r| r.att_total_arcsec),
-            incl_err_deg: st(&|r| r.incl_err_deg),
-        }
-    });
-    let mc = &sc.montecarlo;
-    CampaignStats {
-        scenario: scenario_name.to_string(),
-        seed,
-        runs: runs.len(),
-        pad_only,
-        sigmas: DrawSigmas {
-            gyro_bias_sigma_degph: mc.gyro_bias_sigma_degph,
-            accel_bias_sigma_ug: mc.accel_bias_sigma_ug,
-            initial_error_sigma_arcsec: mc.initial_error_sigma_arcsec,
-            optical_azimuth_sigma_arcsec: optical_sigma_arcsec(sc),
-            sway_direction: mc.sway_direction,
-            sway_phase: mc.sway_phase,
-            sway_kind: sc.pad.sway.kind,
-        },
-        roll: axis(0),
-        pitch: axis(1),
-        yaw: axis(2),
-        flight,
-    }
+) -> (CampaignStats, Histograms) {
+    let mut s = Summary::new(sc);
+    runs.iter().for_each(|r| s.push(r));
+    s.second_pass();
+    runs.iter().for_each(|r| s.push(r));
+    s.finish(sc, scenario_name, seed, pad_only)
 }
 
 #[cfg(test)]

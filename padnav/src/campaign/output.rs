@@ -1,14 +1,12 @@
 //! A campaign's products: `runs.csv` (one row per run), the statistics table, and
 //! `montecarlo.html` (histograms as inline SVG).
 
+use super::summary::{Histogram, Histograms};
 use super::{AxisStats, Campaign, CampaignStats, RunResult, Stat};
 use crate::output::{write_json, Csv};
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::path::Path;
-
-/// One value of a run's flight result.
-type FlightValue = fn(&super::FlightResult) -> f64;
 
 /// Per-run CSV columns (`runs.csv`); flight columns are empty for a pad-only campaign.
 pub const RUNS_HEADER: &str = "run,run_seed,gyro_bias_x_degph,gyro_bias_y_degph,gyro_bias_z_degph,accel_bias_x_ug,accel_bias_y_ug,accel_bias_z_ug,init_err_roll_arcsec,init_err_pitch_arcsec,init_err_yaw_arcsec,sway_azimuth_deg,sway_phase_deg,optical_error_arcsec,roll_err_arcsec,pitch_err_arcsec,yaw_err_arcsec,roll_theory_arcsec,pitch_theory_arcsec,yaw_theory_arcsec,sep_t_s,pos_n_m,pos_e_m,pos_d_m,pos_m,vel_n_mps,vel_e_mps,vel_d_mps,vel_mps,att_err_arcsec,incl_err_deg";
@@ -17,63 +15,134 @@ pub const RUNS_HEADER: &str = "run,run_seed,gyro_bias_x_degph,gyro_bias_y_degph,
 pub fn write_outputs(dir: &Path, c: &Campaign) -> Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     write_runs_csv(&dir.join("runs.csv"), &c.runs)?;
-    write_json(&dir.join("stats.json"), &c.stats)?;
-    let html = report_html(c)?;
+    write_products(dir, &c.stats, &c.histograms).map(|_| ())
+}
+
+/// Write `stats.json` and `montecarlo.html` into `dir`; returns their paths.
+pub fn write_products(
+    dir: &Path,
+    stats: &CampaignStats,
+    hists: &Histograms,
+) -> Result<Vec<std::path::PathBuf>> {
+    let sp = dir.join("stats.json");
+    write_json(&sp, stats)?;
+    let html = report_html(stats, hists)?;
     let p = dir.join("montecarlo.html");
-    std::fs::write(&p, html).with_context(|| format!("writing {}", p.display()))
+    std::fs::write(&p, html).with_context(|| format!("writing {}", p.display()))?;
+    Ok(vec![sp, p])
 }
 
 /// The per-run CSV, floats at full round-trip precision.
 pub fn write_runs_csv(p: &Path, runs: &[RunResult]) -> Result<()> {
     let mut csv = Csv::create(p, RUNS_HEADER)?;
     for r in runs {
-        let d = &r.draw;
-        let mut line = format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            d.run,
-            d.run_seed,
-            d.gyro_bias_s_degph[0],
-            d.gyro_bias_s_degph[1],
-            d.gyro_bias_s_degph[2],
-            d.accel_bias_s_ug[0],
-            d.accel_bias_s_ug[1],
-            d.accel_bias_s_ug[2],
-            d.initial_error_arcsec[0],
-            d.initial_error_arcsec[1],
-            d.initial_error_arcsec[2],
-            d.sway_azimuth_deg,
-            d.sway_phase_deg,
-            r.optical_error_arcsec,
-            r.liftoff_err_arcsec[0],
-            r.liftoff_err_arcsec[1],
-            r.liftoff_err_arcsec[2],
-            r.theory_err_arcsec[0],
-            r.theory_err_arcsec[1],
-            r.theory_err_arcsec[2],
-        );
-        match &r.flight {
-            Some(f) => {
-                let _ = write!(
-                    line,
-                    ",{},{},{},{},{},{},{},{},{},{},{}",
-                    f.t_since_liftoff_s,
-                    f.pos_ned_m[0],
-                    f.pos_ned_m[1],
-                    f.pos_ned_m[2],
-                    f.pos_m,
-                    f.vel_ned_mps[0],
-                    f.vel_ned_mps[1],
-                    f.vel_ned_mps[2],
-                    f.vel_mps,
-                    f.att_total_arcsec,
-                    f.incl_err_deg
-                );
-            }
-            None => line.push_str(",,,,,,,,,,,"),
-        }
-        csv.row(format_args!("{line}"))?;
+        csv.row(format_args!("{}", runs_csv_line(r)))?;
     }
     csv.finish()
+}
+
+/// One row of `runs.csv` (no newline): Rust's shortest round-trip form of every float, so
+/// [`parse_runs_csv_line`] gives back the same bits.
+pub fn runs_csv_line(r: &RunResult) -> String {
+    let d = &r.draw;
+    let mut line = format!(
+        "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+        d.run,
+        d.run_seed,
+        d.gyro_bias_s_degph[0],
+        d.gyro_bias_s_degph[1],
+        d.gyro_bias_s_degph[2],
+        d.accel_bias_s_ug[0],
+        d.accel_bias_s_ug[1],
+        d.accel_bias_s_ug[2],
+        d.initial_error_arcsec[0],
+        d.initial_error_arcsec[1],
+        d.initial_error_arcsec[2],
+        d.sway_azimuth_deg,
+        d.sway_phase_deg,
+        r.optical_error_arcsec,
+        r.liftoff_err_arcsec[0],
+        r.liftoff_err_arcsec[1],
+        r.liftoff_err_arcsec[2],
+        r.theory_err_arcsec[0],
+        r.theory_err_arcsec[1],
+        r.theory_err_arcsec[2],
+    );
+    match &r.flight {
+        Some(f) => {
+            let _ = write!(
+                line,
+                ",{},{},{},{},{},{},{},{},{},{},{}",
+                f.t_since_liftoff_s,
+                f.pos_ned_m[0],
+                f.pos_ned_m[1],
+                f.pos_ned_m[2],
+                f.pos_m,
+                f.vel_ned_mps[0],
+                f.vel_ned_mps[1],
+                f.vel_ned_mps[2],
+                f.vel_mps,
+                f.att_total_arcsec,
+                f.incl_err_deg
+            );
+        }
+        None => line.push_str(",,,,,,,,,,,"),
+    }
+    line
+}
+
+/// A row of `runs.csv` back into a run; the error names the column.
+pub fn parse_runs_csv_line(line: &str) -> std::result::Result<RunResult, String> {
+    let cols: Vec<&str> = line.split(',').collect();
+    let names: Vec<&str> = RUNS_HEADER.split(',').collect();
+    if cols.len() != names.len() {
+        return Err(format!(
+            "{} columns, the header has {}",
+            cols.len(),
+            names.len()
+        ));
+    }
+    let f = |i: usize| -> std::result::Result<f64, String> {
+        cols[i]
+            .parse::<f64>()
+            .map_err(|_| format!("{} = '{}' is not a number", names[i], cols[i]))
+    };
+    let u = |i: usize| -> std::result::Result<u64, String> {
+        cols[i]
+            .parse::<u64>()
+            .map_err(|_| format!("{} = '{}' is not a whole number", names[i], cols[i]))
+    };
+    let f3 =
+        |i: usize| -> std::result::Result<[f64; 3], String> { Ok([f(i)?, f(i + 1)?, f(i + 2)?]) };
+    let draw = super::RunDraw {
+        run: u(0)?,
+        run_seed: u(1)?,
+        gyro_bias_s_degph: f3(2)?,
+        accel_bias_s_ug: f3(5)?,
+        initial_error_arcsec: f3(8)?,
+        sway_azimuth_deg: f(11)?,
+        sway_phase_deg: f(12)?,
+    };
+    let flight = if cols[20..].iter().all(|c| c.is_empty()) {
+        None
+    } else {
+        Some(super::FlightResult {
+            t_since_liftoff_s: f(20)?,
+            pos_ned_m: f3(21)?,
+            pos_m: f(24)?,
+            vel_ned_mps: f3(25)?,
+            vel_mps: f(28)?,
+            att_total_arcsec: f(29)?,
+            incl_err_deg: f(30)?,
+        })
+    };
+    Ok(RunResult {
+        draw,
+        optical_error_arcsec: f(13)?,
+        liftoff_err_arcsec: f3(14)?,
+        theory_err_arcsec: f3(17)?,
+        flight,
+    })
 }
 
 fn stat_cols(s: &Stat, w: usize, prec: usize) -> String {
@@ -169,35 +238,12 @@ fn flight_rows(f: &super::FlightStats) -> [(&'static str, &Stat, usize); 10] {
     ]
 }
 
-/// One histogram as an SVG document: bars of `values`, and the Gaussian `theory`
-/// (mean, σ) scaled to the run count when given.
-pub fn histogram_svg(values: &[f64], x_desc: &str, theory: Option<(f64, f64)>) -> Result<String> {
+/// One histogram as an SVG document: its bars, and its Gaussian theory (mean, σ) scaled to
+/// its value count when it has one.
+pub fn histogram_svg(h: &Histogram) -> Result<String> {
     use plotters::prelude::*;
-    let n = values.len().max(1);
-    let (mut lo, mut hi) = values
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
-    if let Some((m, s)) = theory.filter(|t| t.1 > 0.0) {
-        lo = lo.min(m - 3.5 * s);
-        hi = hi.max(m + 3.5 * s);
-    }
-    if !lo.is_finite() || !hi.is_finite() {
-        (lo, hi) = (-1.0, 1.0);
-    }
-    if hi - lo < 1e-12 * (1.0 + lo.abs()) {
-        (lo, hi) = (lo - 0.5, hi + 0.5);
-    }
-    // √N bins (8 to 40)
-    let bins = ((n as f64).sqrt().ceil() as usize).clamp(8, 40);
-    let w = (hi - lo) / bins as f64;
-    let mut counts = vec![0usize; bins];
-    for v in values {
-        let i = (((v - lo) / w).floor() as isize).clamp(0, bins as isize - 1) as usize;
-        counts[i] += 1;
-    }
-    let curve: Vec<(f64, f64)> = match theory.filter(|t| t.1 > 0.0) {
+    let (lo, hi, w, n) = (h.lo, h.hi, h.w, h.n);
+    let curve: Vec<(f64, f64)> = match h.theory.filter(|t| t.1 > 0.0) {
         Some((m, s)) => (0..=200)
             .map(|i| {
                 let x = lo + (hi - lo) * i as f64 / 200.0;
@@ -208,7 +254,8 @@ pub fn histogram_svg(values: &[f64], x_desc: &str, theory: Option<(f64, f64)>) -
             .collect(),
         None => Vec::new(),
     };
-    let ymax = counts
+    let ymax = h
+        .counts
         .iter()
         .map(|&c| c as f64)
         .chain(curve.iter().map(|p| p.1))
@@ -228,7 +275,7 @@ pub fn histogram_svg(values: &[f64], x_desc: &str, theory: Option<(f64, f64)>) -
         chart
             .configure_mesh()
             .disable_x_mesh()
-            .x_desc(x_desc)
+            .x_desc(h.x_desc.as_str())
             .y_desc("runs")
             .y_label_formatter(&|v| format!("{v:.0}"))
             .light_line_style(WHITE)
@@ -237,7 +284,7 @@ pub fn histogram_svg(values: &[f64], x_desc: &str, theory: Option<(f64, f64)>) -
             .map_err(|x| e(&x))?;
         let bar = RGBColor(70, 110, 180).mix(0.75).filled();
         chart
-            .draw_series(counts.iter().enumerate().map(|(i, &c)| {
+            .draw_series(h.counts.iter().enumerate().map(|(i, &c)| {
                 let x0 = lo + i as f64 * w;
                 Rectangle::new([(x0, 0.0), (x0 + w, c as f64)], bar)
             }))
@@ -274,8 +321,7 @@ fn esc(s: &str) -> String {
 }
 
 /// The report page: tables and histograms (inline SVG).
-pub fn report_html(c: &Campaign) -> Result<String> {
-    let s = &c.stats;
+pub fn report_html(s: &CampaignStats, hists: &Histograms) -> Result<String> {
     let g = &s.sigmas;
     let mut h = String::new();
     let _ = writeln!(
@@ -333,31 +379,8 @@ pub fn report_html(c: &Campaign) -> Result<String> {
         );
     }
     h.push_str("</table>\n<p>Theory: on the level pad the horizontal accelerometer biases are unobservable and tilt the estimate by roll ≈ −b<sub>a,y</sub><sup>B</sup>/g, pitch ≈ b<sub>a,x</sub><sup>B</sup>/g (b<sup>B</sup> = C<sub>S</sub><sup>B</sup> b<sup>S</sup>); the yaw follows the theodolite, so its error is the optical error. The red curves are the Gaussians of the theoretical mean and 1σ scaled to the run count.</p>\n");
-    for (n, _, k) in &axes {
-        let v: Vec<f64> = c.runs.iter().map(|r| r.liftoff_err_arcsec[*k]).collect();
-        let a = axes[*k].1;
-        let svg = histogram_svg(&v, "arcsec", Some((a.theory_mean, a.theory_sigma)))?;
-        figure(
-            &mut h,
-            &svg,
-            &format!(
-                "{n} error at liftoff (arcsec); red: theory N({:.2}, {:.2}²)",
-                a.theory_mean, a.theory_sigma
-            ),
-        );
-    }
-    for (n, _, k) in &axes {
-        let v: Vec<f64> = c
-            .runs
-            .iter()
-            .map(|r| r.liftoff_err_arcsec[*k] - r.theory_err_arcsec[*k])
-            .collect();
-        let svg = histogram_svg(&v, "arcsec", None)?;
-        figure(
-            &mut h,
-            &svg,
-            &format!("{n} residual beyond the theoretical offset (arcsec)"),
-        );
+    for hist in &hists.alignment {
+        figure(&mut h, &histogram_svg(hist)?, &hist.caption);
     }
     if let Some(f) = &s.flight {
         let _ = writeln!(
@@ -369,23 +392,8 @@ pub fn report_html(c: &Campaign) -> Result<String> {
             html_stat_row(&mut h, n, st, p, "");
         }
         h.push_str("</table>\n");
-        let flights: Vec<&super::FlightResult> =
-            c.runs.iter().filter_map(|r| r.flight.as_ref()).collect();
-        let plots: [(&str, &str, FlightValue); 9] = [
-            ("position error N", "m", |r| r.pos_ned_m[0]),
-            ("position error E", "m", |r| r.pos_ned_m[1]),
-            ("position error D", "m", |r| r.pos_ned_m[2]),
-            ("velocity error N", "m/s", |r| r.vel_ned_mps[0]),
-            ("velocity error E", "m/s", |r| r.vel_ned_mps[1]),
-            ("velocity error D", "m/s", |r| r.vel_ned_mps[2]),
-            ("|position error|", "m", |r| r.pos_m),
-            ("|velocity error|", "m/s", |r| r.vel_mps),
-            ("inclination error", "deg", |r| r.incl_err_deg),
-        ];
-        for (n, unit, get) in plots {
-            let v: Vec<f64> = flights.iter().map(|r| get(r)).collect();
-            let svg = histogram_svg(&v, unit, None)?;
-            figure(&mut h, &svg, &format!("{n} at separation ({unit})"));
+        for hist in &hists.flight {
+            figure(&mut h, &histogram_svg(hist)?, &hist.caption);
         }
     }
     h.push_str("</body></html>\n");

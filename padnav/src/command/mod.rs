@@ -1,5 +1,6 @@
 //! One file per subcommand.
 pub mod align;
+pub mod campaign;
 pub mod faults;
 pub mod fly;
 pub mod gains;

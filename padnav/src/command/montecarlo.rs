@@ -1,8 +1,10 @@
 //! `padnav montecarlo [--scenario F] [--runs N] [--threads T] [--out DIR] [--seed S] [--pad-only]`:
 //! a Monte Carlo campaign of the in-process pipeline ([`crate::montecarlo`]), with a progress
 //! bar on a terminal; writes `<out>/runs.csv`, `<out>/stats.json` and `<out>/montecarlo.html`
-//! (histograms as inline SVG) and prints the statistics table.
+//! (histograms as inline SVG) and prints the statistics table. With `--shard K/N` it runs
+//! only that shard's runs into a partial result folder (`crate::campaign::merge`).
 
+use crate::campaign::merge::run_montecarlo_shard;
 use crate::campaign::output::{print_stats, write_outputs};
 use crate::campaign::{run_campaign, CampaignOptions};
 use crate::cli::MonteCarloArgs;
@@ -13,7 +15,7 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 pub fn run(a: &MonteCarloArgs) -> Result<()> {
-    let sc = scenario::load(
+    let (sc, text) = scenario::load_with_text(
         a.scenario.as_deref(),
         scenario::DEFAULT_PAD,
         "built-in paper-sway-north",
@@ -37,7 +39,10 @@ pub fn run(a: &MonteCarloArgs) -> Result<()> {
         scenario_name: name,
     };
     let pb = if std::io::stderr().is_terminal() {
-        let pb = ProgressBar::new(a.runs);
+        let pb = ProgressBar::new(a.shard.map_or(a.runs, |s| {
+            let r = s.range(a.runs);
+            r.end - r.start
+        }));
         pb.set_style(
             ProgressStyle::with_template(
                 "{bar:40} {pos}/{len} runs  {elapsed_precise} elapsed, eta {eta}",
@@ -49,6 +54,27 @@ pub fn run(a: &MonteCarloArgs) -> Result<()> {
         ProgressBar::hidden()
     };
     let t0 = std::time::Instant::now();
+    if let Some(spec) = a.shard {
+        let out = a.out.clone().unwrap_or_else(|| {
+            PathBuf::from(format!("out/montecarlo-shard-{}-of-{}", spec.k, spec.n))
+        });
+        let m = run_montecarlo_shard(&sc, &text, &opts, spec, &out, &|| pb.inc(1))?;
+        let wall_s = t0.elapsed().as_secs_f64();
+        pb.finish_and_clear();
+        let n = m.end_run - m.first_run;
+        println!(
+            "shard {spec} of campaign {} ({}, seed {}, {} runs): runs {}..{}, {n} runs on {threads} threads in {wall_s:.1} s wall time ({:.1} ms per run)\nshard folder: {}",
+            m.campaign,
+            m.scenario,
+            m.seed,
+            m.runs,
+            m.first_run,
+            m.end_run,
+            wall_s * 1e3 / n as f64,
+            out.display()
+        );
+        return Ok(());
+    }
     let campaign = run_campaign(&sc, &opts, &|| pb.inc(1))?;
     let wall_s = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();

@@ -304,6 +304,10 @@ pub struct MergeArgs {
 pub enum FaultsCommand {
     /// Run the standard fault set, each against the same fault-free run, and tabulate.
     Matrix(MatrixArgs),
+    /// A fault campaign: every case (the scenario's `[[campaign]]` list, or the matrix's
+    /// set) crossed with seeds and fault times, each against the fault-free run of its seed;
+    /// shardable (`--shard K/N`, merged by `padnav campaign merge`).
+    Campaign(FaultCampaignArgs),
     /// Switch a fault of a running `padnav run` on or off (a `control/command` to every
     /// service; the recording keeps it).
     Switch(SwitchArgs),
@@ -334,6 +338,37 @@ pub struct MatrixArgs {
     /// Output folder (default `out`); the runs and the matrix land in `<out>/faults-matrix/`.
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct FaultCampaignArgs {
+    /// Scenario file (TOML), with an optional `[[campaign]]` list of cases (`fault = "SPEC"`,
+    /// optional `twin = "SPEC"`); default: the built-in Naro-1 mission and the matrix's set.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Seeds per case and fault time; seed j's `[run] seed` derives from the campaign seed
+    /// and j only.
+    #[arg(long, default_value_t = 1)]
+    pub seeds: u64,
+    /// Move every fault to this mission time (s): a window's `start_s` (its end with it), a
+    /// kill's `at_s` (repeatable: each case at each time); default: each case's own time.
+    #[arg(long = "fault-time-s", value_name = "T")]
+    pub fault_times_s: Vec<f64>,
+    /// Campaign seed; default: the scenario's `[run] seed`.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Run only shard K of N: its block of run indices, into a partial result folder.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<crate::campaign::shard::ShardSpec>,
+    /// Output folder (default `out/faults-campaign`, or `out/faults-campaign-shard-K-of-N`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Keep every five-process run's folder (tens of MB each) under `<out>/runs`.
+    #[arg(long = "keep-runs")]
+    pub keep_runs: bool,
+    /// Ignored (the five-process runs are sequential); accepted for the Slurm job script.
+    #[arg(long, hide = true)]
+    pub threads: Option<usize>,
 }
 
 /// `padnav run` arguments.

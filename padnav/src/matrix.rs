@@ -14,12 +14,12 @@ use std::path::{Path, PathBuf};
 
 /// One case of the standard set: the fault, and its twin with the same fault directed at
 /// the alignment only (the same handoff, so the navigation's own response shows apart).
-struct Case {
-    spec: String,
-    twin: Option<String>,
+pub(crate) struct Case {
+    pub spec: String,
+    pub twin: Option<String>,
 }
 
-fn standard_set(sc: &Scenario) -> Vec<Case> {
+pub(crate) fn standard_set(sc: &Scenario) -> Vec<Case> {
     let freeze_at = 0.6 * sc.run.pad_duration_s;
     use padnav_messages::Topic;
     let imu_topic = Topic::ImuSamples.name();
@@ -70,7 +70,7 @@ fn standard_set(sc: &Scenario) -> Vec<Case> {
 }
 
 /// What one run gave.
-struct Outcome {
+pub(crate) struct Outcome {
     handoff: Option<AlignHandoff>,
     last_nav: Option<NavState>,
     det: RunDetections,
@@ -78,7 +78,23 @@ struct Outcome {
     failed: Option<String>,
 }
 
-fn run_one(base: &Scenario, origin: &str, faults: &[String], root: &Path) -> Result<Outcome> {
+pub(crate) fn run_one(
+    base: &Scenario,
+    origin: &str,
+    faults: &[String],
+    root: &Path,
+) -> Result<Outcome> {
+    run_one_keep(base, origin, faults, root, true)
+}
+
+/// [`run_one`], removing the run's folder after reading it unless `keep`.
+pub(crate) fn run_one_keep(
+    base: &Scenario,
+    origin: &str,
+    faults: &[String],
+    root: &Path,
+    keep: bool,
+) -> Result<Outcome> {
     let mut sc = base.clone();
     prepare(&mut sc, origin, faults)?;
     let run = run_processes(&sc, Mode::Fast, root, false)
@@ -89,6 +105,10 @@ fn run_one(base: &Scenario, origin: &str, faults: &[String], root: &Path) -> Res
         |o| o.tlm_detections.clone(),
     );
     let det = gather(&run.dir, Some(&run.report.detections), &tlm);
+    if !keep {
+        std::fs::remove_dir_all(&run.dir)
+            .with_context(|| format!("removing {}", run.dir.display()))?;
+    }
     Ok(Outcome {
         handoff: o.as_ref().and_then(|o| o.handoff),
         last_nav: o.as_ref().and_then(|o| o.nav_last),
@@ -223,64 +243,7 @@ pub fn run(
             }
             None => None,
         };
-        let kind = c.spec.split(':').nth(1).unwrap_or("");
-        let row = &crate::faults::rows(
-            &{
-                let mut s = sc.clone();
-                prepare(&mut s, origin, std::slice::from_ref(&c.spec))?;
-                s
-            },
-            &r.det,
-        )[0];
-        let detected = row["detected"].as_u64().unwrap_or(0);
-        let injected = row["injected"].as_u64().unwrap_or(0);
-        let expected = detection_of(kind);
-        // detections of other kinds; gaps by their net samples (a late sample takes back
-        // the gap it opened)
-        let others = |follow_on: bool| -> u64 {
-            r.det
-                .counts
-                .iter()
-                .filter(|((_, k, _), _)| Some(k.as_str()) != expected.map(|e| e.name()))
-                // a frozen stream is also a run of refused samples on the pad
-                .filter(|((_, k, _), _)| !(kind == "freeze" && k == "implausible"))
-                .filter(|((_, k, _), _)| crate::faults::follows_from(kind, k) == follow_on)
-                .map(|(key, n)| {
-                    if key.1 == "gap" {
-                        r.det.samples.get(key).copied().unwrap_or(0)
-                    } else {
-                        *n
-                    }
-                })
-                .sum()
-        };
-        let false_alarms = others(false);
-        let follow_on = others(true);
-        let nav_counts = r.det.service_counts.get("navigation");
-        let lost = nav_counts.map_or(0, |m| {
-            m.get("lost_at_handoff").copied().unwrap_or(0)
-                + m.get("rereferenced").copied().unwrap_or(0)
-        });
-        let (dp, dv) = nav_diff(&r.last_nav, &free.last_nav).unwrap_or((f64::NAN, f64::NAN));
-        let own = twin
-            .as_ref()
-            .and_then(|t| nav_diff(&r.last_nav, &t.last_nav));
-        rows.push(serde_json::json!({
-            "fault": c.spec,
-            "injected": injected,
-            "detected": detected,
-            "detected_by": row["detected_by"],
-            "missed": injected.saturating_sub(detected),
-            "false_alarms": false_alarms,
-            "follow_on": follow_on,
-            "alignment_effect_arcsec": handoff_diff_arcsec(&r.handoff, &free.handoff),
-            "position_effect_m": dp,
-            "velocity_effect_mps": dv,
-            "navigation_own_position_effect_m": own.map(|x| x.0),
-            "navigation_own_velocity_effect_mps": own.map(|x| x.1),
-            "increments_lost": lost,
-            "run_failed": r.failed,
-        }));
+        rows.push(case_row(sc, origin, &c.spec, &free, &r, twin.as_ref())?);
     }
     Ok(Matrix {
         origin: origin.to_string(),
@@ -288,6 +251,74 @@ pub fn run(
         fault_free_detections: false_free,
         rows,
     })
+}
+
+/// The row of one case: its run `r` (and `twin`) against the fault-free run `free`.
+pub(crate) fn case_row(
+    sc: &Scenario,
+    origin: &str,
+    spec: &str,
+    free: &Outcome,
+    r: &Outcome,
+    twin: Option<&Outcome>,
+) -> Result<serde_json::Value> {
+    let kind = spec.split(':').nth(1).unwrap_or("");
+    let row = &crate::faults::rows(
+        &{
+            let mut s = sc.clone();
+            prepare(&mut s, origin, &[spec.to_string()])?;
+            s
+        },
+        &r.det,
+    )[0];
+    let detected = row["detected"].as_u64().unwrap_or(0);
+    let injected = row["injected"].as_u64().unwrap_or(0);
+    let expected = detection_of(kind);
+    // detections of other kinds; gaps by their net samples (a late sample takes back
+    // the gap it opened)
+    let others = |follow_on: bool| -> u64 {
+        r.det
+            .counts
+            .iter()
+            .filter(|((_, k, _), _)| Some(k.as_str()) != expected.map(|e| e.name()))
+            // a frozen stream is also a run of refused samples on the pad
+            .filter(|((_, k, _), _)| !(kind == "freeze" && k == "implausible"))
+            .filter(|((_, k, _), _)| crate::faults::follows_from(kind, k) == follow_on)
+            .map(|(key, n)| {
+                if key.1 == "gap" {
+                    r.det.samples.get(key).copied().unwrap_or(0)
+                } else {
+                    *n
+                }
+            })
+            .sum()
+    };
+    let false_alarms = others(false);
+    let follow_on = others(true);
+    let nav_counts = r.det.service_counts.get("navigation");
+    let lost = nav_counts.map_or(0, |m| {
+        m.get("lost_at_handoff").copied().unwrap_or(0) + m.get("rereferenced").copied().unwrap_or(0)
+    });
+    let (dp, dv) = nav_diff(&r.last_nav, &free.last_nav).unwrap_or((f64::NAN, f64::NAN));
+    let own = twin
+        .as_ref()
+        .and_then(|t| nav_diff(&r.last_nav, &t.last_nav));
+    Ok(serde_json::json!({
+        "fault": spec,
+        "injected": injected,
+        "detected": detected,
+        "detected_by": row["detected_by"],
+        "missed": injected.saturating_sub(detected),
+        "false_alarms": false_alarms,
+        "follow_on": follow_on,
+        "alignment_effect_arcsec": handoff_diff_arcsec(&r.handoff, &free.handoff),
+        "position_effect_m": dp,
+        "velocity_effect_mps": dv,
+        "navigation_own_position_effect_m": own.map(|x| x.0),
+        "navigation_own_velocity_effect_mps": own.map(|x| x.1),
+        "increments_lost": lost,
+        "run_failed": r.failed,
+    }))
 }
 
 /// The matrix as a text table.

@@ -225,3 +225,84 @@ fn missing_duplicate_foreign_and_unfinished_shards_are_refused_by_name() {
         assert!(e.contains(what), "{spec}: {e}");
     }
 }
+
+/// Two cases on a short mission: a drop on the IMU stream (with its alignment-only twin) and
+/// a corrupted optical azimuth.
+const FAULT_CAMPAIGN: &str = "[run]\npad_duration_s = 60.0\nflight_duration_s = 20.0\n\
+[[campaign]]\nfault = \"imu/samples:drop:p=0.01,burst=10\"\n\
+twin = \"imu/samples>alignment:drop:p=0.01,burst=10\"\n\
+[[campaign]]\nfault = \"optical/azimuth:corrupt:p=0.1\"\n";
+
+#[test]
+fn a_sharded_fault_campaign_merges_into_the_single_machine_products() {
+    let s = Scratch::new("campaign-faults");
+    let dir = s.path();
+    std::fs::write(dir.join("f.toml"), FAULT_CAMPAIGN).expect("write scenario");
+    let base = [
+        "faults",
+        "campaign",
+        "--scenario",
+        "f.toml",
+        "--seeds",
+        "2",
+        "--fault-time-s",
+        "20",
+        "--seed",
+        "3",
+    ];
+    let run = |extra: &[&str]| {
+        let mut a = base.to_vec();
+        a.extend(extra);
+        let o = padnav(&a, dir);
+        ok(&o, &format!("{extra:?}"));
+    };
+    run(&["--out", "local"]);
+    // shard 1/2 holds seed 0's two runs, shard 2/2 seed 1's: each runs its seed's fault-free run
+    run(&["--shard", "2/2", "--out", "s2"]);
+    run(&["--shard", "1/2", "--out", "s1"]);
+    ok(
+        &merge(dir, &[&dir.join("s2"), &dir.join("s1")], "merged"),
+        "merge",
+    );
+    for f in ["faults-campaign.json", "faults-campaign.html"] {
+        let a = std::fs::read(dir.join("local").join(f)).expect("local product");
+        let b = std::fs::read(dir.join("merged").join(f)).expect("merged product");
+        assert!(
+            a == b,
+            "{f} of the merge differs from the single-machine campaign"
+        );
+    }
+    let v: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(dir.join("merged/faults-campaign.json")).expect("json"),
+    )
+    .expect("faults-campaign.json is JSON");
+    let rows = v["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 4, "2 cases × 2 seeds × 1 time");
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r["run"], i as u64);
+        assert_eq!(r["case"], (i % 2) as u64);
+        assert_eq!(r["seed_index"], (i / 2) as u64);
+        assert_eq!(r["fault_time_s"], 20.0);
+        // the fault moved to T = 20 s: its window starts there
+        assert!(
+            r["fault"].as_str().expect("fault").contains("start_s=20"),
+            "{r}"
+        );
+        assert!(r["run_failed"].is_null(), "{r}");
+        // every injected fault is detected (a dropped sample is a gap, a corrupted payload
+        // fails its check)
+        assert_eq!(r["missed"], 0, "{r}");
+        assert_eq!(r["injected"], r["detected"], "{r}");
+        if i % 2 == 0 {
+            // bursts of 10 starting with p = 0.01 per sample over the 6,000 samples from
+            // T = 20 s to the end at 80 s: a burst every 1/p + 10 = 110 samples on average,
+            // 6000/110 ≈ 54.5 bursts, 545 drops; Poisson spread of the burst count √54.5 ≈ 7.4
+            // (13.5 %), so within ±40 % (3σ)
+            let n = r["injected"].as_u64().expect("injected") as f64;
+            assert!((n / 545.0 - 1.0).abs() < 0.4, "{n} drops: {r}");
+        }
+    }
+    // the two seeds are different realizations
+    assert_ne!(rows[0]["run_seed"], rows[2]["run_seed"]);
+    assert_ne!(rows[0]["injected"], rows[2]["injected"]);
+}

@@ -1,7 +1,9 @@
-//! `padnav faults matrix [--scenario F] [--out DIR]` (the standard fault matrix, [`crate::matrix`])
+//! `padnav faults matrix [--scenario F] [--out DIR]` (the standard fault matrix, [`crate::matrix`]),
+//! `padnav faults campaign … [--shard K/N]` (a fault campaign, [`crate::campaign::faults`])
 //! and `padnav faults switch --run DIR --fault N --on|--off` (a fault of a running run).
 
-use crate::cli::{FaultsCommand, MatrixArgs};
+use crate::campaign::faults::{run_local, run_shard, FaultCampaignOptions, FaultOptions};
+use crate::cli::{FaultCampaignArgs, FaultsCommand, MatrixArgs};
 use crate::scenario;
 use anyhow::{Context, Result};
 use std::path::PathBuf;
@@ -13,6 +15,7 @@ pub fn run(c: &FaultsCommand) -> Result<i32> {
             println!("{}", crate::faults::switch(&s.run, s.fault, s.on)?);
             return Ok(0);
         }
+        FaultsCommand::Campaign(a) => return campaign(a).map(|()| 0),
     };
     matrix(a).map(|()| 0)
 }
@@ -52,5 +55,72 @@ fn matrix(a: &MatrixArgs) -> Result<()> {
     print!("{}", crate::matrix::text(&m));
     let (jp, hp) = crate::matrix::write(&root, &m)?;
     println!("matrix: {}   {}", jp.display(), hp.display());
+    Ok(())
+}
+
+fn campaign(a: &FaultCampaignArgs) -> Result<()> {
+    let (sc, text) = scenario::load_with_text(
+        a.scenario.as_deref(),
+        scenario::DEFAULT_MISSION,
+        "built-in naro1",
+    )?;
+    let opts = FaultCampaignOptions {
+        options: FaultOptions {
+            seeds: a.seeds,
+            fault_times_s: a.fault_times_s.clone(),
+        },
+        seed: a.seed,
+        scenario_name: a
+            .scenario
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| "built-in naro1".into()),
+        keep_runs: a.keep_runs,
+    };
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let mut progress = |done: u64, total: u64| {
+        if tty {
+            eprint!("\r{done}/{total} runs");
+        }
+    };
+    let t0 = std::time::Instant::now();
+    if let Some(spec) = a.shard {
+        let out = a.out.clone().unwrap_or_else(|| {
+            PathBuf::from(format!(
+                "out/faults-campaign-shard-{}-of-{}",
+                spec.k, spec.n
+            ))
+        });
+        let m = run_shard(&sc, &text, &opts, spec, &out, &mut progress)?;
+        println!(
+            "shard {spec} of fault campaign {} ({}, seed {}, {} runs): runs {}..{} in {:.1} s wall time\nshard folder: {}",
+            m.campaign,
+            m.scenario,
+            m.seed,
+            m.runs,
+            m.first_run,
+            m.end_run,
+            t0.elapsed().as_secs_f64(),
+            out.display()
+        );
+        return Ok(());
+    }
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out/faults-campaign"));
+    let m = run_local(&sc, &text, &opts, &out, &mut progress)?;
+    if tty {
+        eprintln!();
+    }
+    print!("{}", m.table.as_deref().unwrap_or(""));
+    println!(
+        "{} runs in {:.1} s wall time",
+        m.runs,
+        t0.elapsed().as_secs_f64()
+    );
+    for f in &m.files {
+        println!("{}", f.display());
+    }
     Ok(())
 }

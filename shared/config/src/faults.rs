@@ -175,6 +175,17 @@ pub struct FaultSpec {
     pub end_s: Option<f64>,
 }
 
+/// One `[[campaign]]` case of a fault campaign: a fault in the CLI form
+/// (`target:kind[:key=value,...]`), and optionally its twin (the same fault aimed so that
+/// the navigation's own response shows apart, e.g. `imu/samples>alignment:…`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignCase {
+    pub fault: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub twin: Option<String>,
+}
+
 impl core::fmt::Display for FaultSpec {
     /// The CLI form, `target:kind[:k=v,...]`, with `start_s`/`end_s` as keys.
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {

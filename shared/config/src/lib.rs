@@ -12,7 +12,7 @@ pub mod faults;
 pub mod ground;
 mod montecarlo;
 pub mod realtime;
-pub use faults::{Fault, FaultKind, FaultParam, FaultSpec, FaultTarget};
+pub use faults::{CampaignCase, Fault, FaultKind, FaultParam, FaultSpec, FaultTarget};
 pub use ground::{Time, Uplink};
 pub use montecarlo::{MonteCarlo, Spread};
 pub use realtime::{Realtime, SchedPolicy};
@@ -70,6 +70,10 @@ pub struct Scenario {
     /// `[[faults]]`: faults to inject (none by default), see [`FaultSpec`].
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub faults: Vec<FaultSpec>,
+    /// `[[campaign]]`: the cases of a fault campaign (`padnav faults campaign`; none: the
+    /// standard fault matrix's set), each crossed with the campaign's seeds and fault times.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub campaign: Vec<CampaignCase>,
 }
 
 /// The names of every topic (`[telemetry.decimation]` keys, fault targets), joined for an

@@ -546,17 +546,19 @@ mod tests {
 
     #[test]
     fn run_indices_enumerate_seeds_times_and_cases() {
-        let mut sc = Scenario::default();
-        sc.campaign = vec![
-            padnav_config::CampaignCase {
-                fault: "imu/samples:drop:p=0.01".into(),
-                twin: None,
-            },
-            padnav_config::CampaignCase {
-                fault: "optical/azimuth:corrupt:p=0.1".into(),
-                twin: None,
-            },
-        ];
+        let sc = Scenario {
+            campaign: vec![
+                padnav_config::CampaignCase {
+                    fault: "imu/samples:drop:p=0.01".into(),
+                    twin: None,
+                },
+                padnav_config::CampaignCase {
+                    fault: "optical/azimuth:corrupt:p=0.1".into(),
+                    twin: None,
+                },
+            ],
+            ..Default::default()
+        };
         let plan = Plan::new(
             &sc,
             "test",

@@ -536,7 +536,7 @@ fn killing_telemetry_mid_run_leaves_the_chain_unaffected() {
     assert_final_state_is_the_plain_loops(&d, &sc);
     // the recording: a prefix, every record sound, the truncation reported
     let f = std::fs::File::open(d.join(padnav_telemetry::RECORDING_FILE)).unwrap();
-    let rec = padnav_telemetry::record::read_recording(std::io::BufReader::new(f)).unwrap();
+    let rec = padnav_telemetry::reader::read_recording(std::io::BufReader::new(f)).unwrap();
     let why = rec
         .truncation
         .as_deref()

@@ -15,7 +15,7 @@
 //! A five-process run writes tens of MB (recording, CSV); a campaign removes each run's
 //! folder once it has read it, unless asked to keep them.
 
-use super::merge::{for_each_row, Merged};
+use super::rows::{for_each_row, Merged};
 use super::run_seed;
 use super::shard::{write_shard, CampaignId, Manifest, ShardSpec};
 use crate::matrix::{case_row, run_one_keep, standard_set, Case};

@@ -5,83 +5,14 @@
 //! the number of runs.
 
 use super::output::{parse_runs_csv_line, runs_csv_line, write_products, RUNS_HEADER};
+use super::rows::{for_each_row, Merged};
 use super::shard::{check_set, read_manifest, read_scenario, Manifest, ShardSpec};
 use super::summary::Summary;
-use super::{run_range, run_seed, CampaignStats};
+use super::{run_range, run_seed};
 use crate::output::Csv;
 use anyhow::{bail, Context, Result};
 use padnav_config::Scenario;
-use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
-
-/// The longest line a shard's row file may have (a row is a few hundred bytes).
-pub const MAX_LINE_BYTES: u64 = 1 << 20;
-
-/// Call `f(line number, line)` for every line of `path` after the header, which must be
-/// `header`; lines longer than [`MAX_LINE_BYTES`] are refused (bounded memory).
-pub fn for_each_row(
-    path: &Path,
-    header: Option<&str>,
-    mut f: impl FnMut(usize, &str) -> Result<()>,
-) -> Result<()> {
-    let file = std::fs::File::open(path).with_context(|| format!("opening {}", path.display()))?;
-    let mut r = BufReader::with_capacity(1 << 16, file);
-    let mut buf = String::new();
-    let mut ln = 0usize;
-    loop {
-        buf.clear();
-        let n = (&mut r)
-            .take(MAX_LINE_BYTES + 1)
-            .read_line(&mut buf)
-            .with_context(|| format!("reading {} line {}", path.display(), ln + 1))?;
-        if n == 0 {
-            break;
-        }
-        ln += 1;
-        if n as u64 > MAX_LINE_BYTES {
-            bail!(
-                "{}:{ln}: longer than {} KiB: not a row",
-                path.display(),
-                MAX_LINE_BYTES / 1024
-            );
-        }
-        let line = buf.strip_suffix('\n').unwrap_or(&buf);
-        if !buf.ends_with('\n') {
-            bail!(
-                "{}:{ln}: the last line is cut short (no newline): an unfinished file",
-                path.display()
-            );
-        }
-        if ln == 1 {
-            if let Some(h) = header {
-                if line != h {
-                    bail!("{}:1: not the expected header", path.display());
-                }
-                continue;
-            }
-        }
-        f(ln, line)?;
-    }
-    if ln == 0 && header.is_some() {
-        bail!("{}: empty (no header)", path.display());
-    }
-    Ok(())
-}
-
-/// What a merge did.
-#[derive(Debug, Clone)]
-pub struct Merged {
-    pub kind: String,
-    pub runs: u64,
-    pub shards: u64,
-    pub campaign: String,
-    /// The products written.
-    pub files: Vec<PathBuf>,
-    /// A Monte Carlo campaign's statistics (printed like `padnav montecarlo`).
-    pub stats: Option<CampaignStats>,
-    /// A fault campaign's table.
-    pub table: Option<String>,
-}
 
 /// Merge the shard folders `dirs` into `out`.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged> {

@@ -17,6 +17,7 @@
 pub mod faults;
 pub mod merge;
 pub mod output;
+pub mod rows;
 pub mod shard;
 pub mod summary;
 

@@ -7,7 +7,8 @@ use padnav_bus::{local::LocalBus, RunId};
 use padnav_config::Scenario;
 use padnav_messages::status::ServiceId;
 use padnav_runtime::Mode;
-use padnav_telemetry::record::{read_recording, Recording};
+use padnav_telemetry::reader::read_recording;
+use padnav_telemetry::record::Recording;
 
 /// Run the chain as threads of this process on the crossbeam transport (same nodes).
 pub fn run_threads(sc: &Scenario, mode: Mode) -> Result<Recording> {

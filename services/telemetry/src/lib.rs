@@ -81,7 +81,7 @@ pub fn read_run_recording(dir: &std::path::Path) -> Result<record::Recording, St
         let path = dir.join(segment_file(n));
         let f =
             std::fs::File::open(&path).map_err(|e| format!("opening {}: {e}", path.display()))?;
-        let r = record::read_recording(std::io::BufReader::new(f))
+        let r = reader::read_recording(std::io::BufReader::new(f))
             .map_err(|e| format!("reading {}: {e}", path.display()))?;
         segments.push(r);
     }
@@ -122,6 +122,7 @@ pub fn process_cpu_s() -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::reader::read_recording;
     use super::record::*;
     use padnav_messages::{ImuSample, Message, NavState};
 

@@ -9,7 +9,7 @@
 //! or without the end record, is reported as truncated after its last complete record.
 //! Memory is the size of one read buffer, whatever the recording's length.
 
-use crate::record::{RecordError, TopicEntry, END_TOPIC, MAGIC, VERSION};
+use crate::record::{RawRecord, RecordError, Recording, TopicEntry, END_TOPIC, MAGIC, VERSION};
 use std::io::Read;
 
 /// Bytes read from the file at a time.
@@ -311,6 +311,39 @@ impl<R: Read> RecordReader<R> {
             });
         }
     }
+}
+
+/// Read a whole recording into memory (tools and tests; a run's products stream it with
+/// [`RecordReader`]). Damage is skipped and reported, not an error.
+pub fn read_recording<R: Read>(r: R) -> Result<Recording, RecordError> {
+    let mut rd = RecordReader::new(r)?;
+    let topics = rd.topics().to_vec();
+    let mut records = Vec::new();
+    while let Some(x) = rd.next_record()? {
+        records.push(RawRecord {
+            topic: x.topic,
+            flags: x.flags,
+            t_recv_ns: x.t_recv_ns,
+            payload: x.payload.to_vec(),
+        });
+    }
+    let st = rd.stats();
+    let mut notes = Vec::new();
+    if st.damaged > 0 {
+        notes.push(format!(
+            "{} damaged stretch(es), {} bytes skipped (the first at byte {})",
+            st.damaged,
+            st.skipped_bytes,
+            st.first_damage_at.unwrap_or(0)
+        ));
+    }
+    notes.extend(st.truncation.clone());
+    Ok(Recording {
+        topics,
+        records,
+        trailing_bytes: st.trailing_bytes as usize,
+        truncation: (!notes.is_empty()).then(|| notes.join("; ")),
+    })
 }
 
 #[cfg(test)]

@@ -28,7 +28,7 @@
 //! record, and the reader says how many bytes were left over.
 
 use padnav_messages::{Message, Topic};
-use std::io::{Read, Write};
+use std::io::Write;
 
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"PADNAVTL";
@@ -186,39 +186,6 @@ pub struct Recording {
     pub trailing_bytes: usize,
     /// Why reading stopped early, if it did.
     pub truncation: Option<String>,
-}
-
-/// Read a whole recording into memory (tools and tests; a run's products stream it with
-/// [`crate::reader::RecordReader`]). Damage is skipped and reported, not an error.
-pub fn read_recording<R: Read>(r: R) -> Result<Recording, RecordError> {
-    let mut rd = crate::reader::RecordReader::new(r)?;
-    let topics = rd.topics().to_vec();
-    let mut records = Vec::new();
-    while let Some(x) = rd.next_record()? {
-        records.push(RawRecord {
-            topic: x.topic,
-            flags: x.flags,
-            t_recv_ns: x.t_recv_ns,
-            payload: x.payload.to_vec(),
-        });
-    }
-    let st = rd.stats();
-    let mut notes = Vec::new();
-    if st.damaged > 0 {
-        notes.push(format!(
-            "{} damaged stretch(es), {} bytes skipped (the first at byte {})",
-            st.damaged,
-            st.skipped_bytes,
-            st.first_damage_at.unwrap_or(0)
-        ));
-    }
-    notes.extend(st.truncation.clone());
-    Ok(Recording {
-        topics,
-        records,
-        trailing_bytes: st.trailing_bytes as usize,
-        truncation: (!notes.is_empty()).then(|| notes.join("; ")),
-    })
 }
 
 /// Segments of one run (a recorder killed and restarted) as one recording: the records of

@@ -3,7 +3,8 @@
 //! the end record is missing).
 
 use padnav_messages::{ImuSample, Message};
-use padnav_telemetry::record::{read_recording, Recorder};
+use padnav_telemetry::reader::read_recording;
+use padnav_telemetry::record::Recorder;
 use std::io::Write;
 
 #[test]

@@ -181,6 +181,7 @@ h1{margin-bottom:.2em}h2{border-bottom:1px solid #ccc;margin-top:1.6em}\
 .meta{color:#444}.banner{padding:.6em 1em;margin:1em 0;border-radius:4px;font-weight:bold}\
 .fault{background:#fde2e1;border:1px solid #d62728;color:#8b0000}\
 .warn{background:#fff4d6;border:1px solid #e0a800}\
+.ok{background:#e3f4e3;border:1px solid #2ca02c;color:#145214}\
 figure{margin:1.2em 0;border:1px solid #e4e4e4;padding:.4em}figure svg{max-width:100%;height:auto}\
 figure.empty{border:none;padding:0;margin:.6em 0}\
 figcaption{font-size:.92em;color:#333;margin-top:.3em}\
@@ -356,6 +357,36 @@ fn header(p: &mut Page, sc: &Scenario, o: &Outcome, summary: &Value) {
         sc.imu.rate_hz,
         o.records
     ));
+    if let Some(v) = summary.get("verdict").and_then(Value::as_str) {
+        let failed: Vec<String> = match summary.get("reasons") {
+            Some(Value::Array(r)) => r
+                .iter()
+                .filter(|x| x.get("ok") == Some(&Value::Bool(false)))
+                .map(|x| {
+                    format!(
+                        "{}: {}",
+                        x.get("check").and_then(Value::as_str).unwrap_or("?"),
+                        x.get("detail").and_then(Value::as_str).unwrap_or("")
+                    )
+                })
+                .collect(),
+            _ => Vec::new(),
+        };
+        let class = match v {
+            "NOMINAL" => "ok",
+            "DEGRADED" => "warn",
+            _ => "fault",
+        };
+        p.raw(&format!(
+            "<div class=\"banner {class}\" id=\"verdict-banner\">verdict: {}{}</div>",
+            esc(v),
+            if failed.is_empty() {
+                String::new()
+            } else {
+                format!(" — {}", esc(&failed.join("; ")))
+            }
+        ));
+    }
     if let Some(Value::Array(f)) = summary.get("faults") {
         if !f.is_empty() {
             let kinds: Vec<String> = f

@@ -474,17 +474,7 @@ pub fn merge(sc: &Scenario, shards: &[(PathBuf, Manifest)], out: &Path) -> Resul
             next += 1;
             Ok(())
         })?;
-        if next != m.end_run {
-            bail!(
-                "{}: ends after run {}, shard {}/{} holds runs {}..{} (an unfinished shard)",
-                p.display(),
-                next as i128 - 1,
-                m.shard,
-                m.shards,
-                m.first_run,
-                m.end_run
-            );
-        }
+        super::rows::check_complete(&p, next, m)?;
     }
     let sum = serde_json::to_string_pretty(&summary)?.replace('\n', "\n  ");
     write!(j, "\n  ],\n  \"summary\": {sum}\n}}\n").with_context(|| io(&jp))?;

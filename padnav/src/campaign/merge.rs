@@ -94,17 +94,7 @@ fn merge_montecarlo(sc: &Scenario, shards: &[(PathBuf, Manifest)], out: &Path) -
             next += 1;
             Ok(())
         })?;
-        if next != m.end_run {
-            bail!(
-                "{}: ends after run {}, shard {}/{} holds runs {}..{} (an unfinished shard)",
-                p.display(),
-                next as i128 - 1,
-                m.shard,
-                m.shards,
-                m.first_run,
-                m.end_run
-            );
-        }
+        super::rows::check_complete(&p, next, m)?;
     }
     csv.finish()?;
     summary.second_pass();

@@ -1,6 +1,7 @@
 //! The row files of a campaign's shards, read one bounded line at a time, and what a merge
 //! reports: shared by the Monte Carlo and the fault campaign merges.
 
+use super::shard::Manifest;
 use super::CampaignStats;
 use anyhow::{bail, Context, Result};
 use std::io::{BufRead, BufReader, Read};
@@ -73,4 +74,21 @@ pub struct Merged {
     pub stats: Option<CampaignStats>,
     /// A fault campaign's table.
     pub table: Option<String>,
+}
+
+/// A shard's row file `p` read to its end must have held every run of its block: the run
+/// after the last one read (`next`) is the block's end, else the shard is unfinished.
+pub fn check_complete(p: &Path, next: u64, m: &Manifest) -> Result<()> {
+    if next != m.end_run {
+        bail!(
+            "{}: ends after run {}, shard {}/{} holds runs {}..{} (an unfinished shard)",
+            p.display(),
+            next as i128 - 1,
+            m.shard,
+            m.shards,
+            m.first_run,
+            m.end_run
+        );
+    }
+    Ok(())
 }

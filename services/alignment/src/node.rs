@@ -52,7 +52,12 @@ pub fn run_with<B: Bus>(
 ) -> Result<AlignReport, NodeError> {
     let mut svc = AlignmentService::new(sc);
     let resumed: Option<AlignCheckpoint> = ckpts.load()?;
-    let mut resume = Resume::of(ckpts.resume, None);
+    // a replacement without a checkpoint is cold; one with it resumes (below)
+    let mut resume = if ckpts.resume {
+        Resume::cold()
+    } else {
+        Resume::none()
+    };
     if let Some(c) = &resumed {
         let bad = |e: String| NodeError::Logic(format!("alignment checkpoint: {e}"));
         let (snap, last) = c.snapshot().map_err(|e| bad(e.to_string()))?;

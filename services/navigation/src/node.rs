@@ -51,7 +51,12 @@ pub fn run_with<B: Bus>(
 ) -> Result<NavReport, NodeError> {
     let mut svc = NavigationService::new(sc);
     let resumed: Option<NavCheckpoint> = ckpts.load()?;
-    let mut resume = Resume::of(ckpts.resume, None);
+    // a replacement without a checkpoint is cold; one with it resumes (below)
+    let mut resume = if ckpts.resume {
+        Resume::cold()
+    } else {
+        Resume::none()
+    };
     if let Some(c) = &resumed {
         let snap = c
             .snapshot()

@@ -147,16 +147,6 @@ impl Resume {
         }
     }
 
-    /// The resume of a process: from its checkpoint's last sample, cold (a replacement
-    /// without one), or a first start.
-    pub fn of(resuming: bool, checkpoint_last_seq: Option<u64>) -> Self {
-        match (checkpoint_last_seq, resuming) {
-            (Some(seq), _) => Resume::after(seq),
-            (None, true) => Resume::cold(),
-            (None, false) => Resume::none(),
-        }
-    }
-
     pub fn is_resumed(&self) -> bool {
         self.after.is_some()
     }

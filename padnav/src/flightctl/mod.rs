@@ -18,6 +18,7 @@ pub use sequencer::{Action, End, Fate, LiveStatus, SeenDetections, Sequencer};
 use anyhow::Result;
 use padnav_bus::{wait_any, Bus, BusError, Publish, Receive, WakeSource};
 use padnav_config::Scenario;
+use padnav_messages::status::ServiceId;
 use padnav_messages::{ControlCommand, Heartbeat, SequenceEvent, Topic};
 use padnav_runtime::build::BuildIdentity;
 use padnav_runtime::{event_pub, handshake_timeout, sub, Mode};
@@ -84,9 +85,45 @@ fn watched<T>(
                     return Err(format!("{} {how} before it attached ({what})", svc.name()));
                 }
             }
-            Err(e) => return Err(format!("{what}: {e}")),
+            Err(e) => {
+                // a service that died while it created a port leaves the port half made
+                // (iceoryx2: HangsInCreation), and the others fail on it: the death is the
+                // cause, so it is named first
+                let dead = exits_within(children, DEATH_GRACE);
+                if dead.is_empty() {
+                    return Err(format!("{what}: {e}"));
+                }
+                return Err(format!("{dead} before it attached ({what}: {e})"));
+            }
         }
     }
+}
+
+/// How long a failed handshake waits for a dying child to be reaped, so that its death,
+/// not its consequence, is the reason given.
+const DEATH_GRACE: Duration = Duration::from_millis(500);
+
+/// The services that ended within `grace`, those killed by a signal first (the others'
+/// errors are usually its consequence), as one phrase; empty when none did.
+fn exits_within(children: &mut dyn Children, grace: Duration) -> String {
+    let t0 = Instant::now();
+    let mut dead: Vec<(ServiceId, String)> = Vec::new();
+    loop {
+        while let Some((svc, how, ok)) = children.poll_exit() {
+            if !ok {
+                dead.push((svc, how));
+            }
+        }
+        if !dead.is_empty() || t0.elapsed() >= grace {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    dead.sort_by_key(|(_, how)| !how.contains("signal"));
+    dead.iter()
+        .map(|(s, how)| format!("{} {how}", s.name()))
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// Run the sequence on `bus` with the services in `children`, until it ends (completed or
@@ -246,4 +283,60 @@ pub fn sequence<B: Bus>(
         mission_s,
         shutdown_s,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Children of which one was SIGKILLed and one failed on the half-made port it left.
+    struct Dead(Vec<(ServiceId, String, bool)>);
+
+    impl Children for Dead {
+        fn poll_exit(&mut self) -> Option<(ServiceId, String, bool)> {
+            self.0.pop()
+        }
+        fn kill_all(&mut self) {}
+        fn kill(&mut self, _: ServiceId) -> Result<()> {
+            Ok(())
+        }
+        fn restart(&mut self, _: ServiceId) -> Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_port_error_after_a_death_names_the_dead_service_first() {
+        let mut kids = Dead(vec![
+            (
+                ServiceId::Navigation,
+                "was killed by signal 9 (SIGKILL)".into(),
+                false,
+            ),
+            (ServiceId::Sensor, "exited with code 1".into(), false),
+        ]);
+        let r: Result<(), String> = watched(&mut kids, "the heartbeat publishers", |_| {
+            Err(BusError::Iceoryx {
+                service: "health/heartbeat".into(),
+                what: "open publish-subscribe",
+                detail: "PublishSubscribeOpenError(HangsInCreation)".into(),
+            })
+        });
+        let e = r.unwrap_err();
+        assert!(e.starts_with("navigation was killed by signal 9"), "{e}");
+        assert!(e.contains("sensor exited with code 1"), "{e}");
+        assert!(e.contains("HangsInCreation"), "{e}");
+    }
+
+    #[test]
+    fn a_port_error_with_every_service_alive_is_given_as_it_is() {
+        let mut kids = Dead(Vec::new());
+        let r: Result<(), String> = watched(&mut kids, "the heartbeat publishers", |_| {
+            Err(BusError::Config("x".into()))
+        });
+        assert_eq!(
+            r.unwrap_err(),
+            "the heartbeat publishers: bus configuration: x"
+        );
+    }
 }

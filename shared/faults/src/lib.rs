@@ -25,6 +25,7 @@
 
 pub mod bus;
 pub mod imu;
+mod payload;
 pub mod process;
 pub mod wire;
 
@@ -81,8 +82,10 @@ pub fn check(
             }
         }
         let fields = match &f.kind {
-            FaultKind::Nan { field, .. } => Some(bus::value_fields(t, field.as_deref(), false)),
-            FaultKind::Spike { field, .. } => Some(bus::value_fields(t, field.as_deref(), true)),
+            FaultKind::Nan { field, .. } => Some(payload::value_fields(t, field.as_deref(), false)),
+            FaultKind::Spike { field, .. } => {
+                Some(payload::value_fields(t, field.as_deref(), true))
+            }
             _ => None,
         };
         match fields {

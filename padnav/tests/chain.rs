@@ -6,23 +6,12 @@ use padnav::chain::decode;
 use padnav::chain::plain::{run_mission, HandoffSource};
 use padnav::chain::processes::run_processes;
 use padnav::chain::threads::run_threads;
-use padnav_config::{Scenario, SwayKind};
+use padnav_config::Scenario;
 use padnav_messages::{NavState, Topic};
 use padnav_runtime::Mode;
 
 mod common;
-use common::Scratch;
-
-/// A shortened mission: 20 s coarse + 80 s fine on the pad, 100 s of flight (20,001 samples).
-fn short_mission() -> Scenario {
-    let mut sc = Scenario::default();
-    sc.run.coarse_duration_s = 20.0;
-    sc.run.pad_duration_s = 100.0;
-    sc.run.flight_duration_s = 100.0;
-    sc.pad.sway.kind = SwayKind::Translation;
-    sc.run.seed = 7;
-    sc
-}
+use common::{short_mission, Scratch};
 
 /// The state of a NavState without the transport's stamps (t_pub_ns, t_in_ns, crc).
 fn state_bytes(n: &NavState) -> Vec<u8> {
@@ -36,7 +25,7 @@ fn state_bytes(n: &NavState) -> Vec<u8> {
 #[test]
 fn processes_threads_and_plain_loop_are_byte_identical() {
     let scratch = Scratch::new("chain");
-    let sc = short_mission();
+    let sc = short_mission(7);
     let plain = run_mission(&sc, HandoffSource::Alignment, false).expect("plain loop");
     let threads = decode(&run_threads(&sc, Mode::Fast).expect("in-process crossbeam run"));
     let procs = run_processes(&sc, Mode::Fast, scratch.path(), false).expect("multi-process run");
@@ -98,7 +87,7 @@ fn processes_threads_and_plain_loop_are_byte_identical() {
 #[test]
 fn handoff_integrity_and_no_sample_skipped() {
     let scratch = Scratch::new("chain");
-    let sc = short_mission();
+    let sc = short_mission(7);
     let run = run_processes(&sc, Mode::Fast, scratch.path(), false).expect("multi-process run");
     let o = decode(&run.recording().expect("the run's recording"));
     let h = o.handoff.expect("a handoff was recorded");
@@ -232,7 +221,7 @@ fn a_sigkilled_tree_leaves_nothing_that_blocks_the_next_run() {
     let _ = child.wait();
     // the services die with it (PR_SET_PDEATHSIG); give the kernel a moment
     std::thread::sleep(std::time::Duration::from_millis(300));
-    let mut sc = short_mission();
+    let mut sc = short_mission(7);
     sc.run.flight_duration_s = 20.0;
     let run = run_processes(&sc, Mode::Fast, scratch.path(), false)
         .expect("a new run after the SIGKILLed one");

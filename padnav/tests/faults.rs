@@ -10,26 +10,15 @@
 //! both consumers and a run with it on the alignment only — the same handoff, bit for bit.
 
 mod common;
-use common::Scratch;
+use common::{short_mission, Scratch};
 use nalgebra::{Matrix3, Vector3};
 use padnav::chain::processes::run_processes;
 use padnav::chain::{decode, ChainRun, Decoded};
 use padnav::faults::{gather, prepare, recording_detections, RunDetections};
-use padnav_config::{Scenario, SwayKind};
+use padnav_config::Scenario;
 use padnav_messages::status::{self, EventKind};
 use padnav_messages::{AlignHandoff, AlignState, ImuSample, Message, NavState, Topic};
 use padnav_runtime::Mode;
-
-/// 20 s coarse + 80 s fine on the pad, 100 s of flight (20,001 samples).
-fn short_mission() -> Scenario {
-    let mut sc = Scenario::default();
-    sc.run.coarse_duration_s = 20.0;
-    sc.run.pad_duration_s = 100.0;
-    sc.run.flight_duration_s = 100.0;
-    sc.pad.sway.kind = SwayKind::Translation;
-    sc.run.seed = 11;
-    sc
-}
 
 struct Run {
     run: ChainRun,
@@ -39,13 +28,13 @@ struct Run {
 }
 
 fn run_with(faults: &[&str]) -> Run {
-    run_on(short_mission(), faults)
+    run_on(short_mission(11), faults)
 }
 
 /// The restart cases of the issue name T−100 s and T+100 s: a pad and a flight of 150 s
 /// each (fine alignment from 20 s), so both fall inside them.
 fn restart_mission() -> Scenario {
-    let mut sc = short_mission();
+    let mut sc = short_mission(11);
     sc.run.pad_duration_s = 150.0;
     sc.run.flight_duration_s = 150.0;
     sc
@@ -260,7 +249,7 @@ fn corrupted_messages_on_every_topic_are_all_caught_by_their_crc_and_none_is_use
 #[test]
 fn nan_inf_and_spikes_are_rejected_counted_and_bridged() {
     let free = run_with(&[]);
-    let pad_end = short_mission().run.pad_duration_s;
+    let pad_end = short_mission(11).run.pad_duration_s;
     // disjoint windows, so no sample takes two faults: NaN/Inf in the first half of the pad,
     // the alignment's spikes in the second, the navigation's in flight
     let half = 0.5 * pad_end;
@@ -488,7 +477,7 @@ fn the_fault_matrix_detects_every_standard_fault_without_false_alarms() {
     let scratch = Scratch::new("matrix");
     let dir = scratch.path();
     let scen = dir.join("short.toml");
-    std::fs::write(&scen, toml::to_string(&short_mission()).unwrap()).unwrap();
+    std::fs::write(&scen, toml::to_string(&short_mission(11)).unwrap()).unwrap();
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
         .args(["faults", "matrix", "--scenario"])
         .arg(&scen)

@@ -6,24 +6,14 @@
 
 mod common;
 use common::pages::{assert_table_numbers, assert_tick_labels, attr, blocks};
+use common::short_mission;
 use padnav::chain::threads::run_threads;
 use padnav::chain::Outcome;
 use padnav::report::{self, data, fmt, plot, FIGURE_IDS};
-use padnav_config::{Scenario, SwayKind};
+use padnav_config::Scenario;
 use padnav_runtime::Mode;
 use padnav_telemetry::record::Recording;
 use serde_json::{json, Value};
-
-/// A shortened mission: 20 s coarse + 80 s fine on the pad, 100 s of flight.
-fn short_mission() -> Scenario {
-    let mut sc = Scenario::default();
-    sc.run.coarse_duration_s = 20.0;
-    sc.run.pad_duration_s = 100.0;
-    sc.run.flight_duration_s = 100.0;
-    sc.pad.sway.kind = SwayKind::Translation;
-    sc.run.seed = 7;
-    sc
-}
 
 /// A summary of the shape `padnav run` writes, with every kind of scalar the flattening
 /// must carry exactly (integers, short and long floats, exponents, negatives, escapes).
@@ -173,7 +163,7 @@ fn assert_self_contained(html: &str) {
 
 #[test]
 fn report_has_every_figure_with_data_and_the_summary_numbers() {
-    let sc = short_mission();
+    let sc = short_mission(7);
     let rec = recording(&sc);
     let summary = full_summary();
     let html =
@@ -262,7 +252,7 @@ fn report_has_every_figure_with_data_and_the_summary_numbers() {
 
 #[test]
 fn missing_summary_keys_leave_the_figures_in_place_saying_no_data() {
-    let sc = short_mission();
+    let sc = short_mission(7);
     let rec = recording(&sc);
     let html = report::render(&sc, &Outcome::from_recording(&rec, &sc), &json!({}))
         .expect("report renders");
@@ -304,7 +294,7 @@ fn the_pad_imu_counts_follow_earth_rate_gravity_and_biases() {
     // pulses), floating-point rounding may floor it to either side: the bound is then
     // one pulse plus rounding, hence `≤ 1 + 1e-6`.
     const BOUND_PULSES: f64 = 1.0 + 1e-6;
-    let sc = short_mission();
+    let sc = short_mission(7);
     let rec = recording(&sc);
     let o = Outcome::from_recording(&rec, &sc);
     let n = o.imu.samples;
@@ -399,7 +389,7 @@ fn fast_summary() -> Value {
 /// state gets a statement, not an orbit table.
 #[test]
 fn the_page_keeps_series_apart_and_numbers_in_their_units() {
-    let sc = short_mission();
+    let sc = short_mission(7);
     let rec = recording(&sc);
     let o = Outcome::from_recording(&rec, &sc);
     let palette: Vec<String> = plot::PALETTE

@@ -9,6 +9,7 @@
 
 pub mod pages;
 
+use padnav_config::{Scenario, SwayKind};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -48,4 +49,16 @@ impl Drop for Scratch {
             let _ = std::fs::remove_dir_all(&self.path);
         }
     }
+}
+
+/// The chain tests' short mission with sway (translation): 20 s coarse + 80 s fine on the
+/// pad, 100 s of flight (20,001 samples), the run seed given.
+pub fn short_mission(seed: u64) -> Scenario {
+    let mut sc = Scenario::default();
+    sc.run.coarse_duration_s = 20.0;
+    sc.run.pad_duration_s = 100.0;
+    sc.run.flight_duration_s = 100.0;
+    sc.pad.sway.kind = SwayKind::Translation;
+    sc.run.seed = seed;
+    sc
 }

@@ -9,35 +9,10 @@ use padnav_frames::rot::dcm_from_euler321;
 use padnav_messages::{AlignHandoff, ImuSample, Message, NavState};
 use padnav_nav::params::rows_from_mat;
 use padnav_nav::{NavInit, NavParams, NavigationService, Navigator};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-struct Counting;
-
-thread_local! {
-    static ALLOCS: Cell<u64> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+use padnav_testkit::allocs;
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocs() -> u64 {
-    ALLOCS.with(|c| c.get())
-}
+static GLOBAL: padnav_testkit::CountingAlloc = padnav_testkit::CountingAlloc;
 
 fn sample(seq: u64) -> ImuSample {
     let k = seq as i64;

@@ -20,6 +20,9 @@ pub struct Cli {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum FilterArg {
     Pi,
+    /// The PI loop with scheduled gains.
+    #[value(name = "pi-scheduled")]
+    PiScheduled,
     Kf,
 }
 

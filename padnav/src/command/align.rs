@@ -169,10 +169,7 @@ pub fn summarize(sc: &Scenario, name: &str, pad: &PadOutcome) -> AlignSummary {
     let est_vertical = vertical_ug(&last, &f.c_s_b);
     AlignSummary {
         scenario: name.to_string(),
-        filter: match sc.alignment.filter {
-            FilterKind::Pi => "pi".into(),
-            FilterKind::Kf => "kf".into(),
-        },
+        filter: filter_name(sc.alignment.filter).into(),
         coarse: coarse_summary,
         settling_after_fine_start_s: Settling {
             attitude_s: att,
@@ -195,6 +192,24 @@ pub fn summarize(sc: &Scenario, name: &str, pad: &PadOutcome) -> AlignSummary {
         optical_error_arcsec: f.optical_error_arcsec,
         expected_unobservable_roll_arcsec: unobs_roll / ARCSEC,
         expected_unobservable_pitch_arcsec: unobs_pitch / ARCSEC,
+    }
+}
+
+/// The filter a command-line choice names.
+pub fn filter_kind(f: FilterArg) -> FilterKind {
+    match f {
+        FilterArg::Pi => FilterKind::Pi,
+        FilterArg::PiScheduled => FilterKind::PiScheduled,
+        FilterArg::Kf => FilterKind::Kf,
+    }
+}
+
+/// The filter's name as the scenario spells it.
+pub fn filter_name(f: FilterKind) -> &'static str {
+    match f {
+        FilterKind::Pi => "pi",
+        FilterKind::PiScheduled => "pi-scheduled",
+        FilterKind::Kf => "kf",
     }
 }
 
@@ -301,10 +316,7 @@ pub fn run(
 ) -> Result<()> {
     let mut sc = scenario::load(path, scenario::DEFAULT_PAD, "built-in paper-sway-north")?;
     if let Some(f) = filter {
-        sc.alignment.filter = match f {
-            FilterArg::Pi => FilterKind::Pi,
-            FilterArg::Kf => FilterKind::Kf,
-        };
+        sc.alignment.filter = filter_kind(f);
     }
     // pad only
     sc.run.flight_duration_s = 0.0;

@@ -277,6 +277,7 @@ fn header(p: &mut Page, sc: &Scenario, rec: &Recording, summary: &Value) {
     p.raw("<header>\n<h1>padnav run report</h1>");
     let filter = match sc.alignment.filter {
         padnav_config::FilterKind::Pi => "PI loop",
+        padnav_config::FilterKind::PiScheduled => "scheduled PI loop",
         padnav_config::FilterKind::Kf => "Kalman filter",
     };
     p.raw(&format!(

@@ -1,5 +1,6 @@
 //! Cost per step of the alignment (issue 2 targets: PI step ≤ 250 ns, KF step ≤ 3 µs, the
-//! whole 430 s pad phase with the simulation ≤ 50 ms).
+//! whole 430 s pad phase with the simulation ≤ 50 ms; issue 18: the scheduled PI step
+//! ≤ 200 ns, in its schedule and after it).
 //!
 //! The step benches cycle through real pad increments from the simulation (sway north,
 //! quantized), with the filter in its steady state (warmed up past coarse alignment).
@@ -11,7 +12,7 @@ use padnav_config::Scenario;
 use padnav_messages::{ImuSample, Message};
 use padnav_sensor::SensorSim;
 use std::hint::black_box;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 fn scenario(filter: FilterKind) -> Scenario {
     let mut s = Scenario::default();
@@ -57,7 +58,7 @@ fn bench_steps(c: &mut Criterion) {
     let (inc, raw) = pad_data(&sc);
     let warm = 20_000; // 170 s into fine alignment: steady state
     let mut group = c.benchmark_group("align");
-    for filter in [FilterKind::Pi, FilterKind::Kf] {
+    for filter in [FilterKind::Pi, FilterKind::PiScheduled, FilterKind::Kf] {
         let p = AlignParams::from_scenario(&scenario(filter));
         let mut a = Aligner::new(&p);
         a.set_optical_yaw(0.0);
@@ -68,6 +69,7 @@ fn bench_steps(c: &mut Criterion) {
         let mut i = 0usize;
         let name = match filter {
             FilterKind::Pi => "pi_step",
+            FilterKind::PiScheduled => "pi_scheduled_step",
             FilterKind::Kf => "kf_step",
         };
         group.bench_function(name, |b| {
@@ -78,6 +80,35 @@ fn bench_steps(c: &mut Criterion) {
                     i = 0;
                 }
                 black_box(a.step(black_box(dth), black_box(dv), 1))
+            })
+        });
+    }
+    // the scheduled PI inside its schedule: from fine start through the scheduled gains,
+    // a fresh copy of the aligner at fine start for every pass (the copy is not timed)
+    {
+        let p = AlignParams::from_scenario(&scenario(FilterKind::PiScheduled));
+        let mut a = Aligner::new(&p);
+        a.set_optical_yaw(0.0);
+        let coarse = p.coarse_samples as usize;
+        for (dth, dv) in &inc[..coarse] {
+            a.step(dth, dv, 1);
+        }
+        let span = &inc[coarse..coarse + 7_000]; // the first 70 s of the 135 s schedule
+        group.bench_function("pi_scheduled_step_in_schedule", |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                let mut left = iters as usize;
+                while left > 0 {
+                    let n = left.min(span.len());
+                    let mut x = a.clone();
+                    let t0 = Instant::now();
+                    for (dth, dv) in &span[..n] {
+                        black_box(x.step(black_box(dth), black_box(dv), 1));
+                    }
+                    total += t0.elapsed();
+                    left -= n;
+                }
+                total
             })
         });
     }
@@ -121,10 +152,11 @@ fn bench_pad_phase(c: &mut Criterion) {
     group
         .sample_size(10)
         .measurement_time(Duration::from_secs(10));
-    for filter in [FilterKind::Pi, FilterKind::Kf] {
+    for filter in [FilterKind::Pi, FilterKind::PiScheduled, FilterKind::Kf] {
         let sc = scenario(filter);
         let name = match filter {
             FilterKind::Pi => "pad_phase_430s_with_sim_pi",
+            FilterKind::PiScheduled => "pad_phase_430s_with_sim_pi_scheduled",
             FilterKind::Kf => "pad_phase_430s_with_sim_kf",
         };
         group.bench_function(name, |b| {

@@ -6,6 +6,7 @@ use crate::coarse::{CoarseReport, CoarseSums};
 use crate::kf::{self, Kf, Vec10, KF_STATES};
 use crate::params::{AlignParams, FilterKind};
 use crate::reference::{attitude_error_fast, level_from_specific_force, RefFrame, TiltWindow};
+use crate::schedule::{GainSchedule, Gains};
 use nalgebra::{Matrix3, Vector3};
 use padnav_frames::rot::{dcm_from_euler321, euler321_from_dcm, exp_so3, orthonormalize};
 
@@ -126,10 +127,8 @@ pub struct Aligner {
     // constants
     dt: f64,
     coarse_samples: u64,
-    k1: f64,
-    k2: f64,
-    k1v: f64,
-    k2v: f64,
+    /// Gains per fine interval: constant (the paper's loop) or scheduled (`pi-scheduled`).
+    schedule: GainSchedule,
     lpf_tau: f64,
     alpha1: f64,
     g_z: f64,
@@ -173,10 +172,7 @@ impl Aligner {
         Aligner {
             dt,
             coarse_samples: p.coarse_samples.max(1),
-            k1: p.k1,
-            k2: p.k2,
-            k1v: p.k1v,
-            k2v: p.k2v,
+            schedule: schedule(p),
             lpf_tau: p.lpf_tau_s,
             alpha1,
             g_z: p.g_n_mps2.z,
@@ -277,7 +273,7 @@ impl Aligner {
         let dt = self.dt;
         self.fine_intervals += 1;
         match self.filter {
-            FilterKind::Pi => self.fine_pi(dtheta_b_rad, dv_b_mps, 1, dt),
+            FilterKind::Pi | FilterKind::PiScheduled => self.fine_pi(dtheta_b_rad, dv_b_mps, 1, dt),
             FilterKind::Kf => self.fine_kf(dtheta_b_rad, dv_b_mps, 1, dt),
         }
     }
@@ -332,9 +328,11 @@ impl Aligner {
         }
     }
 
-    /// PI loop, ALGORITHMS.md steps 1–6.
+    /// PI loop, ALGORITHMS.md steps 1–6, with the gains of this fine interval (the paper's,
+    /// or the schedule's).
     #[inline]
     fn fine_pi(&mut self, dtheta: &Vector3<f64>, dv: &Vector3<f64>, n: u64, dt: f64) {
+        let Gains { k1, k2, k1v, k2v } = self.schedule.at(self.fine_intervals - 1);
         let c_ref = self.c_ref();
         let c = self.est.c_b_n;
         // 6 (its input): vertical specific-force increment with the attitude at the
@@ -349,9 +347,9 @@ impl Aligner {
             let u = c.tr_mul(&self.est.e_f);
             // 4. gyro-bias integrator (body frame)
             if self.bias_integrator {
-                self.est.bias_gyro_b -= u * (self.k2 * dt);
+                self.est.bias_gyro_b -= u * (k2 * dt);
             }
-            corr = u * (self.k1 * dt);
+            corr = u * (k1 * dt);
             self.update_quality(n);
         }
         // 5. attitude: Ĉ ← exp(−[w_ie T×]) Ĉ exp([(Δθ − b̂_g T + K1 T Ĉᵀ e_f)×])
@@ -360,9 +358,9 @@ impl Aligner {
         self.est.c_b_n = orthonormalize(&c_new);
         // 6. vertical channel
         let vz = self.est.vz;
-        let vz = vz + fz_dt + dt * (self.g_z - self.est.bias_av) - self.k1v * dt * vz;
+        let vz = vz + fz_dt + dt * (self.g_z - self.est.bias_av) - k1v * dt * vz;
         self.est.vz = vz;
-        self.est.bias_av += self.k2v * dt * vz;
+        self.est.bias_av += k2v * dt * vz;
     }
 
     /// Kalman baseline: mechanize, propagate P, four scalar updates, closed-loop feedback.
@@ -451,7 +449,7 @@ impl Aligner {
                     residual_rad: residual,
                 }
             }
-            (Phase::Fine, FilterKind::Pi) => Quality {
+            (Phase::Fine, FilterKind::Pi | FilterKind::PiScheduled) => Quality {
                 tilt_sigma_rad: self.mean_ef.x.abs().max(self.mean_ef.y.abs()),
                 yaw_sigma_rad: self.mean_ef.z.hypot(self.optical_sigma),
                 residual_rad: residual,
@@ -542,6 +540,25 @@ impl Aligner {
         }
         Ok(())
     }
+}
+
+/// The gains of the fine loop: the paper's, or scheduled from them (`pi-scheduled`). A
+/// schedule that cannot be designed (non-positive K2: refused by the scenario's validation
+/// first) falls back to the paper's loop, with a warning.
+fn schedule(p: &AlignParams) -> GainSchedule {
+    let end = Gains {
+        k1: p.k1,
+        k2: p.k2,
+        k1v: p.k1v,
+        k2v: p.k2v,
+    };
+    if p.filter != FilterKind::PiScheduled {
+        return GainSchedule::constant(end);
+    }
+    GainSchedule::design(&p.schedule_design()).unwrap_or_else(|e| {
+        tracing::warn!(error = %e, "alignment: no gain schedule; running the paper's loop");
+        GainSchedule::constant(end)
+    })
 }
 
 #[inline]

@@ -60,6 +60,7 @@ impl AlignCheckpoint {
             .into(),
             filter: match s.filter {
                 FilterKind::Pi => "pi",
+                FilterKind::PiScheduled => "pi-scheduled",
                 FilterKind::Kf => "kf",
             }
             .into(),
@@ -90,6 +91,7 @@ impl AlignCheckpoint {
         };
         let filter = match self.filter.as_str() {
             "pi" => FilterKind::Pi,
+            "pi-scheduled" => FilterKind::PiScheduled,
             "kf" => FilterKind::Kf,
             _ => return Err(CheckpointError::Malformed("filter")),
         };

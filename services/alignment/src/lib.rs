@@ -18,12 +18,14 @@
 pub mod aligner;
 pub mod checkpoint;
 pub mod coarse;
+mod errdyn;
 pub mod gains;
 mod kf;
 pub mod node;
 pub mod observability;
 pub mod params;
 mod reference;
+pub mod schedule;
 pub mod stuck;
 
 pub use aligner::{
@@ -368,8 +370,9 @@ impl AlignmentService {
 
 fn filter_code(f: FilterKind) -> u32 {
     match f {
-        FilterKind::Pi => 0,
-        FilterKind::Kf => 1,
+        FilterKind::Pi => status::FilterId::Pi as u32,
+        FilterKind::Kf => status::FilterId::Kf as u32,
+        FilterKind::PiScheduled => status::FilterId::PiScheduled as u32,
     }
 }
 

@@ -1,6 +1,7 @@
 //! Alignment parameters in SI, converted once from the scenario (its units are in its key
 //! names; from here on everything is rad, s, m/s, m/s²).
 
+use crate::schedule::{AxisModel, Gains, ScheduleDesign};
 use nalgebra::{Matrix3, Vector3};
 pub use padnav_config::FilterKind;
 use padnav_config::Scenario;
@@ -36,6 +37,28 @@ pub struct KfParams {
     pub tilt_correlation_samples: u64,
     /// Likewise for the azimuth: one independent optical measurement per optical interval.
     pub yaw_correlation_samples: u64,
+}
+
+/// The IMU's datasheet (1σ, SI, per S axis): what the flight software knows of its sensor
+/// errors — the a-priori uncertainties of the estimators and their handoff covariances. Read
+/// from `[datasheet]`, never from the simulated unit's `[imu]` errors.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImuSigmas {
+    /// Turn-on gyro bias 1σ per S axis (rad/s).
+    pub gyro_bias_s_radps: Vector3<f64>,
+    /// Turn-on accelerometer bias 1σ per S axis (m/s²).
+    pub accel_bias_s_mps2: Vector3<f64>,
+    /// Angle random walk (rad/√s).
+    pub arw_rad_per_rts: f64,
+    /// Velocity random walk (m/s/√s).
+    pub vrw_mps_per_rts: f64,
+}
+
+impl ImuSigmas {
+    /// Covariance of a per-S-axis independent 1σ vector resolved in B: `C_S^B diag(σ²) C_S^Bᵀ`.
+    pub fn cov_b(c_s_b: &Matrix3<f64>, sigma_s: &Vector3<f64>) -> Matrix3<f64> {
+        c_s_b * Matrix3::from_diagonal(&sigma_s.component_mul(sigma_s)) * c_s_b.transpose()
+    }
 }
 
 /// Everything the alignment needs, in SI.
@@ -82,6 +105,8 @@ pub struct AlignParams {
     pub accel_quantum_mps: f64,
     /// 1σ of the optical azimuth (rad), informational (quality figures).
     pub optical_sigma_rad: f64,
+    /// The IMU datasheet's 1σ figures.
+    pub datasheet: ImuSigmas,
 }
 
 impl AlignParams {
@@ -136,6 +161,51 @@ impl AlignParams {
             gyro_quantum_rad: s.imu.gyro_quantum_arcsec * ARCSEC,
             accel_quantum_mps: s.imu.accel_quantum_mps,
             optical_sigma_rad: s.optical.azimuth_sigma_arcsec * ARCSEC,
+            datasheet: {
+                let d = &s.datasheet;
+                ImuSigmas {
+                    gyro_bias_s_radps: Vector3::from(d.gyro_bias_sigma_degph) * DEGPH,
+                    accel_bias_s_mps2: Vector3::from(d.accel_bias_sigma_ug) * UG,
+                    arw_rad_per_rts: d.gyro_arw_deg_per_rthr * DEG / SQRT_S_PER_SQRT_H,
+                    vrw_mps_per_rts: d.accel_vrw_mps_per_rthr / SQRT_S_PER_SQRT_H,
+                }
+            },
+        }
+    }
+
+    /// What the scheduled PI's gains are designed from ([`crate::schedule`]): the Kalman
+    /// baseline's error model (`[alignment.kf]`: the attitude prior at fine start, the
+    /// reference tilt's noise with its correlation, the zero-velocity measurement's noise),
+    /// the datasheet's bias 1σ's and random walks, the paper's gains and τ. One attitude
+    /// schedule serves the three axes: the largest gyro-bias 1σ of the three (on the pad,
+    /// B = N, the N axes carry the S axes' biases through the mounting).
+    pub fn schedule_design(&self) -> ScheduleDesign {
+        let d = &self.datasheet;
+        let bg_b = ImuSigmas::cov_b(&self.c_s_b, &d.gyro_bias_s_radps);
+        let ba_b = ImuSigmas::cov_b(&self.c_s_b, &d.accel_bias_s_mps2);
+        let k = &self.kf;
+        ScheduleDesign {
+            end: Gains {
+                k1: self.k1,
+                k2: self.k2,
+                k1v: self.k1v,
+                k2v: self.k2v,
+            },
+            lpf_tau_s: self.lpf_tau_s,
+            dt_s: self.dt_s,
+            attitude: AxisModel {
+                prior_state: k.init_attitude_rad,
+                prior_bias: bg_b.diagonal().max().sqrt(),
+                meas_var: k.meas_tilt_rad.powi(2) * k.tilt_correlation_samples as f64,
+                q_state: d.arw_rad_per_rts.powi(2),
+            },
+            vertical: AxisModel {
+                prior_state: k.meas_vz_mps,
+                // the down axis of B on the pad
+                prior_bias: ba_b[(2, 2)].sqrt(),
+                meas_var: k.meas_vz_mps.powi(2),
+                q_state: d.vrw_mps_per_rts.powi(2),
+            },
         }
     }
 

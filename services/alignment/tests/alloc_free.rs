@@ -87,7 +87,7 @@ fn pad_samples(sc: &Scenario) -> Vec<PadSample> {
 
 #[test]
 fn step_functions_allocate_nothing_after_warm_up() {
-    for filter in [FilterKind::Pi, FilterKind::Kf] {
+    for filter in [FilterKind::Pi, FilterKind::PiScheduled, FilterKind::Kf] {
         let sc = scenario(filter);
         let data = pad_samples(&sc);
         let warm = 3500; // past coarse alignment, into fine

@@ -123,11 +123,62 @@ fn kalman_baseline_reaches_the_same_means_and_settles_no_later() {
     }
 }
 
+/// The scheduled PI loop (issue 18's "done when", paper case, all three pad scenarios):
+/// attitude within 4″ of its final value ≤ 45 s after fine start, every gyro bias within
+/// 0.02 deg/h ≤ 120 s, steady means (250–400 s) within 0.3″ of the paper loop's on the same
+/// run, steady σ no larger than the paper loop's + 0.05″, |V̂z| < 1 mm/s from 150 s on.
+#[test]
+fn scheduled_pi_settles_like_the_kalman_filter_to_the_paper_loops_steady_state() {
+    for ((label, pi_sc), (_, ps_sc)) in paper_cases(FilterKind::Pi)
+        .into_iter()
+        .zip(paper_cases(FilterKind::PiScheduled))
+    {
+        let pi = run_pad(&pi_sc);
+        let ps = run_pad(&ps_sc);
+        print_run(&format!("{label} PI"), &pi);
+        print_run(&format!("{label} PI-sched"), &ps);
+        assert!((ps.t_end() - 400.0).abs() < 0.02);
+        let (mp, ms) = (
+            pi.mean_err(STEADY.0, STEADY.1),
+            ps.mean_err(STEADY.0, STEADY.1),
+        );
+        let (sp, ss) = (
+            pi.std_err(STEADY.0, STEADY.1),
+            ps.std_err(STEADY.0, STEADY.1),
+        );
+        let settle = ps.attitude_settling(4.0);
+        let bias = ps.gyro_bias_settling(0.02);
+        println!(
+            "{label}: scheduled PI settles in {settle:.1} s (PI {:.1} s), gyro biases in {bias:.1} s (PI {:.1} s)",
+            pi.attitude_settling(4.0),
+            pi.gyro_bias_settling(0.02)
+        );
+        assert!(settle <= 45.0, "{label}: attitude settles at {settle} s");
+        assert!(bias <= 120.0, "{label}: gyro biases settle at {bias} s");
+        for k in 0..3 {
+            assert!(
+                (ms[k] - mp[k]).abs() < 0.3,
+                "{label} axis {k}: mean {} vs the paper loop's {}",
+                ms[k],
+                mp[k]
+            );
+            assert!(
+                ss[k] <= sp[k] + 0.05,
+                "{label} axis {k}: σ {} vs the paper loop's {}",
+                ss[k],
+                sp[k]
+            );
+        }
+        assert!(ps.max_vz(150.0) < 1e-3, "{label}: {}", ps.max_vz(150.0));
+        assert_eq!(ps.last_state.samples_rejected, 0);
+    }
+}
+
 /// Ideal sensors (no bias, no quantization, no sway), no initial error, exact optical
 /// azimuth: the loop has no bias of its own, every error stays below 0.5″.
 #[test]
 fn ideal_sensors_and_no_initial_error_stay_below_half_an_arcsec() {
-    for filter in [FilterKind::Pi, FilterKind::Kf] {
+    for filter in [FilterKind::Pi, FilterKind::PiScheduled, FilterKind::Kf] {
         let mut sc = paper(SwayKind::None, SwayAxis::North, filter);
         sc.imu.gyro_bias_degph = [0.0; 3];
         sc.imu.accel_bias_ug = [0.0; 3];

@@ -194,7 +194,7 @@ fn handoff_is_frozen_at_the_last_sample_with_the_survey_position() {
 /// paper's bounds, and says it resumed.
 #[test]
 fn a_restarted_service_resumes_from_its_snapshot() {
-    for filter in [FilterKind::Pi, FilterKind::Kf] {
+    for filter in [FilterKind::Pi, FilterKind::PiScheduled, FilterKind::Kf] {
         let sc = paper(SwayKind::Translation, SwayAxis::North, filter);
         let data = samples(&sc);
         let mut svc = AlignmentService::new(&sc);

@@ -340,6 +340,9 @@ impl Default for Optical {
 #[serde(rename_all = "lowercase")]
 pub enum FilterKind {
     Pi,
+    /// The PI loop with its gains scheduled from wide to the paper's (`padnav_align::schedule`).
+    #[serde(rename = "pi-scheduled")]
+    PiScheduled,
     Kf,
 }
 
@@ -734,6 +737,22 @@ impl Scenario {
         if let Some(v) = a.k2v {
             range(o, "alignment.k2v", v, 0.0, 10.0, "1/s²")?;
         }
+        if a.filter == FilterKind::PiScheduled {
+            // the schedule ends on these gains and is designed from their bandwidth √K2
+            for (key, v) in [
+                ("alignment.k2", a.k2),
+                ("alignment.k2v", a.k2v.unwrap_or(a.k2)),
+            ] {
+                if v <= 0.0 {
+                    return Err(ConfigError::Range {
+                        origin: o.into(),
+                        key: key.into(),
+                        value: v.to_string(),
+                        allowed: "must be > 0 (1/s²) for filter \"pi-scheduled\", whose schedule ends on it".into(),
+                    });
+                }
+            }
+        }
         // τs³ + s² + K1 s + K2 is stable only for τ < K1/K2 (ALGORITHMS.md)
         let tau_max = if a.k2 > 0.0 {
             (a.k1 / a.k2).min(100.0)
@@ -951,6 +970,18 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("imu.mounting"), "{e}");
+        let e = Scenario::from_toml(
+            "[alignment]\nfilter = \"pi-scheduled\"\nk2 = 0.0\n",
+            "x.toml",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("alignment.k2") && e.contains("pi-scheduled"),
+            "{e}"
+        );
+        let s = Scenario::from_toml("[alignment]\nfilter = \"pi-scheduled\"\n", "x.toml").unwrap();
+        assert_eq!(s.alignment.filter, FilterKind::PiScheduled);
         let e = Scenario::from_toml("[pad.sway]\nkind = \"wobble\"\n", "x.toml")
             .unwrap_err()
             .to_string();

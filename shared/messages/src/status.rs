@@ -40,6 +40,8 @@ enumeration! {
         Pi = 0, "pi";
         /// The Kalman filter baseline.
         Kf = 1, "kf";
+        /// The PI loop with its gains scheduled from wide to the paper's.
+        PiScheduled = 2, "pi_scheduled";
     }
 }
 

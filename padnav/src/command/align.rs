@@ -63,6 +63,11 @@ pub struct AlignSummary {
     pub optical_error_arcsec: f64,
     pub expected_unobservable_roll_arcsec: f64,
     pub expected_unobservable_pitch_arcsec: f64,
+    /// The handoff's claimed 1σ of the attitude error per NED axis (≈ roll, pitch, yaw on
+    /// the level pad), from its covariance (arcsec).
+    pub handoff_sigma_arcsec: [f64; 3],
+    /// The handoff's error at liftoff, estimated − true roll, pitch, yaw (arcsec).
+    pub handoff_err_arcsec: [f64; 3],
 }
 
 /// The vertical accelerometer bias in edge units (µg, along the down axis of N sensed in B).
@@ -192,6 +197,9 @@ pub fn summarize(sc: &Scenario, name: &str, pad: &PadOutcome) -> AlignSummary {
         optical_error_arcsec: f.optical_error_arcsec,
         expected_unobservable_roll_arcsec: unobs_roll / ARCSEC,
         expected_unobservable_pitch_arcsec: unobs_pitch / ARCSEC,
+        handoff_sigma_arcsec: [0, 1, 2]
+            .map(|i| pad.handoff.p_att_rad2[i][i].max(0.0).sqrt() / ARCSEC),
+        handoff_err_arcsec: last.err_arcsec,
     }
 }
 
@@ -306,6 +314,14 @@ pub fn print_summary(s: &AlignSummary) {
         "  max |V̂z| after settling {:>12.3} mm/s",
         s.max_abs_vz_after_settling_mps * 1e3
     );
+    println!();
+    println!("handoff (estimated − true)            error   claimed 1σ");
+    for (i, a) in ["roll ", "pitch", "yaw  "].iter().enumerate() {
+        println!(
+            "  {a}                         {:>9.3}″ {:>9.3}″",
+            s.handoff_err_arcsec[i], s.handoff_sigma_arcsec[i]
+        );
+    }
 }
 
 pub fn run(

@@ -3,6 +3,7 @@
 //! increments already in B.
 
 use crate::coarse::{CoarseReport, CoarseSums};
+use crate::covariance::{compose, LoopCovariance, Mat7, Mat9, ReferenceErrors};
 use crate::kf::{self, Kf, Vec10, KF_STATES};
 use crate::params::{AlignParams, FilterKind};
 use crate::reference::{attitude_error_fast, level_from_specific_force, RefFrame, TiltWindow};
@@ -82,17 +83,37 @@ pub enum RestoreError {
     NotRotation { error: f64 },
 }
 
-/// Quality figures at handoff (1σ-like, rad).
+/// Quality figures at handoff (1σ, rad), from the handoff covariance ([`crate::covariance`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Quality {
-    /// KF: `√max(P_γN, P_γE)`. PI (no covariance): the larger horizontal component of the
-    /// ~10 s mean of `e_f` — how far the estimate still is from the reference, a convergence
-    /// figure. Neither can include the unobservable accel-bias tilt.
+    /// 1σ of the tilt relative to the accelerometers' level, the larger horizontal axis: how
+    /// well the estimate sits on its reference (the filter's own error and the gyro
+    /// quantization). The unobservable accel-bias tilt is in the covariance, with its
+    /// correlation to the accelerometer bias error.
     pub tilt_sigma_rad: f64,
-    /// KF: `√P_γD`; PI: the ~10 s mean of `e_f,D` combined with the optical σ.
+    /// 1σ of the azimuth error, the theodolite's error included (counted once).
     pub yaw_sigma_rad: f64,
     /// `|e_f|` (rad).
     pub residual_rad: f64,
+}
+
+/// The pulse weights of the IMU the covariance needs (from its samples).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pulses {
+    pub gyro_quantum_rad: f64,
+    pub accel_quantum_mps: f64,
+}
+
+/// The alignment's uncertainty at a sample: the handoff covariance and its parts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Uncertainty {
+    /// Covariance of `[ε^N, δb_g^B, δb_a^B]`, estimated − true ([`crate::covariance`]).
+    pub p: Mat9,
+    /// The relative part `[ε_rel^N, δb_rel^N, ν]` (before the reference's errors).
+    pub p_rel: Mat7,
+    /// The estimate's sensitivity to the reference's offsets (attitude, bias; 1 and 0 settled).
+    pub s_att: f64,
+    pub s_bias: f64,
 }
 
 /// The shared estimate of both filters.
@@ -138,7 +159,13 @@ pub struct Aligner {
     bias_integrator: bool,
     initial_error: Vector3<f64>,
     filter: FilterKind,
+    /// 1σ of the theodolite (rad): its message's, or the configured one before any.
     optical_sigma: f64,
+    /// The PI loops' error covariance along their schedule (`None` for the KF).
+    loop_cov: Option<LoopCovariance>,
+    /// Datasheet accelerometer-bias covariance in B, gravity magnitude (m/s²).
+    p_ba_b: Matrix3<f64>,
+    g_mps2: f64,
     quality_beta1: f64,
     // state
     phase: Phase,
@@ -169,10 +196,18 @@ impl Aligner {
         } else {
             Matrix3::identity()
         };
+        let schedule = schedule(p);
+        let loop_cov = match p.filter {
+            FilterKind::Pi | FilterKind::PiScheduled => Some(LoopCovariance::new(p, &schedule)),
+            FilterKind::Kf => None,
+        };
         Aligner {
             dt,
             coarse_samples: p.coarse_samples.max(1),
-            schedule: schedule(p),
+            schedule,
+            loop_cov,
+            p_ba_b: crate::params::ImuSigmas::cov_b(&p.c_s_b, &p.datasheet.accel_bias_s_mps2),
+            g_mps2: p.g_mps2(),
             lpf_tau: p.lpf_tau_s,
             alpha1,
             g_z: p.g_n_mps2.z,
@@ -203,6 +238,16 @@ impl Aligner {
     /// (returns false).
     pub fn set_optical_yaw(&mut self, yaw_rad: f64) -> bool {
         self.frame.set_yaw(yaw_rad)
+    }
+
+    /// An optical azimuth (rad) with its 1σ (rad), as the theodolite's message carries them;
+    /// the σ is kept (for the covariance) when it is finite and ≥ 0 and the azimuth accepted.
+    pub fn set_optical(&mut self, yaw_rad: f64, sigma_rad: f64) -> bool {
+        let ok = self.frame.set_yaw(yaw_rad);
+        if ok && sigma_rad.is_finite() && sigma_rad >= 0.0 {
+            self.optical_sigma = sigma_rad;
+        }
+        ok
     }
 
     pub fn phase(&self) -> Phase {
@@ -437,24 +482,54 @@ impl Aligner {
         }
     }
 
-    /// Quality figures for the handoff.
-    pub fn quality(&self) -> Quality {
+    /// The uncertainty of the current estimate (`None` during coarse alignment), with the
+    /// IMU's pulse weights: the relative part from the filter (the KF's covariance, or the PI
+    /// loops' error dynamics at this fine interval), composed with the reference's errors
+    /// ([`crate::covariance`]).
+    pub fn uncertainty(&self, pulses: &Pulses) -> Option<Uncertainty> {
+        if self.phase != Phase::Fine {
+            return None;
+        }
+        let c = &self.est.c_b_n;
+        let (p_rel, s_att, s_bias) = match &self.loop_cov {
+            Some(lc) => lc.relative(
+                &self.schedule,
+                self.fine_intervals,
+                c,
+                pulses.accel_quantum_mps,
+            ),
+            None => (kf_relative(&self.kf, c), 1.0, 0.0),
+        };
+        let refs = ReferenceErrors {
+            p_ba_b: self.p_ba_b,
+            optical_sigma_rad: self.optical_sigma,
+            gyro_quantum_rad: pulses.gyro_quantum_rad,
+            g_mps2: self.g_mps2,
+            w_ie_n_radps: self.w_ie_n,
+        };
+        Some(Uncertainty {
+            p: compose(c, &p_rel, s_att, s_bias, &refs),
+            p_rel,
+            s_att,
+            s_bias,
+        })
+    }
+
+    /// Quality figures for the handoff (1σ from [`Aligner::uncertainty`]; infinite during
+    /// coarse alignment).
+    pub fn quality(&self, pulses: &Pulses) -> Quality {
         let residual = self.est.e_f.norm();
-        match (self.phase, self.filter) {
-            (Phase::Fine, FilterKind::Kf) => {
-                let k = &self.kf;
+        match self.uncertainty(pulses) {
+            Some(u) => {
+                let q2 = pulses.gyro_quantum_rad.powi(2) / 12.0;
+                let tilt = u.p_rel[(0, 0)].max(u.p_rel[(1, 1)]) + q2;
                 Quality {
-                    tilt_sigma_rad: k.p(1, 1).max(k.p(2, 2)).max(0.0).sqrt(),
-                    yaw_sigma_rad: k.p(3, 3).max(0.0).sqrt(),
+                    tilt_sigma_rad: tilt.max(0.0).sqrt(),
+                    yaw_sigma_rad: u.p[(2, 2)].max(0.0).sqrt(),
                     residual_rad: residual,
                 }
             }
-            (Phase::Fine, FilterKind::Pi | FilterKind::PiScheduled) => Quality {
-                tilt_sigma_rad: self.mean_ef.x.abs().max(self.mean_ef.y.abs()),
-                yaw_sigma_rad: self.mean_ef.z.hypot(self.optical_sigma),
-                residual_rad: residual,
-            },
-            (Phase::Coarse, _) => Quality {
+            None => Quality {
                 tilt_sigma_rad: f64::INFINITY,
                 yaw_sigma_rad: f64::INFINITY,
                 residual_rad: residual,
@@ -540,6 +615,23 @@ impl Aligner {
         }
         Ok(())
     }
+}
+
+/// The Kalman filter's covariance as the relative part `[ε_rel^N, δb_rel^N, ν]`: its states
+/// are true − estimated (`γ`, `x_bg`, `x_ba` in B), the handoff's estimated − true, so every
+/// block keeps its sign; the biases go to N with `Ĉ`, ν is the accelerometer bias error along
+/// the down axis `Ĉ(3,:)`.
+fn kf_relative(kf: &Kf, c_b_n: &Matrix3<f64>) -> Mat7 {
+    let p = crate::kf::Mat10::from_fn(|i, j| kf.p(i, j));
+    let mut t = nalgebra::SMatrix::<f64, 7, KF_STATES>::zeros();
+    for i in 0..3 {
+        t[(i, 1 + i)] = 1.0;
+        for j in 0..3 {
+            t[(3 + i, 4 + j)] = c_b_n[(i, j)];
+        }
+        t[(6, 7 + i)] = c_b_n[(2, i)];
+    }
+    t * p * t.transpose()
 }
 
 /// The gains of the fine loop: the paper's, or scheduled from them (`pi-scheduled`). A

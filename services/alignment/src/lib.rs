@@ -18,6 +18,7 @@
 pub mod aligner;
 pub mod checkpoint;
 pub mod coarse;
+pub mod covariance;
 mod errdyn;
 pub mod gains;
 mod kf;
@@ -29,8 +30,8 @@ pub mod schedule;
 pub mod stuck;
 
 pub use aligner::{
-    AlignSnapshot, Aligner, Phase, Quality, RestoreError, MAX_STEP_S, PAD_MAX_RATE_RADPS,
-    PAD_MAX_SPECIFIC_FORCE_MPS2, PAD_MIN_SPECIFIC_FORCE_MPS2,
+    AlignSnapshot, Aligner, Phase, Pulses, Quality, RestoreError, Uncertainty, MAX_STEP_S,
+    PAD_MAX_RATE_RADPS, PAD_MAX_SPECIFIC_FORCE_MPS2, PAD_MIN_SPECIFIC_FORCE_MPS2,
 };
 pub use coarse::{
     expected_unobservable_offsets, predict_coarse_errors, CoarsePrediction, CoarseReport, YawSource,
@@ -85,11 +86,17 @@ pub struct AlignmentService {
     stuck_bias_hold_s: Option<Vector3<f64>>,
     stuck_bias_bound_radps: f64,
     stuck_settle_intervals: u64,
+    /// The pulse weights of the last accepted IMU sample (the covariance's quantization).
+    pulses: Pulses,
 }
 
 impl AlignmentService {
     pub fn new(scenario: &Scenario) -> AlignmentService {
         let params = AlignParams::from_scenario(scenario);
+        let pulses = Pulses {
+            gyro_quantum_rad: params.gyro_quantum_rad,
+            accel_quantum_mps: params.accel_quantum_mps,
+        };
         AlignmentService {
             stuck: StuckAxisMonitor::from_scenario(scenario),
             stuck_bias_hold_s: None,
@@ -107,6 +114,7 @@ impl AlignmentService {
             optical_rejected: 0,
             resumed: false,
             imu_fault: false,
+            pulses,
         }
     }
 
@@ -118,9 +126,15 @@ impl AlignmentService {
         &self.aligner
     }
 
+    /// The uncertainty of the current estimate with the IMU's own pulse weights (`None`
+    /// during coarse alignment).
+    pub fn uncertainty(&self) -> Option<Uncertainty> {
+        self.aligner.uncertainty(&self.pulses)
+    }
+
     /// An optical azimuth measurement; rejected (and counted) if its CRC or value is bad.
     pub fn on_optical(&mut self, m: &OpticalAzimuth) {
-        if m.crc_ok() && self.aligner.set_optical_yaw(m.yaw_rad) {
+        if m.crc_ok() && self.aligner.set_optical(m.yaw_rad, m.sigma_rad) {
             self.optical_accepted += 1;
         } else {
             self.optical_rejected += 1;
@@ -170,6 +184,11 @@ impl AlignmentService {
         }
         self.last_sample_seq = s.header.seq;
         self.last_t_sample_ns = s.header.t_sample_ns;
+        // the decoder has checked the pulse weights (finite, > 0)
+        self.pulses = Pulses {
+            gyro_quantum_rad: s.gyro_quantum_rad,
+            accel_quantum_mps: s.accel_quantum_mps,
+        };
         Some(self.state())
     }
 
@@ -287,7 +306,7 @@ impl AlignmentService {
     /// once fine alignment runs, DEGRADED (not VALID) if liftoff comes during coarse.
     pub fn handoff(&self, liftoff_source: u32) -> AlignHandoff {
         let snap = self.aligner.snapshot();
-        let q = self.aligner.quality();
+        let q = self.aligner.quality(&self.pulses);
         let mut h = AlignHandoff {
             filter: filter_code(snap.filter),
             liftoff_source,
@@ -304,6 +323,18 @@ impl AlignmentService {
             residual_rad: q.residual_rad,
             ..Default::default()
         };
+        if let Some(u) = self.aligner.uncertainty(&self.pulses) {
+            let block = |i: usize, j: usize| {
+                let b = u.p.fixed_view::<3, 3>(i, j);
+                [0, 1, 2].map(|r| [b[(r, 0)], b[(r, 1)], b[(r, 2)]])
+            };
+            h.p_att_rad2 = block(0, 0);
+            h.p_att_bg_rad2ps = block(0, 3);
+            h.p_bg_rad2ps2 = block(3, 3);
+            h.p_att_ba_radmps2 = block(0, 6);
+            h.p_bg_ba_radmps3 = block(3, 6);
+            h.p_ba_m2ps4 = block(6, 6);
+        }
         h.header.seq = 0;
         h.header.sample_seq = self.last_sample_seq;
         h.header.t_sample_ns = self.last_t_sample_ns;

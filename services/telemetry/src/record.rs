@@ -1,5 +1,6 @@
-//! The recording file format (version 3: `ControlCommand` gained its `source`; version 2:
-//! the message header gained `t_in_ns`), written by the telemetry service.
+//! The recording file format (version 5: `AlignHandoff` gained its covariance blocks;
+//! version 3: `ControlCommand` gained its `source`; version 2: the message header gained
+//! `t_in_ns`), written by the telemetry service.
 //!
 //! ```text
 //! file    := header record*
@@ -25,7 +26,7 @@ use std::io::{Read, Write};
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"PADNAVTL";
 /// Format version.
-pub const VERSION: u16 = 4;
+pub const VERSION: u16 = 5;
 /// Topic id of the end record (no topic has id 0).
 pub const END_TOPIC: u16 = 0;
 /// Bytes of a record around the payload: len u32 + topic u16 + flags u16 + t_recv u64 + crc u32.

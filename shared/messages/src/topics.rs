@@ -151,14 +151,33 @@ topics! {
         lon_rad: f64, unit "rad";
         /// Pad survey height above the WGS-84 ellipsoid.
         h_m: f64, unit "m";
-        /// 1-sigma tilt uncertainty.
+        /// 1-sigma tilt error relative to the accelerometers' level (the larger horizontal
+        /// axis): how well the estimate sits on its reference. The unobservable horizontal
+        /// accelerometer biases' tilt is in p_att_rad2, correlated with p_ba_m2ps4.
         tilt_sigma_rad: f64, unit "rad";
-        /// 1-sigma azimuth uncertainty.
+        /// 1-sigma azimuth error, the theodolite's error included (counted once).
         yaw_sigma_rad: f64, unit "rad";
         /// Last vertical velocity estimate magnitude.
         vz_mps: f64, unit "m/s";
         /// Last filtered attitude error magnitude.
         residual_rad: f64, unit "rad";
+        /// Covariance of the attitude error e in NED (estimated - true: C_est = (I + [e x])
+        /// C_true), row-major; with the next five blocks the covariance of [e, gyro bias error,
+        /// accelerometer bias error] (bias errors estimated - true, body frame).
+        p_att_rad2: [[f64; 3]; 3], unit "rad^2";
+        /// Cross-covariance of the attitude error (NED, rows) and the gyro bias error (body,
+        /// columns).
+        p_att_bg_rad2ps: [[f64; 3]; 3], unit "rad^2/s";
+        /// Covariance of the gyro bias error in the body frame.
+        p_bg_rad2ps2: [[f64; 3]; 3], unit "rad^2/s^2";
+        /// Cross-covariance of the attitude error (NED, rows) and the accelerometer bias error
+        /// (body, columns).
+        p_att_ba_radmps2: [[f64; 3]; 3], unit "rad m/s^2";
+        /// Cross-covariance of the gyro bias error (rows) and the accelerometer bias error
+        /// (columns), body frame.
+        p_bg_ba_radmps3: [[f64; 3]; 3], unit "rad m/s^3";
+        /// Covariance of the accelerometer bias error in the body frame.
+        p_ba_m2ps4: [[f64; 3]; 3], unit "m^2/s^4";
     }
 
     /// Navigation state, every sample in flight.

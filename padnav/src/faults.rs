@@ -3,7 +3,7 @@
 //! recording, and the per-fault table of a run (injected, detected by each receiver).
 
 use crate::flightctl::SeenDetections;
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use padnav_config::{FaultSpec, FaultTarget, Scenario};
 use padnav_messages::seq::{SeqMonitor, SeqVerdict};
 use padnav_messages::status::{EventKind, ServiceId};
@@ -52,17 +52,28 @@ pub fn prepare(sc: &mut Scenario, origin: &str, cli: &[String]) -> Result<()> {
                     name(i)
                 );
             }
-            if topic == Topic::ControlCommand.name() {
-                bail!(
-                    "{}: faults on `{topic}` are not supported: it is the sequencer's own \
-                     channel (start, liftoff, stop), without retries; inject on the data topics, \
-                     heartbeats or events instead",
-                    name(i)
-                );
+            if let Some(why) = Topic::from_name(topic).and_then(refused_topic) {
+                bail!("{}: faults on `{topic}` are not supported: {why}", name(i));
             }
         }
     }
     Ok(())
+}
+
+/// Why faults on `t` are refused, if they are: the topics only flightctl publishes pass
+/// no fault-injection edge — its command channel (start, liftoff, stop, without retries)
+/// and its ground link (telecommand acknowledgements, the run's identity and time
+/// correlation for the ground station).
+pub fn refused_topic(t: Topic) -> Option<&'static str> {
+    match t {
+        Topic::ControlCommand => Some(
+            "it is the sequencer's own channel (start, liftoff, stop), without retries; inject on the data topics, heartbeats or events instead",
+        ),
+        _ if t.publishers() == [ServiceId::Flightctl] => Some(
+            "flightctl's ground link publishes it for the ground station, outside the fault-injection edge",
+        ),
+        _ => None,
+    }
 }
 
 /// The banner a run with faults prints first and the report shows at its top.
@@ -80,26 +91,39 @@ pub fn banner(sc: &Scenario) -> Option<String> {
 }
 
 /// The telemetry's view: detections in a recording (CRC, gaps, duplicates, late messages
-/// per topic and publisher), as a ground station decoding it finds them.
-pub fn recording_detections(rec: &padnav_telemetry::record::Recording) -> Detections {
-    let mut det = Detections::new(ServiceId::Telemetry);
-    let mut mons: BTreeMap<(u16, u32), SeqMonitor> = BTreeMap::new();
-    // corrupt messages of multi-publisher topics not yet matched to a hole: their
-    // publisher is unknown, so the next gap of any publisher of the topic takes them
-    let mut unmatched: BTreeMap<u16, u64> = BTreeMap::new();
-    for r in &rec.records {
-        let Some(topic) = padnav_telemetry::record::topic_of(r.topic) else {
-            continue;
-        };
-        let ok = padnav_messages::raw_crc_ok(&r.payload);
+/// per topic and publisher), as a ground station decoding it finds them — fed one record
+/// at a time, in fixed memory.
+pub struct RecordingWatch {
+    det: Detections,
+    /// Per (topic id, publisher id) — at most a few dozen streams.
+    mons: BTreeMap<(u16, u32), SeqMonitor>,
+    /// Corrupt messages of multi-publisher topics not yet matched to a hole: their publisher
+    /// is unknown, so the next gap of any publisher of the topic takes them.
+    unmatched: BTreeMap<u16, u64>,
+}
+
+impl Default for RecordingWatch {
+    fn default() -> Self {
+        RecordingWatch {
+            det: Detections::new(ServiceId::Telemetry),
+            mons: BTreeMap::new(),
+            unmatched: BTreeMap::new(),
+        }
+    }
+}
+
+impl RecordingWatch {
+    /// One recorded payload of `topic`.
+    pub fn push(&mut self, topic: Topic, payload: &[u8]) {
+        let ok = padnav_messages::raw_crc_ok(payload);
         let src = if ok {
-            padnav_telemetry::accounting::source_of(topic, &r.payload)
+            padnav_telemetry::accounting::source_of(topic, payload)
         } else {
             0
         };
-        let seq = padnav_messages::raw_seq(&r.payload).unwrap_or(0);
+        let seq = padnav_messages::raw_seq(payload).unwrap_or(0);
         let key = (topic.id(), src);
-        let m = mons.entry(key).or_insert_with(|| {
+        let m = self.mons.entry(key).or_insert_with(|| {
             if topic == Topic::HealthHeartbeat {
                 SeqMonitor::joining()
             } else {
@@ -110,12 +134,12 @@ pub fn recording_detections(rec: &padnav_telemetry::record::Recording) -> Detect
         let v = if ok || single {
             m.push_checked(ok, seq)
         } else {
-            *unmatched.entry(topic.id()).or_default() += 1;
+            *self.unmatched.entry(topic.id()).or_default() += 1;
             SeqVerdict::Corrupt
         };
         let v = match v {
             SeqVerdict::New { missing } if missing > 0 && !single => {
-                let u = unmatched.entry(topic.id()).or_default();
+                let u = self.unmatched.entry(topic.id()).or_default();
                 let by_corrupt = missing.min(*u);
                 *u -= by_corrupt;
                 SeqVerdict::New {
@@ -124,9 +148,24 @@ pub fn recording_detections(rec: &padnav_telemetry::record::Recording) -> Detect
             }
             v => v,
         };
-        det.seq_verdict(topic, v, 0, 0);
+        self.det.seq_verdict(topic, v, 0, 0);
     }
-    det
+
+    /// The detections so far.
+    pub fn detections(&self) -> &Detections {
+        &self.det
+    }
+}
+
+/// [`RecordingWatch`] over a whole in-memory recording (tests and tools).
+pub fn recording_detections(rec: &padnav_telemetry::record::Recording) -> Detections {
+    let mut w = RecordingWatch::default();
+    for r in &rec.records {
+        if let Some(topic) = Topic::from_id(r.topic) {
+            w.push(topic, &r.payload);
+        }
+    }
+    w.det
 }
 
 /// What detects a fault of `kind`: the detection kind a receiver counts for it.
@@ -402,4 +441,66 @@ pub fn detection_rows(d: &RunDetections) -> Vec<Value> {
             json!({"service": s, "kind": k, "topic": t, "count": c, "samples": n})
         })
         .collect()
+}
+
+/// Send FaultOn / FaultOff for fault `fault` to every service of the run in `a.run`.
+pub fn switch(run_dir: &Path, fault: usize, on: bool) -> Result<String> {
+    use padnav_bus::{ipc::IpcBus, Bus, Delivery, PubConfig, Publish, RunId};
+    use padnav_messages::status::{CommandKind, ServiceId};
+    let scen = run_dir.join("scenario.toml");
+    let sc = Scenario::load(&scen).with_context(|| {
+        format!(
+            "{} is not a run folder of `padnav run` (no readable scenario.toml)",
+            run_dir.display()
+        )
+    })?;
+    let Some(spec) = sc.faults.get(fault) else {
+        anyhow::bail!(
+            "--fault {}: the run has {} fault(s) (0..={})",
+            fault,
+            sc.faults.len(),
+            sc.faults.len().saturating_sub(1)
+        );
+    };
+    let id = run_dir
+        .file_name()
+        .and_then(|n| n.to_str())
+        .context("the run folder has no name")?;
+    let bus = IpcBus::new(RunId::new(id)?, "operator")
+        .with_context(|| format!("joining run {id} (is it running?)"))?;
+    let mut p = bus.publisher::<padnav_messages::ControlCommand>(&PubConfig {
+        delivery: Delivery::Lossless {
+            deadline: std::time::Duration::from_secs(2),
+        },
+        expected_subscribers: 0,
+        optional_subscribers: 0,
+        notify_every: 1,
+        first_seq: 0,
+    })?;
+    let kind = if on {
+        CommandKind::FaultOn
+    } else {
+        CommandKind::FaultOff
+    };
+    let mut c = padnav_messages::ControlCommand {
+        kind: kind as u32,
+        target: ServiceId::All as u32,
+        arg: fault as u64,
+        source: ServiceId::Operator as u32,
+        ..Default::default()
+    };
+    let reached = p.publish(&mut c)?;
+    p.flush()?;
+    if reached == 0 {
+        anyhow::bail!("run {id}: no service received the command (has the run ended?)");
+    }
+    // the services take commands between samples: keep the sample until they have
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    Ok(format!(
+        "fault {} ({}:{}) switched {} in run {id} ({reached} services reached)",
+        fault,
+        spec.target,
+        spec.kind,
+        if on { "on" } else { "off" }
+    ))
 }

@@ -12,7 +12,8 @@
 mod common;
 use common::Scratch;
 use nalgebra::{Matrix3, Vector3};
-use padnav::command::run::{decode, run_processes, ChainRun, Outcome};
+use padnav::chain::processes::run_processes;
+use padnav::chain::{decode, ChainRun, Decoded};
 use padnav::faults::{gather, prepare, recording_detections, RunDetections};
 use padnav_config::{Scenario, SwayKind};
 use padnav_messages::status::{self, EventKind};
@@ -32,7 +33,7 @@ fn short_mission() -> Scenario {
 
 struct Run {
     run: ChainRun,
-    out: Outcome,
+    out: Decoded,
     det: RunDetections,
     _scratch: Scratch,
 }
@@ -55,11 +56,11 @@ fn run_on(mut sc: Scenario, faults: &[&str]) -> Run {
     prepare(&mut sc, "test", &specs).expect("faults check");
     let scratch = Scratch::new("faults");
     let run = run_processes(&sc, Mode::Fast, scratch.path(), false).expect("chain run");
-    let out = decode(&run.recording);
+    let out = decode(&run.recording().expect("the run's recording"));
     let det = gather(
         &run.dir,
-        run.timings.detections.as_ref(),
-        &recording_detections(&run.recording),
+        Some(&run.report.detections),
+        &recording_detections(&run.recording().expect("the run's recording")),
     );
     Run {
         run,
@@ -76,7 +77,7 @@ fn handoff(r: &Run) -> AlignHandoff {
 /// Largest 3-2-1 angle difference between two handoff attitudes (arcsec).
 fn handoff_diff_arcsec(a: &AlignHandoff, b: &AlignHandoff) -> f64 {
     let m = |h: &AlignHandoff| Matrix3::from_fn(|i, j| h.c_b_n[i][j]);
-    padnav::pipeline::euler_error_arcsec(&m(a), &m(b))
+    padnav::compare::euler_error_arcsec(&m(a), &m(b))
         .iter()
         .fold(0.0f64, |x, y| x.max(y.abs()))
 }
@@ -167,10 +168,10 @@ fn drops_and_bursts_are_counted_and_lose_no_integrated_motion() {
 
 #[test]
 fn corrupted_messages_on_every_topic_are_all_caught_by_their_crc_and_none_is_used() {
-    // every topic a fault may target (control/command is refused: see faults::prepare)
+    // every topic a fault may target (flightctl's own are refused: see faults::prepare)
     let topics: Vec<Topic> = Topic::ALL
         .into_iter()
-        .filter(|t| *t != Topic::ControlCommand)
+        .filter(|t| padnav::faults::refused_topic(*t).is_none())
         .collect();
     // 1 % on each; a fast run beats only a few times (ready, running, then 10 Hz while it
     // lasts; its closing beats go out clean), so 75 % there: a corrupted ready beat delays
@@ -223,7 +224,7 @@ fn corrupted_messages_on_every_topic_are_all_caught_by_their_crc_and_none_is_use
     // copy reached every subscriber) are exactly those no state was computed from
     let mut good = std::collections::BTreeSet::new();
     let mut last = 0;
-    for rec in &r.run.recording.records {
+    for rec in &r.run.recording().expect("the run's recording").records {
         if let Some(s) = rec.decode::<ImuSample>() {
             if s.crc_ok() {
                 good.insert(s.header.seq);
@@ -241,7 +242,7 @@ fn corrupted_messages_on_every_topic_are_all_caught_by_their_crc_and_none_is_use
             n.header.sample_seq
         );
     }
-    for rec in &r.run.recording.records {
+    for rec in &r.run.recording().expect("the run's recording").records {
         if let Some(a) = rec.decode::<AlignState>() {
             if a.crc_ok() && a.header.sample_seq > 0 {
                 assert!(
@@ -282,7 +283,8 @@ fn nan_inf_and_spikes_are_rejected_counted_and_bridged() {
     // the distinct samples changed (a NaN and an Inf may hit the same one), as recorded
     let nonfinite = all
         .run
-        .recording
+        .recording()
+        .expect("the run's recording")
         .records
         .iter()
         .filter_map(|r| r.decode::<ImuSample>())
@@ -397,7 +399,7 @@ fn a_frozen_imu_stream_is_detected_within_a_second_and_flagged() {
     let mut first = None;
     let mut flagged = 0;
     let mut before: Option<AlignState> = None;
-    for rec in &r.run.recording.records {
+    for rec in &r.run.recording().expect("the run's recording").records {
         if let Some(e) = rec.decode::<padnav_messages::SequenceEvent>() {
             if e.kind == EventKind::Frozen as u32 && first.is_none() {
                 first = Some(e.header.sample_seq);
@@ -554,7 +556,8 @@ fn a_killed_alignment_resumes_from_its_last_state() {
     let kill = sample_at(50.0);
     let states: Vec<AlignState> = r
         .run
-        .recording
+        .recording()
+        .expect("the run's recording")
         .records
         .iter()
         .filter_map(|x| x.decode::<AlignState>())
@@ -577,7 +580,7 @@ fn a_killed_alignment_resumes_from_its_last_state() {
         "the replacement started over"
     );
     let m = |a: &AlignState| Matrix3::from_fn(|i, j| a.c_b_n[i][j]);
-    let step = padnav::pipeline::euler_error_arcsec(&m(first_after), &m(last_before))
+    let step = padnav::compare::euler_error_arcsec(&m(first_after), &m(last_before))
         .iter()
         .fold(0.0f64, |x, y| x.max(y.abs()));
     // the same sample from the same state: within the handoff bound; a coarse restart would
@@ -731,7 +734,8 @@ fn a_stuck_gyro_axis_is_detected_within_a_second_and_flagged() {
     assert_eq!(ev.value, 1.0, "the event names the y axis of S");
     let flagged = r
         .run
-        .recording
+        .recording()
+        .expect("the run's recording")
         .records
         .iter()
         .filter_map(|x| x.decode::<AlignState>())

@@ -27,7 +27,12 @@ pub mod observability;
 pub mod params;
 mod reference;
 pub mod schedule;
+pub mod shell;
 pub mod stuck;
+
+/// The alignment's own account of its handoff in the run folder (`alignment.json`),
+/// written at its end: independent of the recorder.
+pub const HANDOFF_FILE: &str = "alignment.json";
 
 pub use aligner::{
     AlignSnapshot, Aligner, Phase, Pulses, Quality, RestoreError, Uncertainty, MAX_STEP_S,

@@ -9,9 +9,13 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 pub mod faults;
+pub mod ground;
 mod montecarlo;
+pub mod realtime;
 pub use faults::{Fault, FaultKind, FaultParam, FaultSpec, FaultTarget};
+pub use ground::{Time, Uplink};
 pub use montecarlo::{MonteCarlo, Spread};
+pub use realtime::{Realtime, SchedPolicy};
 
 /// A configuration error: names the file, the key and what is allowed.
 #[derive(Debug, thiserror::Error)]
@@ -39,6 +43,10 @@ pub enum ConfigError {
     },
 }
 
+/// Largest scenario file read: 1 MiB (the shipped ones are under 4 kB; a thousand
+/// `[[faults]]` entries fit).
+pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
+
 /// The whole scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -51,8 +59,13 @@ pub struct Scenario {
     pub optical: Optical,
     pub alignment: Alignment,
     pub flight: Flight,
+    pub truth: TruthWorld,
     pub navigation: Navigation,
     pub telemetry: Telemetry,
+    /// `[time]`: the UTC of the mission's clock (packets' time codes).
+    pub time: Time,
+    /// `[uplink]`: CCSDS telecommands from the ground.
+    pub uplink: Uplink,
     pub montecarlo: MonteCarlo,
     /// `[[faults]]`: faults to inject (none by default), see [`FaultSpec`].
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -121,6 +134,9 @@ pub struct Run {
     /// checkpoint, within flightctl's restart budget; off: a crash ends the run (the
     /// recorder's: the flight goes on without it).
     pub restart_crashed: bool,
+    /// `[run.realtime]`: scheduling policy, priorities, memory lock and CPUs of the services
+    /// in real time (see [`realtime`]).
+    pub realtime: Realtime,
 }
 
 /// `[run] wait`: how a service waits for its next sample.
@@ -151,6 +167,7 @@ impl Default for Run {
             flight_duration_s: 540.0,
             wait: WaitStrategy::Event,
             restart_crashed: false,
+            realtime: Realtime::default(),
         }
     }
 }
@@ -441,6 +458,30 @@ impl Default for Flight {
     }
 }
 
+/// `[truth]`: physics of the simulated world that the flight software does not share (read
+/// by the sensor's simulator alone, on the pad and in flight).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct TruthWorld {
+    /// The Earth's gravity field of the truth.
+    pub gravity: TruthGravity,
+}
+
+/// `[truth] gravity`: the truth's gravity field. The navigation and the alignment always
+/// carry their own WGS-84 J2 model; a truth richer than that model makes the model's error
+/// part of every flight error (issue 20).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum TruthGravity {
+    /// EGM2008's zonal harmonics to degree 6 (the longitude-independent part of the field).
+    #[default]
+    #[serde(rename = "egm2008-zonal")]
+    Egm2008Zonal,
+    /// The navigation's own WGS-84 J2 model: truth and model agree (the mechanization's own
+    /// error, the paper's world).
+    #[serde(rename = "wgs84-j2")]
+    Wgs84J2,
+}
+
 /// `[navigation]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -471,11 +512,32 @@ impl Scenario {
         Ok(s)
     }
 
-    /// Read and parse a scenario file.
+    /// Read and parse a scenario file (at most [`MAX_SCENARIO_BYTES`]: a scenario is a few
+    /// kB of TOML; a larger input, `/dev/zero` or a recording by mistake, is refused before
+    /// it is read whole).
     pub fn load(path: &Path) -> Result<Scenario, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        use std::io::Read;
+        let io = |source| ConfigError::Io {
             path: path.display().to_string(),
             source,
+        };
+        let f = std::fs::File::open(path).map_err(io)?;
+        let mut bytes = Vec::new();
+        f.take(MAX_SCENARIO_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(io)?;
+        if bytes.len() as u64 > MAX_SCENARIO_BYTES {
+            return Err(ConfigError::Parse {
+                origin: path.display().to_string(),
+                message: format!(
+                    "larger than {} KiB: not a scenario file",
+                    MAX_SCENARIO_BYTES / 1024
+                ),
+            });
+        }
+        let text = String::from_utf8(bytes).map_err(|e| ConfigError::Parse {
+            origin: path.display().to_string(),
+            message: format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
         })?;
         Scenario::from_toml(&text, &path.display().to_string())
     }
@@ -525,6 +587,7 @@ impl Scenario {
             3_000.0,
             "s",
         )?;
+        r.realtime.validate(o, r.wait)?;
         let s = &self.site;
         range(
             o,
@@ -871,6 +934,8 @@ impl Scenario {
                 "(every Nth message; 0 = none)",
             )?;
         }
+        self.time.validate(o)?;
+        self.uplink.validate(o)?;
         self.montecarlo.validate(o)?;
         faults::validate_faults(&self.faults, o, r.pad_duration_s + r.flight_duration_s)?;
         Ok(())

@@ -92,51 +92,69 @@ fn bench(c: &mut Criterion) {
     });
     g.finish();
 
-    c.bench_function("service on_imu (decode, step, solution, seal)", |b| {
-        let sample = |seq: u64| {
-            let k = seq as i64;
-            let mut s = ImuSample {
-                gyro_counts: [3 * k, -k, 17 * k],
-                accel_counts: [-147 * k, 2 * k, -k],
-                gyro_quantum_rad: 9.696e-6,
-                accel_quantum_mps: 0.0017,
+    // the service's step, without and with the error covariance (a handoff that carries
+    // none publishes infinite 1σ and propagates nothing)
+    for (name, with_cov) in [
+        ("service on_imu (decode, step, solution, seal)", false),
+        (
+            "service on_imu with covariance (decode, step, covariance, solution, seal)",
+            true,
+        ),
+    ] {
+        c.bench_function(name, |b| {
+            let sample = |seq: u64| {
+                let k = seq as i64;
+                let mut s = ImuSample {
+                    gyro_counts: [3 * k, -k, 17 * k],
+                    accel_counts: [-147 * k, 2 * k, -k],
+                    gyro_quantum_rad: 9.696e-6,
+                    accel_quantum_mps: 0.0017,
+                    ..Default::default()
+                };
+                s.header.seq = seq;
+                s.seal();
+                s
+            };
+            let mut h = AlignHandoff {
+                c_b_n: rows_from_mat(&Matrix3::identity()),
+                lat_rad: 34.43 * DEG,
+                lon_rad: 127.53 * DEG,
                 ..Default::default()
             };
-            s.header.seq = seq;
-            s.seal();
-            s
-        };
-        let mut h = AlignHandoff {
-            c_b_n: rows_from_mat(&Matrix3::identity()),
-            lat_rad: 34.43 * DEG,
-            lon_rad: 127.53 * DEG,
-            ..Default::default()
-        };
-        h.header.sample_seq = 0;
-        h.seal();
-        let samples: Vec<ImuSample> = (1..=54_000).map(sample).collect();
-        let mut sink = |m: &NavState| {
-            black_box(m.header.crc);
-        };
-        // a fresh service per 54,000 samples, timed only while it integrates
-        b.iter_custom(|iters| {
-            let mut total = Duration::ZERO;
-            let mut remaining = iters as usize;
-            while remaining > 0 {
-                let n = remaining.min(samples.len());
-                let mut svc = NavigationService::new(&Scenario::default());
-                svc.on_imu(&sample(0), &mut sink);
-                svc.on_handoff(&h, &mut sink).expect("handoff");
-                let t0 = Instant::now();
-                for s in &samples[..n] {
-                    svc.on_imu(black_box(s), &mut sink);
-                }
-                total += t0.elapsed();
-                remaining -= n;
+            if with_cov {
+                // the paper case's magnitudes: 8″/10″/2″ attitude, 0.02 deg/h, 50 µg
+                let d = |v: f64| [[v, 0.0, 0.0], [0.0, v, 0.0], [0.0, 0.0, v]];
+                h.p_att_rad2 = d(4e-5f64.powi(2));
+                h.p_bg_rad2ps2 = d(1e-7f64.powi(2));
+                h.p_ba_m2ps4 = d(5e-4f64.powi(2));
             }
-            total
-        })
-    });
+            h.header.sample_seq = 0;
+            h.seal();
+            let samples: Vec<ImuSample> = (1..=54_000).map(sample).collect();
+            let mut sink = |m: &NavState| {
+                black_box(m.header.crc);
+            };
+            // a fresh service per 54,000 samples, timed only while it integrates
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                let mut remaining = iters as usize;
+                while remaining > 0 {
+                    let n = remaining.min(samples.len());
+                    let mut svc = NavigationService::new(&Scenario::default());
+                    svc.on_imu(&sample(0), &mut sink);
+                    svc.on_handoff(&h, &mut sink).expect("handoff");
+                    assert_eq!(svc.covariance().is_some(), with_cov);
+                    let t0 = Instant::now();
+                    for s in &samples[..n] {
+                        svc.on_imu(black_box(s), &mut sink);
+                    }
+                    total += t0.elapsed();
+                    remaining -= n;
+                }
+                total
+            })
+        });
+    }
 }
 
 criterion_group!(benches, bench);

@@ -2,6 +2,7 @@
 //! the node shell every second in flight when the scenario restarts the service; see
 //! `padnav_runtime::restart`). Plain numbers in SI, JSON on disk.
 
+use crate::covariance::{Mat15, NavCovariance, NoiseDensities};
 use crate::{NavCounters, NavSnapshot, ServiceSnapshot};
 use nalgebra::{Matrix3, Vector3};
 use padnav_messages::ImuSample;
@@ -36,6 +37,25 @@ pub struct NavCheckpoint {
     pub counters: NavCounters,
     pub next_out_seq: u64,
     pub degraded: bool,
+    /// The error covariance (absent: not known; a checkpoint of before it resumes with the
+    /// 1σ unknown).
+    #[serde(default)]
+    pub covariance: Option<CovarianceCheckpoint>,
+}
+
+/// [`NavCovariance`] as plain numbers.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CovarianceCheckpoint {
+    /// The 15 × 15 covariance, row-major.
+    pub p: Vec<f64>,
+    /// What the next propagation has accumulated: specific-force increment in E (m/s),
+    /// time (s), nominal intervals.
+    pub pending_dv_e_mps: [f64; 3],
+    pub pending_t_s: f64,
+    pub pending_intervals: u64,
+    /// The white noises it grows with (rad/√s, m/s/√s).
+    pub arw_rad_per_rts: f64,
+    pub vrw_mps_per_rts: f64,
 }
 
 fn rows(c: &Matrix3<f64>) -> [[f64; 3]; 3] {
@@ -65,6 +85,18 @@ impl NavCheckpoint {
             counters: s.counters,
             next_out_seq: s.next_out_seq,
             degraded: s.degraded,
+            covariance: s.covariance.as_ref().map(|c| {
+                let (dv, t, n) = c.pending();
+                let (p, noise) = (c.matrix(), c.noise());
+                CovarianceCheckpoint {
+                    p: (0..225).map(|k| p[(k / 15, k % 15)]).collect(),
+                    pending_dv_e_mps: dv.into(),
+                    pending_t_s: t,
+                    pending_intervals: n,
+                    arw_rad_per_rts: noise.arw_rad_per_rts,
+                    vrw_mps_per_rts: noise.vrw_mps_per_rts,
+                }
+            }),
         }
     }
 
@@ -80,6 +112,33 @@ impl NavCheckpoint {
         if !finite {
             return Err(CheckpointError::Malformed("r_e_m / v_e_mps / c_b_e"));
         }
+        let covariance = match &self.covariance {
+            None => None,
+            Some(k) => {
+                let ok = k.p.len() == 225
+                    && k.p.iter().all(|v| v.is_finite())
+                    && k.pending_dv_e_mps.iter().all(|v| v.is_finite())
+                    && k.pending_t_s.is_finite()
+                    && k.arw_rad_per_rts.is_finite()
+                    && k.vrw_mps_per_rts.is_finite();
+                if !ok {
+                    return Err(CheckpointError::Malformed("covariance"));
+                }
+                let mut c = NavCovariance::from_matrix(
+                    &Mat15::from_fn(|i, j| k.p[i * 15 + j]),
+                    NoiseDensities {
+                        arw_rad_per_rts: k.arw_rad_per_rts,
+                        vrw_mps_per_rts: k.vrw_mps_per_rts,
+                    },
+                );
+                c.set_pending(
+                    Vector3::from(k.pending_dv_e_mps),
+                    k.pending_t_s,
+                    k.pending_intervals,
+                );
+                Some(c)
+            }
+        };
         let c = &self.c_b_e;
         Ok(ServiceSnapshot {
             nav: NavSnapshot {
@@ -99,6 +158,7 @@ impl NavCheckpoint {
             counters: self.counters,
             next_out_seq: self.next_out_seq,
             degraded: self.degraded,
+            covariance,
         })
     }
 }

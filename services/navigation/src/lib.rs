@@ -16,11 +16,13 @@
 //!   handoff's `sample_seq`.
 //!
 //! Layers: [`params`] (configuration, initial state, named limits) → [`mechanization`]
-//! (the Earth-fixed strapdown [`Navigator`]) → [`service`] (messages) ; [`orbit`] turns a
+//! (the Earth-fixed strapdown [`Navigator`]) and [`covariance`] (its error covariance, grown
+//! from the handoff's) → [`service`] (messages) ; [`orbit`] turns a
 //! state into orbital elements. The mechanization shares only constants and frame
 //! conversions (`padnav-frames`) with the truth generator, never dynamics code.
 
 pub mod checkpoint;
+pub mod covariance;
 pub mod mechanization;
 pub mod node;
 pub mod orbit;
@@ -28,6 +30,7 @@ pub mod params;
 pub mod service;
 pub mod shell;
 
+pub use covariance::{NavCovariance, NavSigmas, NoiseDensities};
 pub use mechanization::{NavSnapshot, NavSolution, Navigator};
 pub use orbit::{elements_from_ecef, OrbitalElements};
 pub use params::{NavInit, NavParams, DEFAULT_HISTORY_DEPTH};

@@ -1,5 +1,6 @@
 //! The message-level adapter: IMU samples and the alignment handoff in, `NavState` out.
 
+use crate::covariance::{NavCovariance, NavSigmas, NoiseDensities};
 use crate::mechanization::{NavSnapshot, Navigator};
 use crate::params::{
     mat_from_rows, rows_from_mat, NavInit, NavParams, HANDOFF_ORTHONORMALITY_TOL,
@@ -7,6 +8,8 @@ use crate::params::{
 };
 use nalgebra::{Matrix3, Vector3};
 use padnav_config::Scenario;
+use padnav_frames::earth::c_n_e;
+use padnav_frames::units::DEG;
 use padnav_messages::imu::{ImuDecoder, ImuIntake};
 use padnav_messages::{status, AlignHandoff, Header, ImuSample, Message, NavState};
 
@@ -98,6 +101,8 @@ pub struct ServiceSnapshot {
     /// Next `NavState` header sequence number.
     pub next_out_seq: u64,
     pub degraded: bool,
+    /// The error covariance (`None`: not known, the handoff carried none).
+    pub covariance: Option<NavCovariance>,
 }
 
 /// The navigation service logic (no I/O, no clock, no allocation after `new`).
@@ -120,12 +125,35 @@ pub struct NavigationService {
     degraded: bool,
     resumed: bool,
     consecutive_implausible: u32,
+    /// The datasheet's white noises, for the covariance.
+    noise: NoiseDensities,
+    /// The error covariance from the handoff on (`None` before it, or if it carried none).
+    covariance: Option<NavCovariance>,
+    /// Its 1σ in the NED of the last propagation's position, published on every state.
+    sigmas: NavSigmas,
 }
 
 impl NavigationService {
     /// From a scenario (see [`NavParams::from_scenario`]).
     pub fn new(scenario: &Scenario) -> NavigationService {
-        NavigationService::with_params(&NavParams::from_scenario(scenario))
+        let mut s = NavigationService::with_params(&NavParams::from_scenario(scenario));
+        s.set_noise(noise_from_datasheet(&scenario.datasheet));
+        s
+    }
+
+    /// The white-noise densities the covariance grows with (default: none).
+    pub fn set_noise(&mut self, noise: NoiseDensities) {
+        self.noise = noise;
+    }
+
+    /// The error covariance (from the handoff on, if it carried one).
+    pub fn covariance(&self) -> Option<&NavCovariance> {
+        self.covariance.as_ref()
+    }
+
+    /// The 1σ figures the last state carried.
+    pub fn sigmas(&self) -> NavSigmas {
+        self.sigmas
     }
 
     /// From explicit parameters (history depth at least 1).
@@ -147,6 +175,12 @@ impl NavigationService {
             degraded: false,
             resumed: false,
             consecutive_implausible: 0,
+            noise: NoiseDensities {
+                arw_rad_per_rts: 0.0,
+                vrw_mps_per_rts: 0.0,
+            },
+            covariance: None,
+            sigmas: NavSigmas::UNKNOWN,
         }
     }
 
@@ -227,6 +261,17 @@ impl NavigationService {
         }
         self.navigator = Some(Navigator::new(&NavInit::from_handoff(h), &self.params));
         self.handoff_seq = Some(sample_seq);
+        self.covariance = handoff_covariance(h, self.noise);
+        self.sigmas = match &self.covariance {
+            Some(c) => c.sigmas(&c_n_e(h.lat_rad, h.lon_rad).transpose()),
+            None => {
+                tracing::warn!(
+                    sample_seq,
+                    "navigation: the handoff carries no usable covariance; 1σ unknown (infinite)"
+                );
+                NavSigmas::UNKNOWN
+            }
+        };
 
         let cap = self.ring.len();
         let first = (0..self.ring_len)
@@ -279,6 +324,7 @@ impl NavigationService {
             counters: self.counters,
             next_out_seq: self.out_seq,
             degraded: self.degraded,
+            covariance: self.covariance,
         })
     }
 
@@ -292,6 +338,17 @@ impl NavigationService {
         self.counters = snap.counters;
         self.out_seq = snap.next_out_seq;
         self.degraded = snap.degraded;
+        self.covariance = snap.covariance;
+        self.sigmas = match &self.covariance {
+            Some(c) => {
+                let sol = self.navigator.as_ref().map(|n| n.solution());
+                match sol {
+                    Some(sol) => c.sigmas(&(sol.c_b_n * sol.c_b_e.transpose())),
+                    None => NavSigmas::UNKNOWN,
+                }
+            }
+            None => NavSigmas::UNKNOWN,
+        };
         self.resumed = true;
         self.consecutive_implausible = 0;
         self.ring_start = 0;
@@ -425,6 +482,15 @@ impl NavigationService {
         self.first_integrated_seq.get_or_insert(s.header.seq);
 
         let sol = nav.solution();
+        if let Some(cov) = self.covariance.as_mut() {
+            // the specific-force increment in E (the uncompensated one: the bias estimate's
+            // 1e-3 m/s² against g is below the covariance's resolution)
+            let dv_e = sol.c_b_e * dv_b;
+            if cov.step(&dv_e, span_s, intervals, &sol.r_e_m, &sol.c_b_e) {
+                self.sigmas = cov.sigmas(&(sol.c_b_n * sol.c_b_e.transpose()));
+            }
+        }
+        let sg = &self.sigmas;
         let mut st = status::VALID | status::IN_FLIGHT | (s.header.status & status::SATURATED);
         if self.degraded {
             st |= status::DEGRADED;
@@ -452,6 +518,9 @@ impl NavigationService {
             rpy_rad: sol.rpy_rad.into(),
             samples_integrated: self.counters.integrated,
             samples_missing: self.counters.missing,
+            pos_sigma_ned_m: sg.pos_ned_m.into(),
+            vel_sigma_ned_mps: sg.vel_ned_mps.into(),
+            att_sigma_ned_rad: sg.att_ned_rad.into(),
         };
         m.seal();
         self.out_seq += 1;
@@ -481,4 +550,30 @@ fn check_handoff(h: &AlignHandoff) -> Result<(), &'static str> {
         return Err("pad position is not a geodetic position");
     }
     Ok(())
+}
+
+/// The datasheet's ARW (deg/√h) and VRW (m/s/√h) in SI (rad/√s, m/s/√s): / 60 for √h.
+pub fn noise_from_datasheet(d: &padnav_config::Datasheet) -> NoiseDensities {
+    NoiseDensities {
+        arw_rad_per_rts: d.gyro_arw_deg_per_rthr * DEG / 60.0,
+        vrw_mps_per_rts: d.accel_vrw_mps_per_rthr / 60.0,
+    }
+}
+
+/// The handoff's covariance, if it carries one: every block finite and the attitude's
+/// variances positive (a handoff from coarse alignment carries zeros: no claim).
+fn handoff_covariance(h: &AlignHandoff, noise: NoiseDensities) -> Option<NavCovariance> {
+    let blocks = [
+        &h.p_att_rad2,
+        &h.p_att_bg_rad2ps,
+        &h.p_bg_rad2ps2,
+        &h.p_att_ba_radmps2,
+        &h.p_bg_ba_radmps3,
+        &h.p_ba_m2ps4,
+    ];
+    let finite = blocks
+        .iter()
+        .all(|b| b.iter().flatten().all(|v| v.is_finite()));
+    let claimed = (0..3).all(|i| h.p_att_rad2[i][i] > 0.0);
+    (finite && claimed).then(|| NavCovariance::from_handoff(h, &c_n_e(h.lat_rad, h.lon_rad), noise))
 }

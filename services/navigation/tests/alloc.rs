@@ -88,6 +88,9 @@ fn hot_paths_do_not_allocate() {
         c_b_n: rows_from_mat(&dcm_from_euler321(0.0, 0.0, 0.0)),
         lat_rad: 0.6,
         lon_rad: 2.2,
+        // a covariance, so that its propagation runs in the measured steps too
+        p_att_rad2: [[1e-9, 0.0, 0.0], [0.0, 1e-9, 0.0], [0.0, 0.0, 1e-10]],
+        p_ba_m2ps4: [[1e-7, 0.0, 0.0], [0.0, 1e-7, 0.0], [0.0, 0.0, 1e-9]],
         ..Default::default()
     };
     h.header.sample_seq = 1500;
@@ -104,6 +107,10 @@ fn hot_paths_do_not_allocate() {
             svc.on_imu(&sample(k), &mut out); // pad: into the ring (overwriting after 1000)
         }
         svc.on_handoff(&h, &mut out).expect("accepted"); // catch-up of 500 samples
+        assert!(
+            svc.covariance().is_some(),
+            "the covariance path is measured"
+        );
         for k in 2001..=4000 {
             if k % 97 != 0 {
                 svc.on_imu(&sample(k), &mut out);

@@ -210,6 +210,15 @@ topics! {
         samples_integrated: u64, unit "count";
         /// IMU samples missing (gaps bridged by the cumulative counts).
         samples_missing: u64, unit "count";
+        /// Claimed 1-sigma of the position error (north, east, down of the navigated
+        /// position), from the navigation's error covariance grown from the handoff's and
+        /// the IMU datasheet (updated every 0.1 s); infinite when unknown.
+        pos_sigma_ned_m: [f64; 3], unit "m";
+        /// Claimed 1-sigma of the velocity error, north, east, down; infinite when unknown.
+        vel_sigma_ned_mps: [f64; 3], unit "m/s";
+        /// Claimed 1-sigma of the attitude error vector about north, east, down; infinite
+        /// when unknown.
+        att_sigma_ned_rad: [f64; 3], unit "rad";
     }
 
     /// Liveness of a service, 10 Hz.

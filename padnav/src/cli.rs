@@ -27,6 +27,17 @@ pub enum FilterArg {
     Kf,
 }
 
+impl FilterArg {
+    /// The filter the choice names.
+    pub fn kind(self) -> padnav_config::FilterKind {
+        match self {
+            FilterArg::Pi => padnav_config::FilterKind::Pi,
+            FilterArg::PiScheduled => padnav_config::FilterKind::PiScheduled,
+            FilterArg::Kf => padnav_config::FilterKind::Kf,
+        }
+    }
+}
+
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// The whole chain as separate processes on iceoryx2: pad alignment, liftoff, flight.
@@ -274,6 +285,9 @@ pub struct MonteCarloArgs {
     /// Pad phase only, even if the scenario has a flight.
     #[arg(long = "pad-only")]
     pub pad_only: bool,
+    /// Override `[alignment] filter`.
+    #[arg(long, value_enum)]
+    pub filter: Option<FilterArg>,
 }
 
 #[derive(Debug, clap::Subcommand)]

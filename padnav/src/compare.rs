@@ -34,6 +34,18 @@ pub struct NavError {
     pub pos_m: f64,
     pub vel_mps: f64,
     pub att_total_arcsec: f64,
+    /// The navigation's claimed 1σ (its error covariance, on nav/state) of the position
+    /// N, E, D (m), velocity (m/s) and attitude about N, E, D (arcsec); infinite when it
+    /// claims none.
+    pub pos_sigma_ned_m: [f64; 3],
+    pub vel_sigma_ned_mps: [f64; 3],
+    pub att_sigma_arcsec: [f64; 3],
+}
+
+/// Attitude error vector, estimated − true (rad, in the left frame of both):
+/// `Ĉ ≈ (I + [ε×]) C`.
+pub fn attitude_error_vector(c_est: &Matrix3<f64>, c_true: &Matrix3<f64>) -> Vector3<f64> {
+    attitude_error(c_est, c_true)
 }
 
 /// Error of a nav/state message against the truth.
@@ -54,6 +66,9 @@ pub fn nav_error(n: &NavState, t: &TruthState, t_since_liftoff_s: f64) -> NavErr
         pos_m: dp.norm(),
         vel_mps: dv.norm(),
         att_total_arcsec: e.norm(),
+        pos_sigma_ned_m: n.pos_sigma_ned_m,
+        vel_sigma_ned_mps: n.vel_sigma_ned_mps,
+        att_sigma_arcsec: n.att_sigma_ned_rad.map(|v| v / ARCSEC),
     }
 }
 

@@ -324,6 +324,18 @@ pub fn print_summary(s: &FlySummary) {
             e.event, x.t_since_liftoff_s, x.pos_ned_m[0], x.pos_ned_m[1], x.pos_ned_m[2], x.pos_m, x.vel_ned_mps[0], x.vel_ned_mps[1], x.vel_ned_mps[2], x.vel_mps, x.att_total_arcsec
         );
     }
+    if let Some(x) = s.events.last().map(|e| &e.error) {
+        println!();
+        println!("at {} the navigation claims (1σ of its error covariance)      pos N/E/D (m)             vel N/E/D (m/s)           att N/E/D (″)", s.events.last().map(|e| e.event.as_str()).unwrap_or("the end"));
+        println!(
+            "  error                            {:>9.2} {:>9.2} {:>9.2}  {:>7.3} {:>7.3} {:>7.3}  {:>7.2} {:>7.2} {:>7.2}",
+            x.pos_ned_m[0], x.pos_ned_m[1], x.pos_ned_m[2], x.vel_ned_mps[0], x.vel_ned_mps[1], x.vel_ned_mps[2], x.att_arcsec[0], x.att_arcsec[1], x.att_arcsec[2]
+        );
+        println!(
+            "  claimed 1σ                       {:>9.2} {:>9.2} {:>9.2}  {:>7.3} {:>7.3} {:>7.3}  {:>7.2} {:>7.2} {:>7.2}",
+            x.pos_sigma_ned_m[0], x.pos_sigma_ned_m[1], x.pos_sigma_ned_m[2], x.vel_sigma_ned_mps[0], x.vel_sigma_ned_mps[1], x.vel_sigma_ned_mps[2], x.att_sigma_arcsec[0], x.att_sigma_arcsec[1], x.att_sigma_arcsec[2]
+        );
+    }
     if let (Some(n), Some(t)) = (&s.orbit_nav, &s.orbit_truth) {
         println!();
         println!("orbit at separation       a (km)      e        i (deg)   RAAN (deg)  perigee (km)  apogee (km)");

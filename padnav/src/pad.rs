@@ -80,6 +80,23 @@ fn vertical_ug(row: &PadRow, c_s_b: &nalgebra::Matrix3<f64>) -> f64 {
     b.z
 }
 
+/// Seconds after fine start (`t_fine_s`) from which every Euler error stays within
+/// [`ATT_BAND_ARCSEC`] of its final value (the last row's); `None` if the last fine row is
+/// still outside (or there is no fine row).
+pub fn attitude_settling_s(rows: &[PadRow], t_fine_s: f64) -> Option<f64> {
+    let last = rows.last()?;
+    let mut first_in: Option<f64> = None;
+    for r in rows.iter().filter(|r| r.fine) {
+        let out = (0..3).any(|i| (r.err_arcsec[i] - last.err_arcsec[i]).abs() > ATT_BAND_ARCSEC);
+        if out {
+            first_in = None;
+        } else if first_in.is_none() {
+            first_in = Some(r.t_s - t_fine_s);
+        }
+    }
+    first_in
+}
+
 /// Summarize a pad outcome.
 pub fn summarize(sc: &Scenario, name: &str, pad: &PadOutcome) -> AlignSummary {
     let t_fine = sc.run.coarse_duration_s;

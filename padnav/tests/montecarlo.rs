@@ -4,12 +4,12 @@
 mod common;
 use common::Scratch;
 use padnav::campaign::output::RUNS_HEADER;
-use padnav::campaign::{run_campaign, theory_sigma_arcsec, Campaign, CampaignOptions};
+use padnav::campaign::{nees_bound, run_campaign, theory_sigma_arcsec, Campaign, CampaignOptions};
 use padnav::cli::MonteCarloArgs;
 use padnav::command::montecarlo::run as run_command;
 use padnav::scenario::DEFAULT_PAD;
 use padnav_align::AlignParams;
-use padnav_config::{Scenario, SwayKind};
+use padnav_config::{FilterKind, Scenario, SwayKind};
 use padnav_frames::units::{ARCSEC, UG};
 
 fn campaign(sc: &Scenario, runs: u64, threads: usize, seed: u64) -> Campaign {
@@ -158,6 +158,7 @@ fn the_command_writes_runs_stats_and_report() {
         out: Some(out.clone()),
         seed: None,
         pad_only: false,
+        filter: None,
     };
     run_command(&args).expect("montecarlo command");
     let csv = std::fs::read_to_string(out.join("runs.csv")).expect("runs.csv");
@@ -225,4 +226,122 @@ fn bad_montecarlo_sections_are_errors_naming_the_key() {
     let o = padnav(&["montecarlo", "--runs", "0", "--out", "/nonexistent/x"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--runs"));
+}
+
+/// The consistency scenarios shipped in config/scenarios (the datasheet's zero-mean
+/// population).
+fn consistency_scenario(file: &str) -> Scenario {
+    let path = format!("{}/../config/scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).expect("shipped scenario");
+    Scenario::from_toml(&text, &path).expect("valid scenario")
+}
+
+/// Issue 18, consistency of the handoff covariance, for every filter, on the datasheet's
+/// population (config/scenarios/consistency-pad.toml), 150 runs each (the issue's 1000-run
+/// figures are the campaign's, README): the mean NEES of the attitude lies inside the
+/// two-sided 95 % χ² bound of its run count (χ²(3N)/N: 2.62 … 3.40 for N = 150; a claim
+/// off by a factor s in σ moves the mean NEES to 3/s², out of the bound for s outside
+/// 0.94 … 1.07), and per axis the RMS error over the claimed 1σ is within 0.8 … 1.25 (the
+/// sample RMS of 150 draws has relative spread 1/√(2·150) = 5.8 %: a right claim lands in
+/// 0.83 … 1.17 at 3σ). The scheduled PI loop's 99th-percentile attitude settling (4″ band)
+/// is ≤ 60 s and the same campaign's liftoff dispersion is the paper loop's within 10 %
+/// (same draws, same steady state).
+#[test]
+fn every_filters_handoff_covariance_is_consistent_with_its_errors() {
+    const N: u64 = 150;
+    let base = consistency_scenario("consistency-pad.toml");
+    let mut sigma_pi = [0.0; 3];
+    for filter in [FilterKind::Pi, FilterKind::PiScheduled, FilterKind::Kf] {
+        let mut sc = base.clone();
+        sc.alignment.filter = filter;
+        let c = campaign(&sc, N, 2, 18);
+        let k = &c.stats.consistency;
+        let [lo, hi] = nees_bound(N as usize, 3.0);
+        println!(
+            "{filter:?}: mean NEES {:.3} (bound {lo:.3} … {hi:.3}); RMS/claimed N {:.3} E {:.3} D {:.3}; settling p50 {:.1} s p99 {:.1} s max {:.1} s",
+            k.handoff_nees_mean,
+            k.handoff_axes[0].rms_ratio,
+            k.handoff_axes[1].rms_ratio,
+            k.handoff_axes[2].rms_ratio,
+            k.settling_p50_s,
+            k.settling_p99_s,
+            k.settling_max_s
+        );
+        assert_eq!(k.handoff_without_covariance, 0, "{filter:?}");
+        assert!(
+            (lo..=hi).contains(&k.handoff_nees_mean),
+            "{filter:?}: mean NEES {} outside {lo} … {hi}",
+            k.handoff_nees_mean
+        );
+        for (axis, a) in k.handoff_axes.iter().enumerate() {
+            assert!(
+                (0.8..=1.25).contains(&a.rms_ratio),
+                "{filter:?} axis {axis}: RMS {}″ against claimed {}″",
+                a.measured_rms,
+                a.claimed_sigma
+            );
+        }
+        assert_eq!(k.not_settled, 0, "{filter:?}");
+        let s = &c.stats;
+        let sig = [
+            s.roll.measured.sigma,
+            s.pitch.measured.sigma,
+            s.yaw.measured.sigma,
+        ];
+        match filter {
+            FilterKind::Pi => sigma_pi = sig,
+            FilterKind::PiScheduled => {
+                assert!(
+                    k.settling_p99_s <= 60.0,
+                    "p99 settling {} s",
+                    k.settling_p99_s
+                );
+                for i in 0..3 {
+                    assert!(
+                        (sig[i] / sigma_pi[i] - 1.0).abs() < 0.1,
+                        "axis {i}: σ {} vs the paper loop's {}",
+                        sig[i],
+                        sigma_pi[i]
+                    );
+                }
+            }
+            FilterKind::Kf => {}
+        }
+    }
+}
+
+/// Issue 18, the navigation's covariance: on the datasheet's population with the Naro-1-like
+/// flight (config/scenarios/consistency-naro1.toml, 200 runs), the claimed 1σ of position and
+/// velocity at separation matches the campaign's dispersion (sample σ) within 20 % per axis.
+/// The sample σ of 200 runs has relative spread 1/√(2·199) = 5 %; the claim comes from the
+/// handoff's covariance (its tilt/accel-bias correlation included) through the INS error
+/// model, with no knowledge of the draws.
+#[test]
+fn the_navigations_claimed_sigma_at_separation_matches_the_flight_dispersion() {
+    const N: u64 = 200;
+    let sc = consistency_scenario("consistency-naro1.toml");
+    let c = campaign(&sc, N, 2, 18);
+    let k = &c.stats.consistency;
+    let (p, v) = (
+        k.nav_pos_axes.expect("a flight campaign"),
+        k.nav_vel_axes.expect("a flight campaign"),
+    );
+    for (what, axes) in [("position", p), ("velocity", v)] {
+        for (i, a) in axes.iter().enumerate() {
+            println!(
+                "{what} {}: claimed 1σ {:.4}, dispersion σ {:.4} (RMS {:.4}): σ/claimed {:.3}",
+                ["N", "E", "D"][i],
+                a.claimed_sigma,
+                a.measured_sigma,
+                a.measured_rms,
+                a.sigma_ratio
+            );
+            assert!(
+                (0.8..=1.2).contains(&a.sigma_ratio),
+                "{what} axis {i}: dispersion {} against claimed {}",
+                a.measured_sigma,
+                a.claimed_sigma
+            );
+        }
+    }
 }

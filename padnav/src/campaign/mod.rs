@@ -17,7 +17,7 @@
 pub mod output;
 
 use crate::chain::plain::{run_mission, HandoffSource};
-use crate::compare::{euler_error_arcsec, nav_error};
+use crate::compare::{attitude_error_vector, euler_error_arcsec, nav_error};
 use crate::flight::flight_errors;
 use anyhow::{Context, Result};
 use nalgebra::{Matrix3, Vector3};
@@ -63,6 +63,10 @@ pub struct FlightResult {
     pub att_total_arcsec: f64,
     /// Inclination of the osculating orbit, navigation − truth (deg).
     pub incl_err_deg: f64,
+    /// The navigation's claimed 1σ at the same sample (nav/state): position N, E, D (m)
+    /// and velocity (m/s).
+    pub pos_sigma_ned_m: [f64; 3],
+    pub vel_sigma_ned_mps: [f64; 3],
 }
 
 /// One run's outcome.
@@ -76,6 +80,17 @@ pub struct RunResult {
     /// What theory predicts for it: the tilt of the specific force that the run's
     /// unobservable horizontal accel biases give (roll, pitch), and the optical error (yaw).
     pub theory_err_arcsec: [f64; 3],
+    /// The handoff's attitude error vector, estimated − true, about N, E, D (arcsec):
+    /// `Ĉ = (I + [ε×]) C`.
+    pub handoff_att_err_arcsec: [f64; 3],
+    /// The handoff's claimed 1σ about N, E, D (arcsec), from its covariance.
+    pub handoff_sigma_arcsec: [f64; 3],
+    /// Normalized estimation error squared of the handoff attitude, `εᵀ P_att⁻¹ ε` (3 dof);
+    /// NaN when the handoff claims no (invertible) covariance.
+    pub handoff_nees: f64,
+    /// Seconds after fine start from which the attitude stays within 4″ of its final
+    /// value (`None`: not settled by liftoff).
+    pub attitude_settling_s: Option<f64>,
     /// `None` for a pad-only campaign.
     pub flight: Option<FlightResult>,
 }
@@ -166,6 +181,8 @@ pub struct DrawSigmas {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CampaignStats {
     pub scenario: String,
+    /// The fine-alignment filter (`pi`, `pi-scheduled`, `kf`).
+    pub filter: String,
     pub seed: u64,
     pub runs: usize,
     pub pad_only: bool,
@@ -174,6 +191,93 @@ pub struct CampaignStats {
     pub pitch: AxisStats,
     pub yaw: AxisStats,
     pub flight: Option<FlightStats>,
+    /// The alignment's and the navigation's claims against the campaign's errors.
+    pub consistency: Consistency,
+}
+
+/// One axis of a claim against the campaign.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AxisConsistency {
+    /// RMS of the claimed 1σ over the runs.
+    pub claimed_sigma: f64,
+    /// RMS of the errors about zero (what the claim, a zero-mean error, is about).
+    pub measured_rms: f64,
+    /// Sample σ of the errors (about their mean): the dispersion.
+    pub measured_sigma: f64,
+    /// `measured_rms / claimed_sigma` and `measured_sigma / claimed_sigma`.
+    pub rms_ratio: f64,
+    pub sigma_ratio: f64,
+}
+
+impl AxisConsistency {
+    fn of(err: &[f64], claimed: &[f64]) -> AxisConsistency {
+        let n = err.len().max(1) as f64;
+        let claimed_sigma = (claimed.iter().map(|s| s * s).sum::<f64>() / n).sqrt();
+        let measured_rms = (err.iter().map(|e| e * e).sum::<f64>() / n).sqrt();
+        let measured_sigma = Stat::of(err.iter().copied()).sigma;
+        AxisConsistency {
+            claimed_sigma,
+            measured_rms,
+            measured_sigma,
+            rms_ratio: measured_rms / claimed_sigma,
+            sigma_ratio: measured_sigma / claimed_sigma,
+        }
+    }
+}
+
+/// The consistency figures of a campaign.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Consistency {
+    /// Mean NEES of the handoff attitude over the runs (3 dof), and the two-sided 95 %
+    /// bound of that mean for this many runs (`χ²(3N)/N` at 2.5 % and 97.5 %).
+    pub handoff_nees_mean: f64,
+    pub handoff_nees_bound: [f64; 2],
+    /// Runs whose handoff claimed no covariance (left out of the NEES).
+    pub handoff_without_covariance: usize,
+    /// Per N, E, D axis: the handoff's claimed 1σ against its errors (arcsec).
+    pub handoff_axes: [AxisConsistency; 3],
+    /// Attitude settling (4″ band) after fine start over the runs: median, 99th
+    /// percentile, largest (s), and the runs not settled by liftoff.
+    pub settling_p50_s: f64,
+    pub settling_p99_s: f64,
+    pub settling_max_s: f64,
+    pub not_settled: usize,
+    /// At separation: the navigation's claimed 1σ against its errors, position N, E, D (m)
+    /// and velocity N, E, D (m/s); `None` for a pad-only campaign.
+    pub nav_pos_axes: Option<[AxisConsistency; 3]>,
+    pub nav_vel_axes: Option<[AxisConsistency; 3]>,
+}
+
+/// Quantile `p` of the chi-square distribution with `k` degrees of freedom, by the
+/// Wilson–Hilferty cube-root normal approximation (relative error below 1e-4 for k ≥ 100:
+/// Johnson, Kotz & Balakrishnan, *Continuous Univariate Distributions*, vol. 1, §18.5),
+/// with `z` the standard normal quantile of `p`.
+pub fn chi2_quantile(k: f64, z: f64) -> f64 {
+    let a = 2.0 / (9.0 * k);
+    k * (1.0 - a + z * a.sqrt()).powi(3)
+}
+
+/// The standard normal quantile of 0.975 (two-sided 95 %).
+pub const Z_975: f64 = 1.959_963_984_540_054;
+
+/// The two-sided 95 % bound of the mean NEES of `n` runs of `dof` degrees of freedom.
+pub fn nees_bound(n: usize, dof: f64) -> [f64; 2] {
+    let k = dof * n as f64;
+    [
+        chi2_quantile(k, -Z_975) / n as f64,
+        chi2_quantile(k, Z_975) / n as f64,
+    ]
+}
+
+/// Quantile `p` (0–1) of `xs` by the nearest-rank method (NaN for none).
+pub fn quantile(xs: &[f64], p: f64) -> f64 {
+    if xs.is_empty() {
+        return f64::NAN;
+    }
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    let rank = ((p * v.len() as f64).ceil() as usize).clamp(1, v.len());
+    v[rank - 1]
 }
 
 /// A finished campaign: every run in index order and the statistics.
@@ -327,7 +431,8 @@ pub fn theory_sigma_arcsec(sc: &Scenario) -> [f64; 3] {
 pub fn run_one(base: &Scenario, campaign_seed: u64, run: u64, pad_only: bool) -> Result<RunResult> {
     let (sc, draw) = draw_run(base, campaign_seed, run, pad_only);
     sc.validate(&format!("run {run} of the campaign (drawn scenario)"))?;
-    let out = run_mission(&sc, HandoffSource::Alignment, false)
+    // the pad rows for the settling time (4 MB for the 430 s pad, freed with the run)
+    let out = run_mission(&sc, HandoffSource::Alignment, true)
         .with_context(|| format!("Monte Carlo run {run}"))?;
     let pad = out.pad.as_ref().context("no pad phase")?;
     let t = &pad.truth_at_liftoff;
@@ -335,6 +440,13 @@ pub fn run_one(base: &Scenario, campaign_seed: u64, run: u64, pad_only: bool) ->
     let c_true = c_n_e(g.lat_rad, g.lon_rad).transpose() * t.c_b_e;
     let c_est = Matrix3::from_fn(|i, j| out.handoff.c_b_n[i][j]);
     let liftoff_err_arcsec = euler_error_arcsec(&c_est, &c_true);
+    let eps = attitude_error_vector(&c_est, &c_true);
+    let p_att = Matrix3::from_fn(|i, j| out.handoff.p_att_rad2[i][j]);
+    let handoff_nees = match p_att.try_inverse() {
+        Some(inv) if (0..3).all(|i| p_att[(i, i)] > 0.0) => (eps.transpose() * inv * eps)[(0, 0)],
+        _ => f64::NAN,
+    };
+    let attitude_settling_s = crate::pad::attitude_settling_s(&pad.rows, sc.run.coarse_duration_s);
     let optical_error_arcsec = pad.facts.optical_error_arcsec;
     let theory_err_arcsec =
         theory_offsets_arcsec(&sc, &pad.facts.bias_accel_s_ug, optical_error_arcsec);
@@ -352,6 +464,8 @@ pub fn run_one(base: &Scenario, campaign_seed: u64, run: u64, pad_only: bool) ->
                 vel_mps: e.vel_mps,
                 att_total_arcsec: e.att_total_arcsec,
                 incl_err_deg: (on.incl_rad - ot.incl_rad).to_degrees(),
+                pos_sigma_ned_m: e.pos_sigma_ned_m,
+                vel_sigma_ned_mps: e.vel_sigma_ned_mps,
             })
         }
         _ => None,
@@ -361,6 +475,10 @@ pub fn run_one(base: &Scenario, campaign_seed: u64, run: u64, pad_only: bool) ->
         optical_error_arcsec,
         liftoff_err_arcsec,
         theory_err_arcsec,
+        handoff_att_err_arcsec: (eps / ARCSEC).into(),
+        handoff_sigma_arcsec: [0, 1, 2].map(|i| p_att[(i, i)].max(0.0).sqrt() / ARCSEC),
+        handoff_nees,
+        attitude_settling_s,
         flight,
     })
 }
@@ -440,9 +558,11 @@ pub fn campaign_stats(
             incl_err_deg: st(&|r| r.incl_err_deg),
         }
     });
+    let consistency = consistency(runs, &flights);
     let mc = &sc.montecarlo;
     CampaignStats {
         scenario: scenario_name.to_string(),
+        filter: crate::pad::filter_name(sc.alignment.filter).to_string(),
         seed,
         runs: runs.len(),
         pad_only,
@@ -459,6 +579,45 @@ pub fn campaign_stats(
         pitch: axis(1),
         yaw: axis(2),
         flight,
+        consistency,
+    }
+}
+
+/// The claims against the errors (see [`Consistency`]).
+fn consistency(runs: &[RunResult], flights: &[&FlightResult]) -> Consistency {
+    let with_cov: Vec<&RunResult> = runs.iter().filter(|r| r.handoff_nees.is_finite()).collect();
+    let nees_mean =
+        with_cov.iter().map(|r| r.handoff_nees).sum::<f64>() / with_cov.len().max(1) as f64;
+    let handoff_axes = [0, 1, 2].map(|k| {
+        let e: Vec<f64> = with_cov
+            .iter()
+            .map(|r| r.handoff_att_err_arcsec[k])
+            .collect();
+        let c: Vec<f64> = with_cov.iter().map(|r| r.handoff_sigma_arcsec[k]).collect();
+        AxisConsistency::of(&e, &c)
+    });
+    let settled: Vec<f64> = runs.iter().filter_map(|r| r.attitude_settling_s).collect();
+    let nav_axes = |err: &dyn Fn(&FlightResult, usize) -> f64,
+                    claim: &dyn Fn(&FlightResult, usize) -> f64| {
+        (!flights.is_empty()).then(|| {
+            [0, 1, 2].map(|k| {
+                let e: Vec<f64> = flights.iter().map(|f| err(f, k)).collect();
+                let c: Vec<f64> = flights.iter().map(|f| claim(f, k)).collect();
+                AxisConsistency::of(&e, &c)
+            })
+        })
+    };
+    Consistency {
+        handoff_nees_mean: nees_mean,
+        handoff_nees_bound: nees_bound(with_cov.len().max(1), 3.0),
+        handoff_without_covariance: runs.len() - with_cov.len(),
+        handoff_axes,
+        settling_p50_s: quantile(&settled, 0.5),
+        settling_p99_s: quantile(&settled, 0.99),
+        settling_max_s: settled.iter().copied().fold(f64::NAN, f64::max),
+        not_settled: runs.len() - settled.len(),
+        nav_pos_axes: nav_axes(&|f, k| f.pos_ned_m[k], &|f, k| f.pos_sigma_ned_m[k]),
+        nav_vel_axes: nav_axes(&|f, k| f.vel_ned_mps[k], &|f, k| f.vel_sigma_ned_mps[k]),
     }
 }
 
@@ -517,6 +676,31 @@ mod tests {
         assert!((s[0] - 8.26).abs() < 0.01, "{s:?}");
         assert!((s[1] - 10.32).abs() < 0.01, "{s:?}");
         assert_eq!(s[2], 2.0);
+    }
+
+    /// Tabulated χ² quantiles (Abramowitz & Stegun table 26.8, k = 100: 74.2219 and 129.561
+    /// at 2.5 % and 97.5 %; the approximation is within 0.006 there); the mean NEES bound of
+    /// 1000 runs of 3 dof is χ²(3000)/1000.
+    #[test]
+    fn chi_square_bounds_match_the_tables() {
+        assert!((chi2_quantile(100.0, -Z_975) - 74.222).abs() < 0.01);
+        assert!((chi2_quantile(100.0, Z_975) - 129.561).abs() < 0.01);
+        let [lo, hi] = nees_bound(1000, 3.0);
+        // ±1.96 √(2·3000)/1000 about 3 to first order, 2.848 … 3.152; the cube-root form
+        // shifts both up by the distribution's skew, (2/3)(z² − 1)/1000 ≈ 0.002
+        assert!(
+            (lo - 2.850).abs() < 0.001 && (hi - 3.154).abs() < 0.001,
+            "{lo} {hi}"
+        );
+    }
+
+    #[test]
+    fn nearest_rank_quantile() {
+        let v: Vec<f64> = (1..=100).map(f64::from).collect();
+        assert_eq!(quantile(&v, 0.99), 99.0);
+        assert_eq!(quantile(&v, 0.5), 50.0);
+        assert_eq!(quantile(&v, 1.0), 100.0);
+        assert!(quantile(&[], 0.5).is_nan());
     }
 
     #[test]

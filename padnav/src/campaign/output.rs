@@ -86,8 +86,9 @@ fn stat_cols(s: &Stat, w: usize, prec: usize) -> String {
 /// Print the statistics table.
 pub fn print_stats(s: &CampaignStats) {
     println!(
-        "padnav montecarlo — {}: {} runs, seed {}, {}",
+        "padnav montecarlo — {} ({} filter): {} runs, seed {}, {}",
         s.scenario,
+        s.filter,
         s.runs,
         s.seed,
         if s.pad_only {
@@ -150,6 +151,59 @@ pub fn print_stats(s: &CampaignStats) {
         );
         for (n, st, p) in flight_rows(f) {
             println!("  {n:<27} {}", stat_cols(st, 9, p));
+        }
+    }
+    print_consistency(&s.consistency);
+}
+
+/// Print the claims against the errors.
+pub fn print_consistency(c: &super::Consistency) {
+    println!();
+    println!(
+        "consistency of the handoff's covariance: mean NEES (attitude, 3 dof) {:.3}, two-sided 95 % bound {:.3} … {:.3}{}",
+        c.handoff_nees_mean,
+        c.handoff_nees_bound[0],
+        c.handoff_nees_bound[1],
+        if c.handoff_without_covariance > 0 {
+            format!(" ({} runs without a covariance left out)", c.handoff_without_covariance)
+        } else {
+            String::new()
+        }
+    );
+    println!(
+        "                              claimed 1σ  measured RMS  measured σ   RMS/claimed  σ/claimed"
+    );
+    for (n, a) in ["N (≈ roll) ", "E (≈ pitch)", "D (≈ yaw)  "]
+        .iter()
+        .zip(&c.handoff_axes)
+    {
+        println!(
+            "  attitude {n}        {:>9.3}″  {:>11.3}″ {:>10.3}″  {:>11.3} {:>10.3}",
+            a.claimed_sigma, a.measured_rms, a.measured_sigma, a.rms_ratio, a.sigma_ratio
+        );
+    }
+    println!(
+        "attitude settling (within 4″ of final) after fine start: median {:.1} s, 99th percentile {:.1} s, largest {:.1} s; not settled by liftoff: {}",
+        c.settling_p50_s, c.settling_p99_s, c.settling_max_s, c.not_settled
+    );
+    if let (Some(p), Some(v)) = (&c.nav_pos_axes, &c.nav_vel_axes) {
+        println!("navigation at separation, claimed 1σ against the dispersion:");
+        println!(
+            "                              claimed 1σ  measured RMS  measured σ   RMS/claimed  σ/claimed"
+        );
+        for (n, a) in ["position N (m)  ", "position E (m)  ", "position D (m)  "]
+            .iter()
+            .zip(p)
+            .chain(
+                ["velocity N (m/s)", "velocity E (m/s)", "velocity D (m/s)"]
+                    .iter()
+                    .zip(v),
+            )
+        {
+            println!(
+                "  {n}            {:>10.4}  {:>11.4}  {:>10.4}  {:>11.3} {:>10.3}",
+                a.claimed_sigma, a.measured_rms, a.measured_sigma, a.rms_ratio, a.sigma_ratio
+            );
         }
     }
 }

@@ -6,7 +6,6 @@ use crate::output::write_json;
 use crate::pad::{print_summary, summarize, write_timeseries};
 use crate::scenario;
 use anyhow::Result;
-use padnav_config::FilterKind;
 use std::path::Path;
 
 pub fn run(
@@ -17,11 +16,7 @@ pub fn run(
 ) -> Result<()> {
     let mut sc = scenario::load(path, scenario::DEFAULT_PAD, "built-in paper-sway-north")?;
     if let Some(f) = filter {
-        sc.alignment.filter = match f {
-            FilterArg::Pi => FilterKind::Pi,
-            FilterArg::PiScheduled => FilterKind::PiScheduled,
-            FilterArg::Kf => FilterKind::Kf,
-        };
+        sc.alignment.filter = f.kind();
     }
     // pad only
     sc.run.flight_duration_s = 0.0;

@@ -1,4 +1,4 @@
-//! `padnav montecarlo [--scenario F] [--runs N] [--threads T] [--out DIR] [--seed S] [--pad-only]`:
+//! `padnav montecarlo [--scenario F] [--runs N] [--threads T] [--out DIR] [--seed S] [--pad-only] [--filter pi|pi-scheduled|kf]`:
 //! a Monte Carlo campaign of the in-process pipeline ([`crate::montecarlo`]), with a progress
 //! bar on a terminal; writes `<out>/runs.csv`, `<out>/stats.json` and `<out>/montecarlo.html`
 //! (histograms as inline SVG) and prints the statistics table.
@@ -13,11 +13,14 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 
 pub fn run(a: &MonteCarloArgs) -> Result<()> {
-    let sc = scenario::load(
+    let mut sc = scenario::load(
         a.scenario.as_deref(),
         scenario::DEFAULT_PAD,
         "built-in paper-sway-north",
     )?;
+    if let Some(f) = a.filter {
+        sc.alignment.filter = f.kind();
+    }
     let name = a
         .scenario
         .as_ref()

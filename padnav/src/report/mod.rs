@@ -4,7 +4,9 @@
 //! Contents, each under a stable element id ([`FIGURE_IDS`]): the IMU measurements
 //! (paper Figs. 5–6), vertical velocity and vertical accelerometer bias estimates
 //! (Figs. 7–8), pitch and roll alignment errors (Figs. 9–10), gyro bias estimates per S axis
-//! (Figs. 11–12), the complementary filter's frequency responses (Fig. 3), the flight
+//! (Figs. 11–12), the paper's PI loop, the scheduled PI loop and the Kalman filter side by
+//! side on Figs. 9–10 with their settling, steady state and claimed handoff 1σ
+//! ([`filters`]), the complementary filter's frequency responses (Fig. 3), the flight
 //! profile, navigation − truth in flight, orbit elements at separation, latency and jitter
 //! histograms, sequence accounting, faults, and every scalar of the run's summary JSON.
 //!
@@ -23,6 +25,7 @@
 
 pub mod data;
 mod figures;
+pub mod filters;
 pub mod plot;
 mod tables;
 
@@ -44,6 +47,9 @@ pub const FIGURE_IDS: &[&str] = &[
     "fig-gyro-bias-x",
     "fig-gyro-bias-y",
     "fig-gyro-bias-z",
+    "fig-filters-pitch",
+    "fig-filters-roll",
+    "tbl-filters",
     "fig-cf-response",
     "fig-flight-profile",
     "fig-nav-error",
@@ -64,6 +70,8 @@ pub fn render(sc: &Scenario, outcome: &Outcome, summary: &Value) -> Result<Strin
     p.section("Pad alignment");
     figures::imu(&mut p, sc, &x)?;
     figures::alignment(&mut p, sc, &x)?;
+    p.section("Three fine-alignment filters");
+    filters::compare(&mut p, sc)?;
     p.section("Complementary filter");
     figures::complementary_filter(&mut p, sc)?;
     p.section("Flight");

@@ -502,3 +502,95 @@ fn a_restarted_service_resumes_from_its_snapshot() {
         "{att:e}"
     );
 }
+
+/// Issue 18: the handoff's covariance becomes the navigation's. The first states carry the
+/// handoff's attitude 1σ (a rotation of the same covariance to the same NED) and no position
+/// or velocity uncertainty (the surveyed pad at rest); a handoff without one publishes
+/// infinite 1σ; the covariance goes through the checkpoint and the resumed service publishes
+/// the same 1σ as the one that never stopped.
+#[test]
+fn the_handoffs_covariance_is_published_grown_and_checkpointed() {
+    let s_att = [8.0 * ARCSEC, 10.0 * ARCSEC, 2.0 * ARCSEC];
+    let mut h = handoff(100);
+    h.p_att_rad2 = [
+        [s_att[0] * s_att[0], 0.0, 0.0],
+        [0.0, s_att[1] * s_att[1], 0.0],
+        [0.0, 0.0, s_att[2] * s_att[2]],
+    ];
+    h.p_bg_rad2ps2 = [
+        [(0.02 * DEGPH).powi(2), 0.0, 0.0],
+        [0.0, (0.02 * DEGPH).powi(2), 0.0],
+        [0.0, 0.0, (0.02 * DEGPH).powi(2)],
+    ];
+    h.p_ba_m2ps4 = [
+        [(50.0 * UG).powi(2), 0.0, 0.0],
+        [0.0, (50.0 * UG).powi(2), 0.0],
+        [0.0, 0.0, (2.0 * UG).powi(2)],
+    ];
+    h.seal();
+    let mut svc = NavigationService::new(&Scenario::default());
+    let mut out = Vec::new();
+    collect(&mut svc, 0..=100, &mut out);
+    svc.on_handoff(&h, &mut |m: &NavState| out.push(*m))
+        .expect("accepted");
+    collect(&mut svc, 101..=105, &mut out);
+    let first = out.last().copied().expect("states");
+    for k in 0..3 {
+        // no propagation yet (every 10 intervals): the handoff's own figures, to rounding
+        assert!(
+            (first.att_sigma_ned_rad[k] / s_att[k] - 1.0).abs() < 1e-9,
+            "{k}: {} vs {}",
+            first.att_sigma_ned_rad[k],
+            s_att[k]
+        );
+        assert_eq!(first.pos_sigma_ned_m[k], 0.0);
+        assert_eq!(first.vel_sigma_ned_mps[k], 0.0);
+    }
+    collect(&mut svc, 106..=300, &mut out);
+    let later = out.last().copied().expect("states");
+    // 2 s at 2 g with 50 µg and 10″ tilt errors: velocity σ of order (f σ_ε + σ_b) t ≈ 4e-3
+    // m/s, strictly positive and below 0.1 m/s
+    assert!(
+        later.vel_sigma_ned_mps.iter().all(|v| *v > 0.0 && *v < 0.1),
+        "{:?}",
+        later.vel_sigma_ned_mps
+    );
+
+    // through the checkpoint: the resumed service publishes what the uninterrupted one does
+    let snap = svc.snapshot().expect("running");
+    let cp = padnav_nav::checkpoint::NavCheckpoint::new(&snap);
+    let text = serde_json::to_string(&cp).expect("json");
+    let back: padnav_nav::checkpoint::NavCheckpoint = serde_json::from_str(&text).expect("json");
+    let mut resumed = NavigationService::new(&Scenario::default());
+    resumed.resume(&back.snapshot().expect("valid checkpoint"));
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    collect(&mut svc, 301..=400, &mut a);
+    collect(&mut resumed, 301..=400, &mut b);
+    let (a, b) = (a.last().unwrap(), b.last().unwrap());
+    // to the JSON round trip's last digit (serde_json's parser may be 1 ulp off)
+    let close =
+        |x: &[f64; 3], y: &[f64; 3]| (0..3).all(|k| (x[k] - y[k]).abs() <= 1e-12 * x[k].abs());
+    assert!(
+        close(&a.pos_sigma_ned_m, &b.pos_sigma_ned_m),
+        "{:?} {:?}",
+        a.pos_sigma_ned_m,
+        b.pos_sigma_ned_m
+    );
+    assert!(close(&a.vel_sigma_ned_mps, &b.vel_sigma_ned_mps));
+    assert!(close(&a.att_sigma_ned_rad, &b.att_sigma_ned_rad));
+    assert!(a.pos_sigma_ned_m.iter().all(|v| *v > 0.0));
+
+    // a handoff without a covariance (coarse alignment's): no claim
+    let mut svc = NavigationService::new(&Scenario::default());
+    let mut out = Vec::new();
+    collect(&mut svc, 0..=100, &mut out);
+    svc.on_handoff(&handoff(100), &mut |m: &NavState| out.push(*m))
+        .expect("accepted");
+    collect(&mut svc, 101..=120, &mut out);
+    let s = out.last().unwrap();
+    assert!(s
+        .pos_sigma_ned_m
+        .iter()
+        .chain(&s.att_sigma_ned_rad)
+        .all(|v| v.is_infinite()));
+}

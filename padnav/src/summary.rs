@@ -15,6 +15,7 @@ use crate::verdict::{Evidence, FaultInjection, OwnAccounts, Reason, Verdict};
 use anyhow::{Context, Result};
 use nalgebra::{Matrix3, Vector3};
 use padnav_config::Scenario;
+use padnav_frames::units::ARCSEC;
 use padnav_messages::status::{EventKind, ServiceId};
 use padnav_nav::orbit::{elements_from_ecef, OrbitalElements};
 use padnav_telemetry::latency::{LatencySummary, Percentiles};
@@ -91,6 +92,12 @@ pub struct NavigationFacts {
     pub position_error_d_m: Option<f64>,
     pub velocity_error_mps: Option<f64>,
     pub attitude_error_arcsec: Option<f64>,
+    /// The navigation's own claimed 1σ at the last state (its error covariance, on
+    /// nav/state): position N, E, D (m), velocity (m/s), attitude about N, E, D (arcsec);
+    /// absent when it claims none.
+    pub claimed_position_sigma_ned_m: Option<[f64; 3]>,
+    pub claimed_velocity_sigma_ned_mps: Option<[f64; 3]>,
+    pub claimed_attitude_sigma_arcsec: Option<[f64; 3]>,
     /// The state at separation (the OPM's): UTC epoch, ECEF position and Earth-relative
     /// velocity of the navigation and of the truth; absent when the last state is not the
     /// separation or the recording has no time correlation.
@@ -351,6 +358,9 @@ pub fn build(sc: &Scenario, scenario_name: &str, o: Option<&Outcome>, run: &Chai
             position_error_d_m: e.map(|e| e.pos_ned_m[2]),
             velocity_error_mps: e.map(|e| e.vel_mps),
             attitude_error_arcsec: e.map(|e| e.att_total_arcsec),
+            claimed_position_sigma_ned_m: finite3(last.pos_sigma_ned_m),
+            claimed_velocity_sigma_ned_mps: finite3(last.vel_sigma_ned_mps),
+            claimed_attitude_sigma_arcsec: finite3(last.att_sigma_ned_rad.map(|v| v / ARCSEC)),
             separation: o
                 .ascent
                 .as_ref()
@@ -398,6 +408,9 @@ pub fn build(sc: &Scenario, scenario_name: &str, o: Option<&Outcome>, run: &Chai
                 position_error_d_m: None,
                 velocity_error_mps: None,
                 attitude_error_arcsec: None,
+                claimed_position_sigma_ned_m: None,
+                claimed_velocity_sigma_ned_mps: None,
+                claimed_attitude_sigma_arcsec: None,
                 separation: None,
             });
         }
@@ -619,6 +632,16 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
                 ),
                 _ => println!("navigation − truth {when}: unavailable (no truth at that sample)"),
             }
+            if let (Some(p), Some(v), Some(a)) = (
+                n.claimed_position_sigma_ned_m,
+                n.claimed_velocity_sigma_ned_mps,
+                n.claimed_attitude_sigma_arcsec,
+            ) {
+                println!(
+                    "navigation's claimed 1σ there: position N {:.2}, E {:.2}, D {:.2} m; velocity N {:.4}, E {:.4}, D {:.4} m/s; attitude N {:.2}, E {:.2}, D {:.2}″",
+                    p[0], p[1], p[2], v[0], v[1], v[2], a[0], a[1], a[2]
+                );
+            }
         }
         None if s.reasons.iter().any(|r| r.check == "navigation" && !r.ok) => println!(
             "navigation: none — {}",
@@ -723,4 +746,9 @@ pub fn conclude(
         }
     }
     Ok((s, o))
+}
+
+/// `Some` when all three are finite (an infinite 1σ is no claim).
+fn finite3(v: [f64; 3]) -> Option<[f64; 3]> {
+    v.iter().all(|x| x.is_finite()).then_some(v)
 }

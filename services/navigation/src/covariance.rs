@@ -179,7 +179,10 @@ impl NavCovariance {
         true
     }
 
-    /// `P ← Φ P Φᵀ + Q` over `dt` at the specific force `f_e` (module docs).
+    /// `P ← Φ P Φᵀ + Q` over `dt` at the specific force `f_e` (module docs). The biases
+    /// are constants, so the bottom six rows of `F` are zero and those of `Φ` are `[0 I]`:
+    /// only the top nine rows of `Φ` are formed and multiplied (4,500 multiply-adds where
+    /// the dense products take 17,000), and the white noises enter the top-left 9 × 9 only.
     pub fn propagate(
         &mut self,
         f_e: &Vector3<f64>,
@@ -188,17 +191,39 @@ impl NavCovariance {
         c_b_e: &Matrix3<f64>,
     ) {
         let fd = error_dynamics(f_e, r_e_m, c_b_e) * dt;
-        let phi = Mat15::identity() + fd + fd * fd * 0.5;
-        let mut qc = Mat15::zeros();
+        let f9: SMatrix<f64, 9, 15> = fd.fixed_rows::<9>(0).into_owned();
+        // (F Δt)² has the same zero rows: its top rows are F₉,₉ F₉
+        let mut phi9 = f9 + f9.fixed_columns::<9>(0) * f9 * 0.5;
+        for i in 0..9 {
+            phi9[(i, i)] += 1.0;
+        }
+        let x = phi9 * self.p; // top rows of Φ P
+        let tl = x * phi9.transpose(); // 9 × 9
+        let mut p = self.p;
+        p.fixed_view_mut::<9, 9>(0, 0).copy_from(&tl);
+        let tr: SMatrix<f64, 9, 6> = x.fixed_columns::<6>(9).into_owned();
+        p.fixed_view_mut::<9, 6>(0, 9).copy_from(&tr);
+        p.fixed_view_mut::<6, 9>(9, 0).copy_from(&tr.transpose());
         let (qv, qe) = (
             self.noise.vrw_mps_per_rts.powi(2) * dt,
             self.noise.arw_rad_per_rts.powi(2) * dt,
         );
-        for i in 0..3 {
-            qc[(3 + i, 3 + i)] = qv;
-            qc[(6 + i, 6 + i)] = qe;
+        if qv > 0.0 || qe > 0.0 {
+            // ½ (Φ Q_c Φᵀ + Q_c), Q_c = diag(0, q_v I, q_ε I, 0, 0)
+            let q = |k: usize| if k < 6 { qv } else { qe };
+            for i in 0..9 {
+                for j in 0..9 {
+                    let mut v = 0.0;
+                    for k in 3..9 {
+                        v += phi9[(i, k)] * q(k) * phi9[(j, k)];
+                    }
+                    p[(i, j)] += 0.5 * v;
+                }
+                if i >= 3 {
+                    p[(i, i)] += 0.5 * q(i);
+                }
+            }
         }
-        let p = phi * self.p * phi.transpose() + (phi * qc * phi.transpose() + qc) * 0.5;
         self.p = (p + p.transpose()) * 0.5;
     }
 
@@ -264,6 +289,34 @@ mod tests {
             h_m: 0.0,
         });
         (r, c_n_e(lat, lon))
+    }
+
+    /// The block-structured propagation is the dense `Φ P Φᵀ + ½(Φ Q_c Φᵀ + Q_c)` to rounding.
+    #[test]
+    fn the_block_propagation_is_the_dense_one() {
+        let (r, c_ne) = pad();
+        let c = c_ne * padnav_frames::rot::exp_so3(&Vector3::new(0.3, -0.7, 0.2));
+        let f_e = c * Vector3::new(0.4, -0.2, -25.0);
+        let a = Mat15::from_fn(|i, j| {
+            ((i * 7 + j * 3) % 11) as f64 * 1e-3 + if i == j { 1.0 } else { 0.0 }
+        });
+        let p0 = a * a.transpose();
+        let noise = NoiseDensities {
+            arw_rad_per_rts: 3e-5,
+            vrw_mps_per_rts: 2e-3,
+        };
+        let mut cov = NavCovariance::from_matrix(&p0, noise);
+        cov.propagate(&f_e, 0.1, &r, &c);
+        let fd = error_dynamics(&f_e, &r, &c) * 0.1;
+        let phi = Mat15::identity() + fd + fd * fd * 0.5;
+        let mut qc = Mat15::zeros();
+        for i in 0..3 {
+            qc[(3 + i, 3 + i)] = 4e-6 * 0.1;
+            qc[(6 + i, 6 + i)] = 9e-10 * 0.1;
+        }
+        let want = phi * p0 * phi.transpose() + (phi * qc * phi.transpose() + qc) * 0.5;
+        let d = (cov.matrix() - want).abs().max() / want.abs().max();
+        assert!(d < 1e-14, "{d:e}");
     }
 
     const QUIET: NoiseDensities = NoiseDensities {

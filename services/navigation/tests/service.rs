@@ -535,13 +535,12 @@ fn the_handoffs_covariance_is_published_grown_and_checkpointed() {
         .expect("accepted");
     collect(&mut svc, 101..=105, &mut out);
     let first = out.last().copied().expect("states");
-    for k in 0..3 {
+    for (k, s) in s_att.iter().enumerate() {
         // no propagation yet (every 10 intervals): the handoff's own figures, to rounding
         assert!(
-            (first.att_sigma_ned_rad[k] / s_att[k] - 1.0).abs() < 1e-9,
-            "{k}: {} vs {}",
-            first.att_sigma_ned_rad[k],
-            s_att[k]
+            (first.att_sigma_ned_rad[k] / s - 1.0).abs() < 1e-9,
+            "{k}: {} vs {s}",
+            first.att_sigma_ned_rad[k]
         );
         assert_eq!(first.pos_sigma_ned_m[k], 0.0);
         assert_eq!(first.vel_sigma_ned_mps[k], 0.0);

@@ -79,9 +79,12 @@ pub enum Command {
     Fly(FlyArgs),
     /// Monte Carlo campaign of the in-process pipeline: per-run CSV, statistics, HTML histograms.
     Montecarlo(MonteCarloArgs),
-    /// Fault injection: the standard fault matrix.
+    /// Fault injection: the standard fault matrix, fault campaigns.
     #[command(subcommand)]
     Faults(FaultsCommand),
+    /// Sharded campaigns: merge the shards' partial results.
+    #[command(subcommand)]
+    Campaign(CampaignCommand),
     /// Navigation on a recorded IMU file from a known initial state.
     Replay {
         /// IMU increments CSV (`t_s,dtheta_x_rad,…,dv_z_mps`, IMU frame).
@@ -146,9 +149,15 @@ pub struct FlyArgs {
     /// Navigation output CSV (one row per flight sample).
     #[arg(long = "nav-csv")]
     pub nav_csv: Option<PathBuf>,
-    /// Truth CSV in the same columns.
+    /// Truth CSV in the same columns (velocity in the NED of the true position).
     #[arg(long = "truth-csv")]
     pub truth_csv: Option<PathBuf>,
+    /// The frame of the navigation CSV's velocity columns: `own` = the local NED of the
+    /// navigation's own position (INTERFACES.md); `truth` = the local NED of the true
+    /// position at the same sample, so that the navigation CSV minus the truth CSV is the
+    /// velocity error the summary reports.
+    #[arg(long = "nav-velocity-frame", value_enum, default_value = "own")]
+    pub nav_velocity_frame: VelocityFrame,
     /// Write the flight's IMU increments in the replay format (for `padnav replay`).
     #[arg(long = "imu-csv")]
     pub imu_csv: Option<PathBuf>,
@@ -158,6 +167,15 @@ pub struct FlyArgs {
     /// Also run the error budget: each error source alone.
     #[arg(long)]
     pub budget: bool,
+}
+
+/// Which local NED a navigation CSV's velocity is resolved in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum VelocityFrame {
+    /// The NED of the navigation's own position.
+    Own,
+    /// The NED of the true position at the same sample.
+    Truth,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -288,12 +306,40 @@ pub struct MonteCarloArgs {
     /// Override `[alignment] filter`.
     #[arg(long, value_enum)]
     pub filter: Option<FilterArg>,
+    /// Run only shard K of N (1 ≤ K ≤ N): its block of run indices, written as a partial
+    /// result folder (`runs.csv`, `scenario.toml`, `shard.json`; default
+    /// `out/montecarlo-shard-K-of-N`) for `padnav campaign merge`. A run's seed depends only
+    /// on the campaign seed and its index.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<crate::campaign::shard::ShardSpec>,
+}
+
+#[derive(Debug, clap::Subcommand)]
+pub enum CampaignCommand {
+    /// Merge the shard folders of one campaign (`montecarlo --shard`, `faults campaign
+    /// --shard`) into the products of the single-machine campaign, byte for byte; a missing,
+    /// duplicate or foreign shard is refused, named.
+    Merge(MergeArgs),
+}
+
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The shard folders, every shard of the campaign once (any order).
+    #[arg(required = true, value_name = "DIR")]
+    pub shards: Vec<PathBuf>,
+    /// Output folder for the merged products.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 #[derive(Debug, clap::Subcommand)]
 pub enum FaultsCommand {
     /// Run the standard fault set, each against the same fault-free run, and tabulate.
     Matrix(MatrixArgs),
+    /// A fault campaign: every case (the scenario's `[[campaign]]` list, or the matrix's
+    /// set) crossed with seeds and fault times, each against the fault-free run of its seed;
+    /// shardable (`--shard K/N`, merged by `padnav campaign merge`).
+    Campaign(FaultCampaignArgs),
     /// Switch a fault of a running `padnav run` on or off (a `control/command` to every
     /// service; the recording keeps it).
     Switch(SwitchArgs),
@@ -324,6 +370,37 @@ pub struct MatrixArgs {
     /// Output folder (default `out`); the runs and the matrix land in `<out>/faults-matrix/`.
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+#[derive(Debug, clap::Args)]
+pub struct FaultCampaignArgs {
+    /// Scenario file (TOML), with an optional `[[campaign]]` list of cases (`fault = "SPEC"`,
+    /// optional `twin = "SPEC"`); default: the built-in Naro-1 mission and the matrix's set.
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Seeds per case and fault time; seed j's `[run] seed` derives from the campaign seed
+    /// and j only.
+    #[arg(long, default_value_t = 1)]
+    pub seeds: u64,
+    /// Move every fault to this mission time (s): a window's `start_s` (its end with it), a
+    /// kill's `at_s` (repeatable: each case at each time); default: each case's own time.
+    #[arg(long = "fault-time-s", value_name = "T")]
+    pub fault_times_s: Vec<f64>,
+    /// Campaign seed; default: the scenario's `[run] seed`.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Run only shard K of N: its block of run indices, into a partial result folder.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<crate::campaign::shard::ShardSpec>,
+    /// Output folder (default `out/faults-campaign`, or `out/faults-campaign-shard-K-of-N`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Keep every five-process run's folder (tens of MB each) under `<out>/runs`.
+    #[arg(long = "keep-runs")]
+    pub keep_runs: bool,
+    /// Ignored (the five-process runs are sequential); accepted for the Slurm job script.
+    #[arg(long, hide = true)]
+    pub threads: Option<usize>,
 }
 
 /// `padnav run` arguments.

@@ -14,12 +14,12 @@ use std::path::{Path, PathBuf};
 
 /// One case of the standard set: the fault, and its twin with the same fault directed at
 /// the alignment only (the same handoff, so the navigation's own response shows apart).
-struct Case {
-    spec: String,
-    twin: Option<String>,
+pub(crate) struct Case {
+    pub spec: String,
+    pub twin: Option<String>,
 }
 
-fn standard_set(sc: &Scenario) -> Vec<Case> {
+pub(crate) fn standard_set(sc: &Scenario) -> Vec<Case> {
     let freeze_at = 0.6 * sc.run.pad_duration_s;
     use padnav_messages::Topic;
     let imu_topic = Topic::ImuSamples.name();
@@ -70,7 +70,7 @@ fn standard_set(sc: &Scenario) -> Vec<Case> {
 }
 
 /// What one run gave.
-struct Outcome {
+pub(crate) struct Outcome {
     handoff: Option<AlignHandoff>,
     last_nav: Option<NavState>,
     det: RunDetections,
@@ -78,7 +78,23 @@ struct Outcome {
     failed: Option<String>,
 }
 
-fn run_one(base: &Scenario, origin: &str, faults: &[String], root: &Path) -> Result<Outcome> {
+pub(crate) fn run_one(
+    base: &Scenario,
+    origin: &str,
+    faults: &[String],
+    root: &Path,
+) -> Result<Outcome> {
+    run_one_keep(base, origin, faults, root, true)
+}
+
+/// [`run_one`], removing the run's folder after reading it unless `keep`.
+pub(crate) fn run_one_keep(
+    base: &Scenario,
+    origin: &str,
+    faults: &[String],
+    root: &Path,
+    keep: bool,
+) -> Result<Outcome> {
     let mut sc = base.clone();
     prepare(&mut sc, origin, faults)?;
     let run = run_processes(&sc, Mode::Fast, root, false)
@@ -89,6 +105,10 @@ fn run_one(base: &Scenario, origin: &str, faults: &[String], root: &Path) -> Res
         |o| o.tlm_detections.clone(),
     );
     let det = gather(&run.dir, Some(&run.report.detections), &tlm);
+    if !keep {
+        std::fs::remove_dir_all(&run.dir)
+            .with_context(|| format!("removing {}", run.dir.display()))?;
+    }
     Ok(Outcome {
         handoff: o.as_ref().and_then(|o| o.handoff),
         last_nav: o.as_ref().and_then(|o| o.nav_last),
@@ -100,29 +120,32 @@ fn run_one(base: &Scenario, origin: &str, faults: &[String], root: &Path) -> Res
     })
 }
 
-const COLS: [(&str, &str); 11] = [
-    ("fault", "fault"),
-    ("injected", "injected"),
-    ("detected", "detected"),
-    ("missed", "missed"),
-    ("false_alarms", "false alarms"),
-    ("follow_on", "follow-on"),
-    ("alignment_effect_arcsec", "align Δ (″)"),
-    ("position_effect_m", "pos Δ (m)"),
-    ("velocity_effect_mps", "vel Δ (m/s)"),
-    ("navigation_own_position_effect_m", "nav own pos Δ (m)"),
-    ("increments_lost", "increments lost"),
+/// Columns: JSON key, heading, unit of its numbers (`None`: text or counts).
+const COLS: [(&str, &str, Option<&str>); 11] = [
+    ("fault", "fault", None),
+    ("injected", "injected", None),
+    ("detected", "detected", None),
+    ("missed", "missed", None),
+    ("false_alarms", "false alarms", None),
+    ("follow_on", "follow-on", None),
+    ("alignment_effect_arcsec", "align Δ (″)", Some("arcsec")),
+    ("position_effect_m", "pos Δ (m)", Some("m")),
+    ("velocity_effect_mps", "vel Δ (m/s)", Some("m/s")),
+    (
+        "navigation_own_position_effect_m",
+        "nav own pos Δ (m)",
+        Some("m"),
+    ),
+    ("increments_lost", "increments lost", None),
 ];
 
-fn cell(v: &serde_json::Value) -> String {
+/// A cell: a number in its column's unit precision ([`crate::report::fmt`]), counts as
+/// integers, absent values as `—`.
+fn cell(v: &serde_json::Value, unit: Option<&str>) -> String {
     match v {
         serde_json::Value::Number(n) if n.is_f64() => {
             let x = n.as_f64().unwrap_or(f64::NAN);
-            if x.abs() < 1e-3 && x != 0.0 {
-                format!("{x:.2e}")
-            } else {
-                format!("{x:.3}")
-            }
+            crate::report::fmt::unit(x, unit.unwrap_or("ratio"))
         }
         serde_json::Value::Null => "—".into(),
         serde_json::Value::String(s) => s.clone(),
@@ -135,14 +158,14 @@ fn table(rows: &[serde_json::Value], false_free: u64) -> String {
         "fault matrix (fast mode, five processes; Δ against the fault-free run, which counted {false_free} detections)\n"
     );
     s += &format!("{:<58}", COLS[0].1);
-    for (_, h) in &COLS[1..] {
+    for (_, h, _) in &COLS[1..] {
         s += &format!(" {h:>17}");
     }
     s += "\n";
     for r in rows {
-        s += &format!("{:<58}", cell(&r[COLS[0].0]));
-        for (k, _) in &COLS[1..] {
-            s += &format!(" {:>17}", cell(&r[*k]));
+        s += &format!("{:<58}", cell(&r[COLS[0].0], None));
+        for (k, _, u) in &COLS[1..] {
+            s += &format!(" {:>17}", cell(&r[*k], *u));
         }
         s += "\n";
     }
@@ -159,22 +182,26 @@ fn html(rows: &[serde_json::Value], origin: &str, false_free: u64) -> String {
     let mut s = format!(
         "<!doctype html><html><head><meta charset=\"utf-8\"><title>padnav fault matrix</title>\
          <style>body{{font-family:sans-serif}}td,th{{padding:2px 8px;border-bottom:1px solid #ccc}}\
-         td{{text-align:right}}td.t{{text-align:left}}</style></head><body>\
+         td{{text-align:right;white-space:nowrap}}td.t{{text-align:left}}</style></head><body>\
          <h1>Fault matrix</h1><p>Scenario {}; fast mode through the five processes; each fault \
          against the same fault-free run (which counted {false_free} detections).</p>\
          <table id=\"tbl-fault-matrix\" data-points=\"{}\"><tr>",
         esc(origin),
         rows.len()
     );
-    for (_, h) in &COLS {
+    for (_, h, _) in &COLS {
         s += &format!("<th>{}</th>", esc(h));
     }
     s += "</tr>\n";
     for r in rows {
         s += "<tr>";
-        for (i, (k, _)) in COLS.iter().enumerate() {
-            let c = if i == 0 { " class=\"t\"" } else { "" };
-            s += &format!("<td{c}>{}</td>", esc(&cell(&r[*k])));
+        for (i, (k, _, u)) in COLS.iter().enumerate() {
+            let c = match (i, u) {
+                (0, _) => " class=\"t\"".to_string(),
+                (_, Some(u)) if r[*k].is_f64() => format!(" data-unit=\"{u}\""),
+                _ => String::new(),
+            };
+            s += &format!("<td{c}>{}</td>", esc(&cell(&r[*k], *u)));
         }
         s += "</tr>\n";
     }
@@ -223,64 +250,7 @@ pub fn run(
             }
             None => None,
         };
-        let kind = c.spec.split(':').nth(1).unwrap_or("");
-        let row = &crate::faults::rows(
-            &{
-                let mut s = sc.clone();
-                prepare(&mut s, origin, std::slice::from_ref(&c.spec))?;
-                s
-            },
-            &r.det,
-        )[0];
-        let detected = row["detected"].as_u64().unwrap_or(0);
-        let injected = row["injected"].as_u64().unwrap_or(0);
-        let expected = detection_of(kind);
-        // detections of other kinds; gaps by their net samples (a late sample takes back
-        // the gap it opened)
-        let others = |follow_on: bool| -> u64 {
-            r.det
-                .counts
-                .iter()
-                .filter(|((_, k, _), _)| Some(k.as_str()) != expected.map(|e| e.name()))
-                // a frozen stream is also a run of refused samples on the pad
-                .filter(|((_, k, _), _)| !(kind == "freeze" && k == "implausible"))
-                .filter(|((_, k, _), _)| crate::faults::follows_from(kind, k) == follow_on)
-                .map(|(key, n)| {
-                    if key.1 == "gap" {
-                        r.det.samples.get(key).copied().unwrap_or(0)
-                    } else {
-                        *n
-                    }
-                })
-                .sum()
-        };
-        let false_alarms = others(false);
-        let follow_on = others(true);
-        let nav_counts = r.det.service_counts.get("navigation");
-        let lost = nav_counts.map_or(0, |m| {
-            m.get("lost_at_handoff").copied().unwrap_or(0)
-                + m.get("rereferenced").copied().unwrap_or(0)
-        });
-        let (dp, dv) = nav_diff(&r.last_nav, &free.last_nav).unwrap_or((f64::NAN, f64::NAN));
-        let own = twin
-            .as_ref()
-            .and_then(|t| nav_diff(&r.last_nav, &t.last_nav));
-        rows.push(serde_json::json!({
-            "fault": c.spec,
-            "injected": injected,
-            "detected": detected,
-            "detected_by": row["detected_by"],
-            "missed": injected.saturating_sub(detected),
-            "false_alarms": false_alarms,
-            "follow_on": follow_on,
-            "alignment_effect_arcsec": handoff_diff_arcsec(&r.handoff, &free.handoff),
-            "position_effect_m": dp,
-            "velocity_effect_mps": dv,
-            "navigation_own_position_effect_m": own.map(|x| x.0),
-            "navigation_own_velocity_effect_mps": own.map(|x| x.1),
-            "increments_lost": lost,
-            "run_failed": r.failed,
-        }));
+        rows.push(case_row(sc, origin, &c.spec, &free, &r, twin.as_ref())?);
     }
     Ok(Matrix {
         origin: origin.to_string(),
@@ -288,6 +258,108 @@ pub fn run(
         fault_free_detections: false_free,
         rows,
     })
+}
+
+/// What makes the matrix fail its own check, one line per case (empty: it holds): a case
+/// that injected nothing tests nothing; a missed detection, a false alarm, a failed run, or
+/// a fault-free run with any detection.
+pub fn problems(m: &Matrix) -> Vec<String> {
+    let mut v = Vec::new();
+    if m.fault_free_detections > 0 {
+        v.push(format!(
+            "the fault-free run counted {} detections (false alarms of the baseline)",
+            m.fault_free_detections
+        ));
+    }
+    for r in &m.rows {
+        let fault = r["fault"].as_str().unwrap_or("?");
+        let n = |k: &str| r[k].as_u64().unwrap_or(0);
+        if n("injected") == 0 {
+            v.push(format!("{fault}: injected nothing, so it tests nothing"));
+        }
+        if n("missed") > 0 {
+            v.push(format!(
+                "{fault}: {} of {} missed",
+                n("missed"),
+                n("injected")
+            ));
+        }
+        if n("false_alarms") > 0 {
+            v.push(format!("{fault}: {} false alarms", n("false_alarms")));
+        }
+        if r["run_failed"].as_bool().unwrap_or(false) {
+            v.push(format!("{fault}: the run failed"));
+        }
+    }
+    v
+}
+
+/// The row of one case: its run `r` (and `twin`) against the fault-free run `free`.
+pub(crate) fn case_row(
+    sc: &Scenario,
+    origin: &str,
+    spec: &str,
+    free: &Outcome,
+    r: &Outcome,
+    twin: Option<&Outcome>,
+) -> Result<serde_json::Value> {
+    let kind = spec.split(':').nth(1).unwrap_or("");
+    let row = &crate::faults::rows(
+        &{
+            let mut s = sc.clone();
+            prepare(&mut s, origin, &[spec.to_string()])?;
+            s
+        },
+        &r.det,
+    )[0];
+    let detected = row["detected"].as_u64().unwrap_or(0);
+    let injected = row["injected"].as_u64().unwrap_or(0);
+    let expected = detection_of(kind);
+    // detections of other kinds; gaps by their net samples (a late sample takes back
+    // the gap it opened)
+    let others = |follow_on: bool| -> u64 {
+        r.det
+            .counts
+            .iter()
+            .filter(|((_, k, _), _)| Some(k.as_str()) != expected.map(|e| e.name()))
+            // a frozen stream is also a run of refused samples on the pad
+            .filter(|((_, k, _), _)| !(kind == "freeze" && k == "implausible"))
+            .filter(|((_, k, _), _)| crate::faults::follows_from(kind, k) == follow_on)
+            .map(|(key, n)| {
+                if key.1 == "gap" {
+                    r.det.samples.get(key).copied().unwrap_or(0)
+                } else {
+                    *n
+                }
+            })
+            .sum()
+    };
+    let false_alarms = others(false);
+    let follow_on = others(true);
+    let nav_counts = r.det.service_counts.get("navigation");
+    let lost = nav_counts.map_or(0, |m| {
+        m.get("lost_at_handoff").copied().unwrap_or(0) + m.get("rereferenced").copied().unwrap_or(0)
+    });
+    let (dp, dv) = nav_diff(&r.last_nav, &free.last_nav).unwrap_or((f64::NAN, f64::NAN));
+    let own = twin
+        .as_ref()
+        .and_then(|t| nav_diff(&r.last_nav, &t.last_nav));
+    Ok(serde_json::json!({
+        "fault": spec,
+        "injected": injected,
+        "detected": detected,
+        "detected_by": row["detected_by"],
+        "missed": injected.saturating_sub(detected),
+        "false_alarms": false_alarms,
+        "follow_on": follow_on,
+        "alignment_effect_arcsec": handoff_diff_arcsec(&r.handoff, &free.handoff),
+        "position_effect_m": dp,
+        "velocity_effect_mps": dv,
+        "navigation_own_position_effect_m": own.map(|x| x.0),
+        "navigation_own_velocity_effect_mps": own.map(|x| x.1),
+        "increments_lost": lost,
+        "run_failed": r.failed,
+    }))
 }
 
 /// The matrix as a text table.
@@ -310,4 +382,47 @@ pub fn write(root: &Path, m: &Matrix) -> Result<(PathBuf, PathBuf)> {
     std::fs::write(&hp, html(&m.rows, &m.origin, m.fault_free_detections))
         .with_context(|| format!("writing {}", hp.display()))?;
     Ok((jp, hp))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn matrix(rows: Vec<serde_json::Value>, fault_free: u64) -> Matrix {
+        Matrix {
+            origin: "test".into(),
+            seed: 1,
+            fault_free_detections: fault_free,
+            rows,
+        }
+    }
+
+    fn row(fault: &str, injected: u64, detected: u64, false_alarms: u64) -> serde_json::Value {
+        serde_json::json!({"fault": fault, "injected": injected, "detected": detected,
+            "missed": injected.saturating_sub(detected), "false_alarms": false_alarms,
+            "run_failed": false})
+    }
+
+    #[test]
+    fn a_case_that_injected_nothing_fails_the_matrix_naming_it() {
+        let m = matrix(
+            vec![
+                row("imu/samples:drop:p=0.01", 10, 10, 0),
+                row("health/heartbeat:corrupt:p=0.2", 0, 0, 0),
+            ],
+            0,
+        );
+        let p = problems(&m);
+        assert_eq!(p.len(), 1, "{p:?}");
+        assert!(p[0].starts_with("health/heartbeat:corrupt:p=0.2: injected nothing"));
+    }
+
+    #[test]
+    fn misses_false_alarms_and_a_noisy_baseline_fail_it() {
+        let m = matrix(vec![row("a", 10, 9, 0), row("b", 5, 5, 2)], 3);
+        let p = problems(&m);
+        assert_eq!(p.len(), 3, "{p:?}");
+        assert!(matrix(vec![row("a", 10, 10, 0)], 0).rows.len() == 1);
+        assert!(problems(&matrix(vec![row("a", 10, 10, 0)], 0)).is_empty());
+    }
 }

@@ -536,7 +536,7 @@ fn killing_telemetry_mid_run_leaves_the_chain_unaffected() {
     assert_final_state_is_the_plain_loops(&d, &sc);
     // the recording: a prefix, every record sound, the truncation reported
     let f = std::fs::File::open(d.join(padnav_telemetry::RECORDING_FILE)).unwrap();
-    let rec = padnav_telemetry::record::read_recording(std::io::BufReader::new(f)).unwrap();
+    let rec = padnav_telemetry::reader::read_recording(std::io::BufReader::new(f)).unwrap();
     let why = rec
         .truncation
         .as_deref()
@@ -604,11 +604,16 @@ fn padnav_run_writes_a_report_that_matches_its_summary() {
             .and_then(|r| r.split('"').next())
             .and_then(|v| v.parse().ok())
             .unwrap_or_else(|| panic!("{id} has no data-points: {tag}"));
-        // faults: none injected in this run, so the table is empty by design
-        if *id != "tbl-faults" {
+        // faults: none injected in this run, so the table is empty by design; 5 s after
+        // liftoff the state is sub-orbital, so there are no orbit elements, only the statement
+        if *id != "tbl-faults" && *id != "tbl-orbit" {
             assert!(n > 0, "{id} has no data");
         }
     }
+    assert!(
+        html.contains("<p id=\"tbl-orbit\" data-points=\"0\"") && html.contains("sub-orbital"),
+        "a 5 s flight ends sub-orbital and the page says so"
+    );
     let leaves = padnav::report::summary_leaves(&summary);
     assert!(leaves.len() > 30, "summary has {} numbers", leaves.len());
     for (path, v) in leaves {
@@ -619,15 +624,27 @@ fn padnav_run_writes_a_report_that_matches_its_summary() {
         let Some(text) = padnav::report::scalar_text(v) else {
             continue;
         };
+        // the cell keeps the exact value in `data-value` and shows it in its unit's precision
         let id = padnav::report::summary_id(&path);
-        let needle = format!("id=\"{id}\">");
+        let needle = format!("id=\"{id}\" data-value=\"");
         let at = html
             .find(&needle)
             .unwrap_or_else(|| panic!("summary value {path} missing"));
         let cell = &html[at + needle.len()..];
-        let cell = &cell[..cell.find('<').unwrap()];
-        assert_eq!(cell, text, "{path}");
-        assert_eq!(v.as_f64(), cell.parse::<f64>().ok(), "{path} reads back");
+        let exact = &cell[..cell.find('"').unwrap()];
+        assert_eq!(exact, text, "{path}");
+        assert_eq!(v.as_f64(), exact.parse::<f64>().ok(), "{path} reads back");
+        let shown = &cell[cell.find('>').unwrap() + 1..];
+        let shown = &shown[..shown.find('<').unwrap()];
+        match (v.is_f64(), padnav::report::fmt::unit_of_key(&path)) {
+            (true, Some(u)) => assert_eq!(
+                shown,
+                padnav::report::fmt::unit(v.as_f64().unwrap(), u),
+                "{path} in {u}"
+            ),
+            (false, _) => assert_eq!(shown, text, "{path}: an integer as it is"),
+            (true, None) => {}
+        }
     }
     assert!(
         summary["latency"]["navigation compute"]["count"].as_u64() == Some(sc.flight_samples())
@@ -747,5 +764,48 @@ fn an_operator_switches_a_fault_off_while_the_run_goes_on() {
         if *t == Topic::ControlCommand {
             assert_eq!((acc.missing, acc.duplicates), (0, 0), "source {src}");
         }
+    }
+}
+
+/// A child of another build — the example `foreign_build`, the same services reporting
+/// another build identity, as a stale or separately installed executable would — is
+/// refused by name, and the run fails (FAILED, exit 5) without a navigation result.
+#[test]
+fn a_child_of_another_build_is_refused_by_name() {
+    let padnav = std::path::Path::new(env!("CARGO_BIN_EXE_padnav"));
+    let foreign = padnav.parent().unwrap().join("examples/foreign_build");
+    assert!(
+        foreign.is_file(),
+        "{} is missing: `cargo test --workspace` builds the padnav examples (or: cargo build -p padnav --example foreign_build)",
+        foreign.display()
+    );
+    let scratch = Scratch::new("chain");
+    let sc = scenario_file(&scratch, &ten_second_mission(), "foreign");
+    let out = std::process::Command::new(padnav)
+        .args(["run", "--scenario"])
+        .arg(&sc)
+        .arg("--service-exe")
+        .arg(format!("navigation={}", foreign.display()))
+        .arg("--out")
+        .arg(scratch.join("foreign"))
+        .output()
+        .expect("start padnav run");
+    let all = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(5),
+        "a foreign child must fail the run: {all}"
+    );
+    assert!(
+        all.contains("navigation (pid") && all.contains("is another build: 0.0.1"),
+        "the refusal does not name the child and its build: {all}"
+    );
+    // the other services are this build: none of them is named
+    for s in ["sensor (pid", "alignment (pid", "telemetry (pid"] {
+        assert!(!all.contains(s), "{s} is this build, yet named: {all}");
     }
 }

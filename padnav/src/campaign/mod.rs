@@ -14,7 +14,12 @@
 //! error (σ from `[montecarlo]` or `[optical]`) and its noise realization (the `[imu]`
 //! ARW/VRW levels).
 
+pub mod faults;
+pub mod merge;
 pub mod output;
+pub mod rows;
+pub mod shard;
+pub mod summary;
 
 use crate::chain::plain::{run_mission, HandoffSource};
 use crate::compare::{attitude_error_vector, euler_error_arcsec, nav_error};
@@ -30,6 +35,10 @@ use rand_chacha::ChaCha20Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use serde::Serialize;
+use summary::{Histograms, Summary};
+
+/// The kind of a Monte Carlo campaign's shards.
+pub const KIND: &str = "montecarlo";
 
 /// What run `i` drew, in edge units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -106,28 +115,13 @@ pub struct Stat {
 }
 
 impl Stat {
-    /// Statistics of `xs`, summed in the order given.
+    /// Statistics of `xs`, summed in the order given (the two passes of [`summary::Acc`]).
     pub fn of(xs: impl Iterator<Item = f64> + Clone) -> Stat {
-        let (mut n, mut sum, mut max_abs) = (0usize, 0.0, 0.0f64);
-        for x in xs.clone() {
-            n += 1;
-            sum += x;
-            max_abs = max_abs.max(x.abs());
-        }
-        let mean = if n > 0 { sum / n as f64 } else { f64::NAN };
-        let ss: f64 = xs.map(|x| (x - mean) * (x - mean)).sum();
-        let sigma = if n > 1 {
-            (ss / (n - 1) as f64).sqrt()
-        } else {
-            0.0
-        };
-        Stat {
-            n,
-            mean,
-            sigma,
-            three_sigma: 3.0 * sigma,
-            max_abs,
-        }
+        let mut a = summary::Acc::default();
+        xs.clone().for_each(|x| a.push1(x));
+        a.end_pass1();
+        xs.for_each(|x| a.push2(x));
+        a.stat()
     }
 }
 
@@ -209,22 +203,6 @@ pub struct AxisConsistency {
     pub sigma_ratio: f64,
 }
 
-impl AxisConsistency {
-    fn of(err: &[f64], claimed: &[f64]) -> AxisConsistency {
-        let n = err.len().max(1) as f64;
-        let claimed_sigma = (claimed.iter().map(|s| s * s).sum::<f64>() / n).sqrt();
-        let measured_rms = (err.iter().map(|e| e * e).sum::<f64>() / n).sqrt();
-        let measured_sigma = Stat::of(err.iter().copied()).sigma;
-        AxisConsistency {
-            claimed_sigma,
-            measured_rms,
-            measured_sigma,
-            rms_ratio: measured_rms / claimed_sigma,
-            sigma_ratio: measured_sigma / claimed_sigma,
-        }
-    }
-}
-
 /// The consistency figures of a campaign.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Consistency {
@@ -269,22 +247,13 @@ pub fn nees_bound(n: usize, dof: f64) -> [f64; 2] {
     ]
 }
 
-/// Quantile `p` (0–1) of `xs` by the nearest-rank method (NaN for none).
-pub fn quantile(xs: &[f64], p: f64) -> f64 {
-    if xs.is_empty() {
-        return f64::NAN;
-    }
-    let mut v = xs.to_vec();
-    v.sort_by(f64::total_cmp);
-    let rank = ((p * v.len() as f64).ceil() as usize).clamp(1, v.len());
-    v[rank - 1]
-}
-
 /// A finished campaign: every run in index order and the statistics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Campaign {
     pub runs: Vec<RunResult>,
     pub stats: CampaignStats,
+    /// The report's histograms.
+    pub histograms: Histograms,
 }
 
 /// How to run a campaign.
@@ -308,6 +277,19 @@ pub fn optical_sigma_arcsec(sc: &Scenario) -> f64 {
         .unwrap_or(sc.optical.azimuth_sigma_arcsec)
 }
 
+/// The ChaCha20 stream of run `run` of a campaign seeded `campaign_seed`: what the run draws
+/// depends on these two numbers only (not on the shards or the threads).
+pub fn run_stream(campaign_seed: u64, run: u64) -> ChaCha20Rng {
+    let mut rng = ChaCha20Rng::seed_from_u64(campaign_seed);
+    rng.set_stream(run);
+    rng
+}
+
+/// The `[run] seed` of run `run`: the first number of its stream.
+pub fn run_seed(campaign_seed: u64, run: u64) -> u64 {
+    run_stream(campaign_seed, run).next_u64()
+}
+
 /// The scenario of run `run` and what it drew. The draws come in a fixed order from the
 /// ChaCha20 stream `run` of the key `campaign_seed`, every one of them drawn even when its σ
 /// is 0 or its parameter fixed, so a draw never shifts another.
@@ -318,8 +300,7 @@ pub fn draw_run(
     pad_only: bool,
 ) -> (Scenario, RunDraw) {
     let mc = &base.montecarlo;
-    let mut rng = ChaCha20Rng::seed_from_u64(campaign_seed);
-    rng.set_stream(run);
+    let mut rng = run_stream(campaign_seed, run);
     let run_seed = rng.next_u64();
     let mut gauss = |sigma: f64| -> f64 {
         let n: f64 = StandardNormal.sample(&mut rng);
@@ -494,13 +475,33 @@ pub fn run_campaign(
     anyhow::ensure!(opts.threads >= 1, "--threads must be at least 1");
     let seed = opts.seed.unwrap_or(sc.montecarlo.seed);
     let pad_only = opts.pad_only || sc.run.flight_duration_s <= 0.0;
+    let runs = run_range(sc, seed, pad_only, opts.threads, 0..opts.runs, on_run_done)?;
+    let (stats, histograms) = campaign_stats(sc, &opts.scenario_name, seed, pad_only, &runs);
+    Ok(Campaign {
+        runs,
+        stats,
+        histograms,
+    })
+}
+
+/// Runs `range` of a campaign on `threads` threads, in index order (a shard runs its own
+/// range; each run depends only on `seed` and its index).
+pub fn run_range(
+    sc: &Scenario,
+    seed: u64,
+    pad_only: bool,
+    threads: usize,
+    range: std::ops::Range<u64>,
+    on_run_done: &(dyn Fn() + Sync),
+) -> Result<Vec<RunResult>> {
+    anyhow::ensure!(threads >= 1, "--threads must be at least 1");
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.threads)
+        .num_threads(threads)
         .thread_name(|i| format!("montecarlo-{i}"))
         .build()
         .context("starting the Monte Carlo worker threads")?;
-    let runs: Vec<RunResult> = pool.install(|| {
-        (0..opts.runs)
+    pool.install(|| {
+        range
             .into_par_iter()
             .map(|i| {
                 let r = run_one(sc, seed, i, pad_only);
@@ -508,117 +509,23 @@ pub fn run_campaign(
                 r
             })
             .collect::<Result<Vec<_>>>()
-    })?;
-    let stats = campaign_stats(sc, &opts.scenario_name, seed, pad_only, &runs);
-    Ok(Campaign { runs, stats })
+    })
 }
 
-/// Statistics of the runs, in index order.
+/// Statistics and histograms of the runs, streamed in index order (twice) through a
+/// [`Summary`], the same code a merge of shards runs.
 pub fn campaign_stats(
     sc: &Scenario,
     scenario_name: &str,
     seed: u64,
     pad_only: bool,
     runs: &[RunResult],
-) -> CampaignStats {
-    let sigma_th = theory_sigma_arcsec(sc);
-    let nominal = theory_offsets_arcsec(sc, &sc.imu.accel_bias_ug, 0.0);
-    let axis = |k: usize| -> AxisStats {
-        let measured = Stat::of(runs.iter().map(move |r| r.liftoff_err_arcsec[k]));
-        AxisStats {
-            measured,
-            theory: Stat::of(runs.iter().map(move |r| r.theory_err_arcsec[k])),
-            residual: Stat::of(
-                runs.iter()
-                    .map(move |r| r.liftoff_err_arcsec[k] - r.theory_err_arcsec[k]),
-            ),
-            theory_sigma: sigma_th[k],
-            theory_mean: nominal[k],
-            sigma_rel_err: if sigma_th[k] > 0.0 {
-                measured.sigma / sigma_th[k] - 1.0
-            } else {
-                f64::NAN
-            },
-        }
-    };
-    let flights: Vec<&FlightResult> = runs.iter().filter_map(|r| r.flight.as_ref()).collect();
-    let flight = (!flights.is_empty()).then(|| {
-        let st = |f: &dyn Fn(&FlightResult) -> f64| Stat::of(flights.iter().map(|r| f(r)));
-        FlightStats {
-            t_since_liftoff_s: flights[0].t_since_liftoff_s,
-            pos_n_m: st(&|r| r.pos_ned_m[0]),
-            pos_e_m: st(&|r| r.pos_ned_m[1]),
-            pos_d_m: st(&|r| r.pos_ned_m[2]),
-            pos_m: st(&|r| r.pos_m),
-            vel_n_mps: st(&|r| r.vel_ned_mps[0]),
-            vel_e_mps: st(&|r| r.vel_ned_mps[1]),
-            vel_d_mps: st(&|r| r.vel_ned_mps[2]),
-            vel_mps: st(&|r| r.vel_mps),
-            att_total_arcsec: st(&|r| r.att_total_arcsec),
-            incl_err_deg: st(&|r| r.incl_err_deg),
-        }
-    });
-    let consistency = consistency(runs, &flights);
-    let mc = &sc.montecarlo;
-    CampaignStats {
-        scenario: scenario_name.to_string(),
-        filter: crate::pad::filter_name(sc.alignment.filter).to_string(),
-        seed,
-        runs: runs.len(),
-        pad_only,
-        sigmas: DrawSigmas {
-            gyro_bias_sigma_degph: mc.gyro_bias_sigma_degph,
-            accel_bias_sigma_ug: mc.accel_bias_sigma_ug,
-            initial_error_sigma_arcsec: mc.initial_error_sigma_arcsec,
-            optical_azimuth_sigma_arcsec: optical_sigma_arcsec(sc),
-            sway_direction: mc.sway_direction,
-            sway_phase: mc.sway_phase,
-            sway_kind: sc.pad.sway.kind,
-        },
-        roll: axis(0),
-        pitch: axis(1),
-        yaw: axis(2),
-        flight,
-        consistency,
-    }
-}
-
-/// The claims against the errors (see [`Consistency`]).
-fn consistency(runs: &[RunResult], flights: &[&FlightResult]) -> Consistency {
-    let with_cov: Vec<&RunResult> = runs.iter().filter(|r| r.handoff_nees.is_finite()).collect();
-    let nees_mean =
-        with_cov.iter().map(|r| r.handoff_nees).sum::<f64>() / with_cov.len().max(1) as f64;
-    let handoff_axes = [0, 1, 2].map(|k| {
-        let e: Vec<f64> = with_cov
-            .iter()
-            .map(|r| r.handoff_att_err_arcsec[k])
-            .collect();
-        let c: Vec<f64> = with_cov.iter().map(|r| r.handoff_sigma_arcsec[k]).collect();
-        AxisConsistency::of(&e, &c)
-    });
-    let settled: Vec<f64> = runs.iter().filter_map(|r| r.attitude_settling_s).collect();
-    let nav_axes = |err: &dyn Fn(&FlightResult, usize) -> f64,
-                    claim: &dyn Fn(&FlightResult, usize) -> f64| {
-        (!flights.is_empty()).then(|| {
-            [0, 1, 2].map(|k| {
-                let e: Vec<f64> = flights.iter().map(|f| err(f, k)).collect();
-                let c: Vec<f64> = flights.iter().map(|f| claim(f, k)).collect();
-                AxisConsistency::of(&e, &c)
-            })
-        })
-    };
-    Consistency {
-        handoff_nees_mean: nees_mean,
-        handoff_nees_bound: nees_bound(with_cov.len().max(1), 3.0),
-        handoff_without_covariance: runs.len() - with_cov.len(),
-        handoff_axes,
-        settling_p50_s: quantile(&settled, 0.5),
-        settling_p99_s: quantile(&settled, 0.99),
-        settling_max_s: settled.iter().copied().fold(f64::NAN, f64::max),
-        not_settled: runs.len() - settled.len(),
-        nav_pos_axes: nav_axes(&|f, k| f.pos_ned_m[k], &|f, k| f.pos_sigma_ned_m[k]),
-        nav_vel_axes: nav_axes(&|f, k| f.vel_ned_mps[k], &|f, k| f.vel_sigma_ned_mps[k]),
-    }
+) -> (CampaignStats, Histograms) {
+    let mut s = Summary::new(sc);
+    runs.iter().for_each(|r| s.push(r));
+    s.second_pass();
+    runs.iter().for_each(|r| s.push(r));
+    s.finish(sc, scenario_name, seed, pad_only)
 }
 
 #[cfg(test)]
@@ -692,15 +599,6 @@ mod tests {
             (lo - 2.850).abs() < 0.001 && (hi - 3.154).abs() < 0.001,
             "{lo} {hi}"
         );
-    }
-
-    #[test]
-    fn nearest_rank_quantile() {
-        let v: Vec<f64> = (1..=100).map(f64::from).collect();
-        assert_eq!(quantile(&v, 0.99), 99.0);
-        assert_eq!(quantile(&v, 0.5), 50.0);
-        assert_eq!(quantile(&v, 1.0), 100.0);
-        assert!(quantile(&[], 0.5).is_nan());
     }
 
     #[test]

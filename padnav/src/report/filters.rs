@@ -5,7 +5,7 @@
 //! draws, same seed).
 
 use super::plot::{Chart, Panel, Series};
-use super::{esc, Page};
+use super::{esc, Page, Td};
 use crate::chain::plain::{run_mission, HandoffSource, PadRow};
 use crate::pad::{attitude_settling_s, filter_name, summarize, AlignSummary};
 use anyhow::{Context, Result};
@@ -58,9 +58,11 @@ fn decimated(rows: &[PadRow], f: impl Fn(&PadRow) -> f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn opt(v: Option<f64>) -> String {
-    v.map(|s| format!("{s:.1}"))
-        .unwrap_or_else(|| "not settled".into())
+fn settled(v: Option<f64>) -> Td {
+    match v {
+        Some(s) => Td::num(Some(s), "s"),
+        None => Td::text("not settled"),
+    }
 }
 
 /// Figs. 9–10 with the three filters, and their figures in a table.
@@ -73,10 +75,14 @@ pub(super) fn compare(p: &mut Page, sc: &Scenario) -> Result<()> {
         Ok(v) => v,
         Err(e) => {
             let why = format!("the comparison could not run: {e:#}");
-            for id in ["fig-filters-pitch", "fig-filters-roll"] {
-                p.figure(id, Err(why.clone()), &esc(note))?;
+            for (id, title) in [
+                ("fig-filters-pitch", "Fig. 9, three filters"),
+                ("fig-filters-roll", "Fig. 10, three filters"),
+            ] {
+                p.figure(id, title, Err(why.clone()), &esc(note))?;
             }
-            p.table("tbl-filters", &why, &["filter"], &[]);
+            p.table("tbl-filters", "", &[], &[], &why);
+            p.table("tbl-filters-axes", "", &[], &[], &why);
             return Ok(());
         }
     };
@@ -92,6 +98,7 @@ pub(super) fn compare(p: &mut Page, sc: &Scenario) -> Result<()> {
         let have = series.iter().all(|s| s.points.len() >= 2);
         p.figure(
             id,
+            &format!("Fig. {fig}, three filters"),
             if have {
                 Ok(Some(Chart {
                     x_desc: "time since power-on (s)".into(),
@@ -114,54 +121,52 @@ pub(super) fn compare(p: &mut Page, sc: &Scenario) -> Result<()> {
         )?;
     }
     let t_fine = sc.run.coarse_duration_s;
-    let rows: Vec<Vec<String>> = flown
+    let rows: Vec<Vec<Td>> = flown
         .iter()
         .map(|f| {
-            let s = &f.summary;
-            let st = &s.settling_after_fine_start_s;
             vec![
-                label(f.filter).to_string(),
-                opt(attitude_settling_s(&f.rows, t_fine)),
-                opt(st.gyro_bias_s),
-                format!(
-                    "{:.3} / {:.3} / {:.3}",
-                    s.steady_mean_err_arcsec[0],
-                    s.steady_mean_err_arcsec[1],
-                    s.steady_mean_err_arcsec[2]
-                ),
-                format!(
-                    "{:.3} / {:.3} / {:.3}",
-                    s.steady_std_err_arcsec[0],
-                    s.steady_std_err_arcsec[1],
-                    s.steady_std_err_arcsec[2]
-                ),
-                format!(
-                    "{:.2} / {:.2} / {:.2}",
-                    s.handoff_err_arcsec[0], s.handoff_err_arcsec[1], s.handoff_err_arcsec[2]
-                ),
-                format!(
-                    "{:.2} / {:.2} / {:.2}",
-                    s.handoff_sigma_arcsec[0], s.handoff_sigma_arcsec[1], s.handoff_sigma_arcsec[2]
-                ),
+                Td::text(label(f.filter)),
+                settled(attitude_settling_s(&f.rows, t_fine)),
+                settled(f.summary.settling_after_fine_start_s.gyro_bias_s),
             ]
         })
         .collect();
     p.table(
         "tbl-filters",
-        "The three filters on this pad: settling after fine start (attitude within 4″ of its \
-         final value; every gyro bias within 0.02 deg/h of the truth), steady state 250–400 s \
-         after fine start, and the handoff's error against its claimed 1σ (roll / pitch / yaw, \
-         arcsec)",
+        "The three filters on this pad: settling after fine start (the attitude within 4″ of \
+         its final value; every gyro bias within 0.02 deg/h of the truth)",
+        &["filter", "attitude settled (s)", "gyro biases settled (s)"],
+        &rows,
+        "no filter flown",
+    );
+    let mut rows: Vec<Vec<Td>> = Vec::with_capacity(9);
+    for f in &flown {
+        let s = &f.summary;
+        for (k, axis) in ["roll", "pitch", "yaw"].iter().enumerate() {
+            rows.push(vec![
+                Td::text(label(f.filter)),
+                Td::text(axis),
+                Td::num(Some(s.steady_mean_err_arcsec[k]), "arcsec"),
+                Td::num(Some(s.steady_std_err_arcsec[k]), "arcsec"),
+                Td::num(Some(s.handoff_err_arcsec[k]), "arcsec"),
+                Td::num(Some(s.handoff_sigma_arcsec[k]), "arcsec"),
+            ]);
+        }
+    }
+    p.table(
+        "tbl-filters-axes",
+        "The three filters per axis: the steady state 250–400 s after fine start, and the \
+         handoff's error (estimated − true) against its claimed 1σ (arcsec)",
         &[
             "filter",
-            "attitude settled (s)",
-            "gyro biases settled (s)",
+            "axis",
             "steady mean (″)",
             "steady σ (″)",
             "handoff error (″)",
             "claimed 1σ (″)",
         ],
         &rows,
+        "no filter flown",
     );
     Ok(())
 }

@@ -51,7 +51,12 @@ pub fn run_with<B: Bus>(
 ) -> Result<NavReport, NodeError> {
     let mut svc = NavigationService::new(sc);
     let resumed: Option<NavCheckpoint> = ckpts.load()?;
-    let mut resume = Resume::none();
+    // a replacement without a checkpoint is cold; one with it resumes (below)
+    let mut resume = if ckpts.resume {
+        Resume::cold()
+    } else {
+        Resume::none()
+    };
     if let Some(c) = &resumed {
         let snap = c
             .snapshot()
@@ -63,7 +68,7 @@ pub fn run_with<B: Bus>(
             "navigation: resuming from its checkpoint"
         );
     }
-    let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc)?;
+    let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc, ServiceId::Navigation)?;
     let n_nav = Topic::NavState.subscribers().len();
     let n_ev = Topic::SequenceEvents.subscribers().len();
     let me = ServiceId::Navigation;
@@ -79,13 +84,13 @@ pub fn run_with<B: Bus>(
         faulty_sub::<B, AlignHandoff>(bus, &sub(Topic::AlignHandoff.publishers().len()), sc, me)?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Navigation, mode, hbp)?;
     let t = handshake_timeout();
-    if resumed.is_none() {
+    if !resume.is_replacement() {
         // a replacement's subscribers announced themselves to the first process long ago
         nav_pub.wait_for_subscribers(n_nav, t)?;
         ev.wait_for_subscribers(n_ev, t)?;
     }
     ctx.set_state(hb::READY)?;
-    if resumed.is_none() {
+    if !resume.is_replacement() {
         // a replacement joins a running mission: the start was long ago
         ctx.wait_for_start()?;
     }

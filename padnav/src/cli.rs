@@ -21,7 +21,21 @@ pub struct Cli {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum FilterArg {
     Pi,
+    /// The PI loop with scheduled gains.
+    #[value(name = "pi-scheduled")]
+    PiScheduled,
     Kf,
+}
+
+impl FilterArg {
+    /// The filter the choice names.
+    pub fn kind(self) -> padnav_config::FilterKind {
+        match self {
+            FilterArg::Pi => padnav_config::FilterKind::Pi,
+            FilterArg::PiScheduled => padnav_config::FilterKind::PiScheduled,
+            FilterArg::Kf => padnav_config::FilterKind::Kf,
+        }
+    }
 }
 
 #[derive(Debug, Subcommand)]
@@ -289,6 +303,9 @@ pub struct MonteCarloArgs {
     /// Pad phase only, even if the scenario has a flight.
     #[arg(long = "pad-only")]
     pub pad_only: bool,
+    /// Override `[alignment] filter`.
+    #[arg(long, value_enum)]
+    pub filter: Option<FilterArg>,
     /// Run only shard K of N (1 ≤ K ≤ N): its block of run indices, written as a partial
     /// result folder (`runs.csv`, `scenario.toml`, `shard.json`; default
     /// `out/montecarlo-shard-K-of-N`) for `padnav campaign merge`. A run's seed depends only

@@ -66,6 +66,11 @@ pub struct AlignSummary {
     pub optical_error_arcsec: f64,
     pub expected_unobservable_roll_arcsec: f64,
     pub expected_unobservable_pitch_arcsec: f64,
+    /// The handoff's claimed 1σ of the attitude error per NED axis (≈ roll, pitch, yaw on
+    /// the level pad), from its covariance (arcsec).
+    pub handoff_sigma_arcsec: [f64; 3],
+    /// The handoff's error at liftoff, estimated − true roll, pitch, yaw (arcsec).
+    pub handoff_err_arcsec: [f64; 3],
 }
 
 /// The vertical accelerometer bias in edge units (µg, along the down axis of N sensed in B).
@@ -73,6 +78,23 @@ fn vertical_ug(row: &PadRow, c_s_b: &nalgebra::Matrix3<f64>) -> f64 {
     // bias estimate in S → B; on the pad B ≈ N, so the vertical is z_B
     let b = c_s_b * nalgebra::Vector3::from(row.bias_accel_s_ug);
     b.z
+}
+
+/// Seconds after fine start (`t_fine_s`) from which every Euler error stays within
+/// [`ATT_BAND_ARCSEC`] of its final value (the last row's); `None` if the last fine row is
+/// still outside (or there is no fine row).
+pub fn attitude_settling_s(rows: &[PadRow], t_fine_s: f64) -> Option<f64> {
+    let last = rows.last()?;
+    let mut first_in: Option<f64> = None;
+    for r in rows.iter().filter(|r| r.fine) {
+        let out = (0..3).any(|i| (r.err_arcsec[i] - last.err_arcsec[i]).abs() > ATT_BAND_ARCSEC);
+        if out {
+            first_in = None;
+        } else if first_in.is_none() {
+            first_in = Some(r.t_s - t_fine_s);
+        }
+    }
+    first_in
 }
 
 /// Summarize a pad outcome.
@@ -172,10 +194,7 @@ pub fn summarize(sc: &Scenario, name: &str, pad: &PadOutcome) -> AlignSummary {
     let est_vertical = vertical_ug(&last, &f.c_s_b);
     AlignSummary {
         scenario: name.to_string(),
-        filter: match sc.alignment.filter {
-            FilterKind::Pi => "pi".into(),
-            FilterKind::Kf => "kf".into(),
-        },
+        filter: filter_name(sc.alignment.filter).into(),
         coarse: coarse_summary,
         settling_after_fine_start_s: Settling {
             attitude_s: att,
@@ -198,6 +217,18 @@ pub fn summarize(sc: &Scenario, name: &str, pad: &PadOutcome) -> AlignSummary {
         optical_error_arcsec: f.optical_error_arcsec,
         expected_unobservable_roll_arcsec: unobs_roll / ARCSEC,
         expected_unobservable_pitch_arcsec: unobs_pitch / ARCSEC,
+        handoff_sigma_arcsec: [0, 1, 2]
+            .map(|i| pad.handoff.p_att_rad2[i][i].max(0.0).sqrt() / ARCSEC),
+        handoff_err_arcsec: last.err_arcsec,
+    }
+}
+
+/// The filter's name as the scenario spells it.
+pub fn filter_name(f: FilterKind) -> &'static str {
+    match f {
+        FilterKind::Pi => "pi",
+        FilterKind::PiScheduled => "pi-scheduled",
+        FilterKind::Kf => "kf",
     }
 }
 
@@ -294,6 +325,14 @@ pub fn print_summary(s: &AlignSummary) {
         "  max |V̂z| after settling {:>12.3} mm/s",
         s.max_abs_vz_after_settling_mps * 1e3
     );
+    println!();
+    println!("handoff (estimated − true)            error   claimed 1σ");
+    for (i, a) in ["roll ", "pitch", "yaw  "].iter().enumerate() {
+        println!(
+            "  {a}                         {:>9.3}″ {:>9.3}″",
+            s.handoff_err_arcsec[i], s.handoff_sigma_arcsec[i]
+        );
+    }
 }
 
 /// Write the alignment time series (INTERFACES.md columns).

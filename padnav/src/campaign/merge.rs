@@ -11,7 +11,7 @@ use super::summary::Summary;
 use super::{run_range, run_seed};
 use crate::output::Csv;
 use anyhow::{bail, Context, Result};
-use padnav_config::Scenario;
+use padnav_config::{FilterKind, Scenario};
 use std::path::{Path, PathBuf};
 
 /// Merge the shard folders `dirs` into `out`.
@@ -51,11 +51,22 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Merged> {
 
 fn merge_montecarlo(sc: &Scenario, shards: &[(PathBuf, Manifest)], out: &Path) -> Result<Merged> {
     let m0 = &shards[0].1;
-    let pad_only = match m0.options.as_str() {
-        "pad_only=true" => true,
-        "pad_only=false" => false,
-        o => bail!("{}: options '{o}'", shards[0].0.display()),
-    };
+    // the options the shards ran with (`--pad-only`, `--filter`) over the scenario's own
+    let mut sc = sc.clone();
+    let pad_only = [true, false]
+        .into_iter()
+        .find_map(|p| {
+            [FilterKind::Pi, FilterKind::PiScheduled, FilterKind::Kf]
+                .into_iter()
+                .find(|f| options(p, *f) == m0.options)
+                .map(|f| (p, f))
+        })
+        .map(|(p, f)| {
+            sc.alignment.filter = f;
+            p
+        })
+        .with_context(|| format!("{}: options '{}'", shards[0].0.display(), m0.options))?;
+    let sc = &sc;
     let mut summary = Summary::new(sc);
     let csv_path = out.join("runs.csv");
     let mut csv = Csv::create(&csv_path, RUNS_HEADER)?;
@@ -117,6 +128,15 @@ fn merge_montecarlo(sc: &Scenario, shards: &[(PathBuf, Manifest)], out: &Path) -
     })
 }
 
+/// The options of a Monte Carlo campaign that its scenario file does not hold, as its
+/// shards' manifests record them.
+fn options(pad_only: bool, filter: FilterKind) -> String {
+    format!(
+        "pad_only={pad_only} filter={}",
+        crate::pad::filter_name(filter)
+    )
+}
+
 /// Run shard `spec` of a Monte Carlo campaign and write its folder (`runs.csv` of its runs,
 /// `scenario.toml`, `shard.json`); returns the manifest.
 #[allow(clippy::too_many_arguments)]
@@ -138,7 +158,7 @@ pub fn run_montecarlo_shard(
         seed,
         scenario: &opts.scenario_name,
         scenario_text,
-        options: format!("pad_only={pad_only}"),
+        options: options(pad_only, sc.alignment.filter),
     };
     let m = id.manifest(spec);
     let runs = run_range(

@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// Per-run CSV columns (`runs.csv`); flight columns are empty for a pad-only campaign.
-pub const RUNS_HEADER: &str = "run,run_seed,gyro_bias_x_degph,gyro_bias_y_degph,gyro_bias_z_degph,accel_bias_x_ug,accel_bias_y_ug,accel_bias_z_ug,init_err_roll_arcsec,init_err_pitch_arcsec,init_err_yaw_arcsec,sway_azimuth_deg,sway_phase_deg,optical_error_arcsec,roll_err_arcsec,pitch_err_arcsec,yaw_err_arcsec,roll_theory_arcsec,pitch_theory_arcsec,yaw_theory_arcsec,sep_t_s,pos_n_m,pos_e_m,pos_d_m,pos_m,vel_n_mps,vel_e_mps,vel_d_mps,vel_mps,att_err_arcsec,incl_err_deg";
+pub const RUNS_HEADER: &str = "run,run_seed,gyro_bias_x_degph,gyro_bias_y_degph,gyro_bias_z_degph,accel_bias_x_ug,accel_bias_y_ug,accel_bias_z_ug,init_err_roll_arcsec,init_err_pitch_arcsec,init_err_yaw_arcsec,sway_azimuth_deg,sway_phase_deg,optical_error_arcsec,roll_err_arcsec,pitch_err_arcsec,yaw_err_arcsec,roll_theory_arcsec,pitch_theory_arcsec,yaw_theory_arcsec,handoff_err_n_arcsec,handoff_err_e_arcsec,handoff_err_d_arcsec,handoff_sigma_n_arcsec,handoff_sigma_e_arcsec,handoff_sigma_d_arcsec,handoff_nees,attitude_settling_s,sep_t_s,pos_n_m,pos_e_m,pos_d_m,pos_m,vel_n_mps,vel_e_mps,vel_d_mps,vel_mps,att_err_arcsec,incl_err_deg,pos_sigma_n_m,pos_sigma_e_m,pos_sigma_d_m,vel_sigma_n_mps,vel_sigma_e_mps,vel_sigma_d_mps";
 
 /// Write `runs.csv`, `stats.json` and `montecarlo.html` into `dir`.
 pub fn write_outputs(dir: &Path, c: &Campaign) -> Result<()> {
@@ -41,6 +41,9 @@ pub fn write_runs_csv(p: &Path, runs: &[RunResult]) -> Result<()> {
     csv.finish()
 }
 
+/// The flight's columns at the end of `runs.csv` (empty for a pad-only run).
+const FLIGHT_COLS: usize = 17;
+
 /// One row of `runs.csv` (no newline): Rust's shortest round-trip form of every float, so
 /// [`parse_runs_csv_line`] gives back the same bits.
 pub fn runs_csv_line(r: &RunResult) -> String {
@@ -68,11 +71,20 @@ pub fn runs_csv_line(r: &RunResult) -> String {
         r.theory_err_arcsec[1],
         r.theory_err_arcsec[2],
     );
+    let (e, c) = (&r.handoff_att_err_arcsec, &r.handoff_sigma_arcsec);
+    let _ = write!(
+        line,
+        ",{},{},{},{},{},{},{},",
+        e[0], e[1], e[2], c[0], c[1], c[2], r.handoff_nees
+    );
+    if let Some(t) = r.attitude_settling_s {
+        let _ = write!(line, "{t}");
+    }
     match &r.flight {
         Some(f) => {
             let _ = write!(
                 line,
-                ",{},{},{},{},{},{},{},{},{},{},{}",
+                ",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 f.t_since_liftoff_s,
                 f.pos_ned_m[0],
                 f.pos_ned_m[1],
@@ -83,10 +95,16 @@ pub fn runs_csv_line(r: &RunResult) -> String {
                 f.vel_ned_mps[2],
                 f.vel_mps,
                 f.att_total_arcsec,
-                f.incl_err_deg
+                f.incl_err_deg,
+                f.pos_sigma_ned_m[0],
+                f.pos_sigma_ned_m[1],
+                f.pos_sigma_ned_m[2],
+                f.vel_sigma_ned_mps[0],
+                f.vel_sigma_ned_mps[1],
+                f.vel_sigma_ned_mps[2]
             );
         }
-        None => line.push_str(",,,,,,,,,,,"),
+        None => line.push_str(&",".repeat(FLIGHT_COLS)),
     }
     line
 }
@@ -123,17 +141,20 @@ pub fn parse_runs_csv_line(line: &str) -> std::result::Result<RunResult, String>
         sway_azimuth_deg: f(11)?,
         sway_phase_deg: f(12)?,
     };
-    let flight = if cols[20..].iter().all(|c| c.is_empty()) {
+    let fl = names.len() - FLIGHT_COLS;
+    let flight = if cols[fl..].iter().all(|c| c.is_empty()) {
         None
     } else {
         Some(super::FlightResult {
-            t_since_liftoff_s: f(20)?,
-            pos_ned_m: f3(21)?,
-            pos_m: f(24)?,
-            vel_ned_mps: f3(25)?,
-            vel_mps: f(28)?,
-            att_total_arcsec: f(29)?,
-            incl_err_deg: f(30)?,
+            t_since_liftoff_s: f(fl)?,
+            pos_ned_m: f3(fl + 1)?,
+            pos_m: f(fl + 4)?,
+            vel_ned_mps: f3(fl + 5)?,
+            vel_mps: f(fl + 8)?,
+            att_total_arcsec: f(fl + 9)?,
+            incl_err_deg: f(fl + 10)?,
+            pos_sigma_ned_m: f3(fl + 11)?,
+            vel_sigma_ned_mps: f3(fl + 14)?,
         })
     };
     Ok(RunResult {
@@ -141,6 +162,14 @@ pub fn parse_runs_csv_line(line: &str) -> std::result::Result<RunResult, String>
         optical_error_arcsec: f(13)?,
         liftoff_err_arcsec: f3(14)?,
         theory_err_arcsec: f3(17)?,
+        handoff_att_err_arcsec: f3(20)?,
+        handoff_sigma_arcsec: f3(23)?,
+        handoff_nees: f(26)?,
+        attitude_settling_s: if cols[27].is_empty() {
+            None
+        } else {
+            Some(f(27)?)
+        },
         flight,
     })
 }
@@ -155,8 +184,9 @@ fn stat_cols(s: &Stat, w: usize, prec: usize) -> String {
 /// Print the statistics table.
 pub fn print_stats(s: &CampaignStats) {
     println!(
-        "padnav montecarlo — {}: {} runs, seed {}, {}",
+        "padnav montecarlo — {} ({} filter): {} runs, seed {}, {}",
         s.scenario,
+        s.filter,
         s.runs,
         s.seed,
         if s.pad_only {
@@ -220,6 +250,59 @@ pub fn print_stats(s: &CampaignStats) {
         for (n, st, u) in flight_rows(f) {
             let p = crate::report::fmt::digits_for(u).unwrap_or(4);
             println!("  {n:<27} {}", stat_cols(st, 9, p));
+        }
+    }
+    print_consistency(&s.consistency);
+}
+
+/// Print the claims against the errors.
+pub fn print_consistency(c: &super::Consistency) {
+    println!();
+    println!(
+        "consistency of the handoff's covariance: mean NEES (attitude, 3 dof) {:.3}, two-sided 95 % bound {:.3} … {:.3}{}",
+        c.handoff_nees_mean,
+        c.handoff_nees_bound[0],
+        c.handoff_nees_bound[1],
+        if c.handoff_without_covariance > 0 {
+            format!(" ({} runs without a covariance left out)", c.handoff_without_covariance)
+        } else {
+            String::new()
+        }
+    );
+    println!(
+        "                              claimed 1σ  measured RMS  measured σ   RMS/claimed  σ/claimed"
+    );
+    for (n, a) in ["N (≈ roll) ", "E (≈ pitch)", "D (≈ yaw)  "]
+        .iter()
+        .zip(&c.handoff_axes)
+    {
+        println!(
+            "  attitude {n}        {:>9.3}″  {:>11.3}″ {:>10.3}″  {:>11.3} {:>10.3}",
+            a.claimed_sigma, a.measured_rms, a.measured_sigma, a.rms_ratio, a.sigma_ratio
+        );
+    }
+    println!(
+        "attitude settling (within 4″ of final) after fine start: median {:.1} s, 99th percentile {:.1} s, largest {:.1} s; not settled by liftoff: {}",
+        c.settling_p50_s, c.settling_p99_s, c.settling_max_s, c.not_settled
+    );
+    if let (Some(p), Some(v)) = (&c.nav_pos_axes, &c.nav_vel_axes) {
+        println!("navigation at separation, claimed 1σ against the dispersion:");
+        println!(
+            "                              claimed 1σ  measured RMS  measured σ   RMS/claimed  σ/claimed"
+        );
+        for (n, a) in ["position N (m)  ", "position E (m)  ", "position D (m)  "]
+            .iter()
+            .zip(p)
+            .chain(
+                ["velocity N (m/s)", "velocity E (m/s)", "velocity D (m/s)"]
+                    .iter()
+                    .zip(v),
+            )
+        {
+            println!(
+                "  {n}            {:>10.4}  {:>11.4}  {:>10.4}  {:>11.3} {:>10.3}",
+                a.claimed_sigma, a.measured_rms, a.measured_sigma, a.rms_ratio, a.sigma_ratio
+            );
         }
     }
 }
@@ -430,4 +513,54 @@ pub fn report_html(s: &CampaignStats, hists: &Histograms) -> Result<String> {
     }
     h.push_str("</body></html>\n");
     Ok(h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::campaign::{FlightResult, RunDraw};
+
+    /// Every field of a run, awkward floats included (NaN NEES, an infinite claim, no
+    /// settling, 0.1), goes through a `runs.csv` row and back to the same bits.
+    #[test]
+    fn a_run_round_trips_through_its_csv_row() {
+        let mut r = RunResult {
+            draw: RunDraw {
+                run: 7,
+                run_seed: u64::MAX,
+                gyro_bias_s_degph: [0.1, -0.2, 1e-300],
+                accel_bias_s_ug: [40.0, -50.5, 0.0],
+                initial_error_arcsec: [3600.0, -1.0 / 3.0, 2.0],
+                sway_azimuth_deg: 90.0,
+                sway_phase_deg: 359.9,
+            },
+            optical_error_arcsec: -2.5,
+            liftoff_err_arcsec: [8.2, 10.3, -0.4],
+            theory_err_arcsec: [8.26, 10.32, -0.45],
+            handoff_att_err_arcsec: [1.0, 2.0, 3.0],
+            handoff_sigma_arcsec: [8.3, 10.3, f64::INFINITY],
+            handoff_nees: f64::NAN,
+            attitude_settling_s: None,
+            flight: None,
+        };
+        let line = runs_csv_line(&r);
+        assert_eq!(line.split(',').count(), RUNS_HEADER.split(',').count());
+        assert_eq!(runs_csv_line(&parse_runs_csv_line(&line).unwrap()), line);
+        r.attitude_settling_s = Some(27.1);
+        r.handoff_nees = 3.0;
+        r.flight = Some(FlightResult {
+            t_since_liftoff_s: 540.0,
+            pos_ned_m: [1.0, -2.0, 3.5],
+            pos_m: 4.2,
+            vel_ned_mps: [0.1, 0.2, 0.3],
+            vel_mps: 0.37,
+            att_total_arcsec: 12.0,
+            incl_err_deg: 1e-4,
+            pos_sigma_ned_m: [10.0, 20.0, 30.0],
+            vel_sigma_ned_mps: [0.01, 0.02, 0.03],
+        });
+        let line = runs_csv_line(&r);
+        assert_eq!(line.split(',').count(), RUNS_HEADER.split(',').count());
+        assert_eq!(parse_runs_csv_line(&line).unwrap(), r);
+    }
 }

@@ -10,8 +10,8 @@
 //! exactly) feed the same code in the same order, so they give the same bits.
 
 use super::{
-    theory_offsets_arcsec, theory_sigma_arcsec, AxisStats, CampaignStats, DrawSigmas, FlightResult,
-    FlightStats, RunResult, Stat,
+    nees_bound, theory_offsets_arcsec, theory_sigma_arcsec, AxisConsistency, AxisStats,
+    CampaignStats, Consistency, DrawSigmas, FlightResult, FlightStats, RunResult, Stat,
 };
 use padnav_config::Scenario;
 
@@ -76,6 +76,90 @@ impl Acc {
             three_sigma: 3.0 * sigma,
             max_abs: self.max_abs,
         }
+    }
+}
+
+/// A claimed 1σ against the errors on one axis: the RMS of the claims, the RMS of the
+/// errors about zero and their two-pass σ.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct ClaimAcc {
+    err: Acc,
+    sum_e2: f64,
+    sum_c2: f64,
+}
+
+impl ClaimAcc {
+    fn push1(&mut self, err: f64, claimed_sigma: f64) {
+        self.err.push1(err);
+        self.sum_e2 += err * err;
+        self.sum_c2 += claimed_sigma * claimed_sigma;
+    }
+    fn push2(&mut self, err: f64) {
+        self.err.push2(err);
+    }
+    fn finish(&self) -> AxisConsistency {
+        let n = self.err.n.max(1) as f64;
+        let claimed_sigma = (self.sum_c2 / n).sqrt();
+        let measured_rms = (self.sum_e2 / n).sqrt();
+        let measured_sigma = self.err.stat().sigma;
+        AxisConsistency {
+            claimed_sigma,
+            measured_rms,
+            measured_sigma,
+            rms_ratio: measured_rms / claimed_sigma,
+            sigma_ratio: measured_sigma / claimed_sigma,
+        }
+    }
+}
+
+/// Bins of a [`Quantiles`] between the pass-1 extremes: 70 s of settling spread gives
+/// 17 ms bins, below the 0.1 s the table prints.
+const QUANTILE_BINS: usize = 4096;
+
+/// Quantiles in bounded memory: pass 1 takes the extremes, pass 2 counts the values in
+/// [`QUANTILE_BINS`] fixed bins between them. A quantile is the upper edge of the bin that
+/// holds its nearest rank, clamped to the largest value: at most (max − min)/4096 above the
+/// exact nearest-rank quantile, never below it.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct Quantiles {
+    acc: Acc,
+    counts: Vec<u32>,
+}
+
+impl Quantiles {
+    fn width(&self) -> f64 {
+        (self.acc.max - self.acc.min) / QUANTILE_BINS as f64
+    }
+    fn end_pass1(&mut self) {
+        self.acc.end_pass1();
+        self.counts = vec![0; QUANTILE_BINS];
+    }
+    fn push2(&mut self, x: f64) {
+        let w = self.width();
+        let i = if w > 0.0 {
+            (((x - self.acc.min) / w).floor() as usize).min(QUANTILE_BINS - 1)
+        } else {
+            0
+        };
+        if let Some(c) = self.counts.get_mut(i) {
+            *c += 1;
+        }
+    }
+    /// Quantile `p` (0–1); NaN when there are no values.
+    fn quantile(&self, p: f64) -> f64 {
+        let n = self.acc.n;
+        if n == 0 {
+            return f64::NAN;
+        }
+        let rank = ((p * n as f64).ceil() as u64).clamp(1, n as u64);
+        let mut seen = 0u64;
+        for (i, c) in self.counts.iter().enumerate() {
+            seen += u64::from(*c);
+            if seen >= rank {
+                return (self.acc.min + (i + 1) as f64 * self.width()).min(self.acc.max);
+            }
+        }
+        self.acc.max
     }
 }
 
@@ -216,6 +300,16 @@ pub struct Summary {
     /// Time of the first flight result seen.
     flight_t_s: Option<f64>,
     hists: Option<Histograms>,
+    /// The handoff's claim: NEES sum and count (runs with a covariance), its axes.
+    nees_sum: f64,
+    nees_n: usize,
+    handoff: [ClaimAcc; 3],
+    /// The attitude settling times, and the runs not settled by liftoff.
+    settling: Quantiles,
+    not_settled: usize,
+    /// The navigation's claim at separation: position and velocity N, E, D.
+    nav_pos: [ClaimAcc; 3],
+    nav_vel: [ClaimAcc; 3],
 }
 
 impl Summary {
@@ -229,6 +323,13 @@ impl Summary {
             flight: [Acc::default(); FLIGHT_Q],
             flight_t_s: None,
             hists: None,
+            nees_sum: 0.0,
+            nees_n: 0,
+            handoff: [ClaimAcc::default(); 3],
+            settling: Quantiles::default(),
+            not_settled: 0,
+            nav_pos: [ClaimAcc::default(); 3],
+            nav_vel: [ClaimAcc::default(); 3],
         }
     }
 
@@ -247,6 +348,22 @@ impl Summary {
                     for (a, x) in self.flight.iter_mut().zip(fv) {
                         a.push1(x);
                     }
+                    for k in 0..3 {
+                        self.nav_pos[k].push1(f.pos_ned_m[k], f.pos_sigma_ned_m[k]);
+                        self.nav_vel[k].push1(f.vel_ned_mps[k], f.vel_sigma_ned_mps[k]);
+                    }
+                }
+                if r.handoff_nees.is_finite() {
+                    self.nees_sum += r.handoff_nees;
+                    self.nees_n += 1;
+                    for k in 0..3 {
+                        self.handoff[k]
+                            .push1(r.handoff_att_err_arcsec[k], r.handoff_sigma_arcsec[k]);
+                    }
+                }
+                match r.attitude_settling_s {
+                    Some(t) => self.settling.acc.push1(t),
+                    None => self.not_settled += 1,
                 }
             }
             Pass::Two => {
@@ -270,6 +387,20 @@ impl Summary {
                         a.push2(x);
                     }
                 }
+                if let Some(f) = &r.flight {
+                    for k in 0..3 {
+                        self.nav_pos[k].push2(f.pos_ned_m[k]);
+                        self.nav_vel[k].push2(f.vel_ned_mps[k]);
+                    }
+                }
+                if r.handoff_nees.is_finite() {
+                    for k in 0..3 {
+                        self.handoff[k].push2(r.handoff_att_err_arcsec[k]);
+                    }
+                }
+                if let Some(t) = r.attitude_settling_s {
+                    self.settling.push2(t);
+                }
             }
         }
     }
@@ -279,6 +410,15 @@ impl Summary {
         for a in self.axis.iter_mut().chain(self.flight.iter_mut()) {
             a.end_pass1();
         }
+        for c in self
+            .handoff
+            .iter_mut()
+            .chain(&mut self.nav_pos)
+            .chain(&mut self.nav_vel)
+        {
+            c.err.end_pass1();
+        }
+        self.settling.end_pass1();
         let mut alignment = Vec::with_capacity(6);
         for (k, name) in AXES.iter().enumerate() {
             let a = &self.axis[k];
@@ -376,9 +516,27 @@ impl Summary {
             att_total_arcsec: f[8].stat(),
             incl_err_deg: f[9].stat(),
         });
+        let nav = |c: &[ClaimAcc; 3]| s.flight_t_s.map(|_| c.each_ref().map(ClaimAcc::finish));
+        let consistency = Consistency {
+            handoff_nees_mean: s.nees_sum / s.nees_n.max(1) as f64,
+            handoff_nees_bound: nees_bound(s.nees_n.max(1), 3.0),
+            handoff_without_covariance: s.runs - s.nees_n,
+            handoff_axes: s.handoff.each_ref().map(ClaimAcc::finish),
+            settling_p50_s: s.settling.quantile(0.5),
+            settling_p99_s: s.settling.quantile(0.99),
+            settling_max_s: if s.settling.acc.n > 0 {
+                s.settling.acc.max
+            } else {
+                f64::NAN
+            },
+            not_settled: s.not_settled,
+            nav_pos_axes: nav(&s.nav_pos),
+            nav_vel_axes: nav(&s.nav_vel),
+        };
         let mc = &sc.montecarlo;
         let stats = CampaignStats {
             scenario: scenario_name.to_string(),
+            filter: crate::pad::filter_name(sc.alignment.filter).to_string(),
             seed,
             runs: s.runs,
             pad_only,
@@ -395,6 +553,7 @@ impl Summary {
             pitch: axis(1),
             yaw: axis(2),
             flight,
+            consistency,
         };
         let hists = s.hists.unwrap_or(Histograms {
             alignment: Vec::new(),
@@ -420,6 +579,27 @@ mod tests {
         assert!((s.mean - 0.5).abs() < 1e-15);
         assert!((s.sigma - (29.0f64 / 3.0).sqrt()).abs() < 1e-15);
         assert_eq!((a.min, a.max, s.max_abs), (-4.0, 3.0, 4.0));
+    }
+
+    #[test]
+    fn binned_quantiles_are_within_one_bin_above_the_nearest_rank() {
+        // 1…100: nearest rank gives p50 = 50, p99 = 99, p100 = 100; one bin is 99/4096
+        let mut q = Quantiles::default();
+        (1..=100).for_each(|i| q.acc.push1(f64::from(i)));
+        q.end_pass1();
+        (1..=100).for_each(|i| q.push2(f64::from(i)));
+        let bin = 99.0 / QUANTILE_BINS as f64;
+        for (p, exact) in [(0.5, 50.0), (0.99, 99.0), (1.0, 100.0), (0.0, 1.0)] {
+            let v = q.quantile(p);
+            assert!(v >= exact && v <= exact + bin, "p{p}: {v} against {exact}");
+        }
+        assert!(Quantiles::default().quantile(0.5).is_nan());
+        // one value repeated: every quantile is that value
+        let mut q = Quantiles::default();
+        (0..5).for_each(|_| q.acc.push1(7.5));
+        q.end_pass1();
+        (0..5).for_each(|_| q.push2(7.5));
+        assert_eq!(q.quantile(0.99), 7.5);
     }
 
     #[test]

@@ -1,4 +1,4 @@
-//! `padnav align --scenario F [--filter pi|kf] [--json F] [--timeseries F]`: the pad phase in one process.
+//! `padnav align --scenario F [--filter pi|pi-scheduled|kf] [--json F] [--timeseries F]`: the pad phase in one process.
 
 use crate::chain::plain::{run_mission, HandoffSource};
 use crate::cli::FilterArg;
@@ -6,7 +6,6 @@ use crate::output::write_json;
 use crate::pad::{print_summary, summarize, write_timeseries};
 use crate::scenario;
 use anyhow::Result;
-use padnav_config::FilterKind;
 use std::path::Path;
 
 pub fn run(
@@ -17,10 +16,7 @@ pub fn run(
 ) -> Result<()> {
     let mut sc = scenario::load(path, scenario::DEFAULT_PAD, "built-in paper-sway-north")?;
     if let Some(f) = filter {
-        sc.alignment.filter = match f {
-            FilterArg::Pi => FilterKind::Pi,
-            FilterArg::Kf => FilterKind::Kf,
-        };
+        sc.alignment.filter = f.kind();
     }
     // pad only
     sc.run.flight_duration_s = 0.0;

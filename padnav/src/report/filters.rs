@@ -67,7 +67,20 @@ fn settled(v: Option<f64>) -> Td {
 
 /// Figs. 9–10 with the three filters, and their figures in a table.
 pub(super) fn compare(p: &mut Page, sc: &Scenario) -> Result<()> {
-    let flown: Result<Vec<Flown>> = FILTERS.iter().map(|f| fly(sc, *f)).collect();
+    // the three pad phases at once (each is one thread of step logic; the run is over, so
+    // the cores are free): the report costs the slowest filter's pad, not the sum
+    let flown: Result<Vec<Flown>> = std::thread::scope(|s| {
+        let hs: Vec<_> = FILTERS
+            .iter()
+            .map(|f| s.spawn(move || fly(sc, *f)))
+            .collect();
+        hs.into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(anyhow::anyhow!("a filter's pad phase panicked")))
+            })
+            .collect()
+    });
     let note = "The run's pad phase flown again in-process once per filter (the run's scenario \
                 and seed, its faults left out), fine alignment only; the filter the run used \
                 is one of the three.";

@@ -414,6 +414,99 @@ fn malformed_replay_file_names_the_line() {
     );
 }
 
+/// Issue 13: `padnav replay` validates its inputs as a scenario and the chain do — an
+/// initial state with NaN latitude, latitude 1000°, `c_b_n` = 2·I or h = −10⁷ m, and an
+/// IMU file with one 0.5 rad increment (2865 °/s over 0.01 s, beyond the navigation's
+/// 400 °/s) are refused (exit 2, before anything is integrated: no output file), each
+/// naming its key or line, on one stderr line.
+#[test]
+fn replay_refuses_bad_initial_states_and_implausible_increments() {
+    use std::path::Path;
+    let scratch = Scratch::new("bad-replay-values");
+    let dir = scratch.path();
+    let still = |bad_row: Option<usize>| {
+        let mut t = format!("{}\n", padnav_sensor::replay::IMU_HEADER);
+        for k in 1..=50 {
+            let dth = if Some(k) == bad_row { 0.5 } else { 0.0 };
+            t.push_str(&format!("{},{dth},0,0,0,0,-0.098\n", k as f64 * 0.01));
+        }
+        t
+    };
+    let good_imu = dir.join("still.csv");
+    std::fs::write(&good_imu, still(None)).unwrap();
+    let spike_imu = dir.join("spike.csv");
+    std::fs::write(&spike_imu, still(Some(20))).unwrap();
+    let state = |lat: &str, h: &str, extra: &str| {
+        format!("lat_deg = {lat}\nlon_deg = 127.53\nh_m = {h}\nv_ned_mps = [0.0, 0.0, 0.0]\nrpy_deg = [0.0, 0.0, 0.0]\nt_s = 0.0\n{extra}")
+    };
+    let replay = |name: &str, init_text: &str, imu: &Path| {
+        let init = dir.join(format!("{name}.toml"));
+        std::fs::write(&init, init_text).unwrap();
+        let out_csv = dir.join(format!("{name}-nav.csv"));
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
+            .arg("replay")
+            .arg("--imu")
+            .arg(imu)
+            .arg("--initial")
+            .arg(&init)
+            .arg("--out")
+            .arg(&out_csv)
+            .output()
+            .unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+            out_csv.exists(),
+        )
+    };
+    let (code, err, wrote) = replay("good", &state("34.43", "0.0", ""), &good_imu);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(wrote);
+    for (name, text, imu, want) in [
+        (
+            "nan-lat",
+            state("nan", "0.0", ""),
+            &good_imu,
+            "lat_deg = NaN".to_string(),
+        ),
+        (
+            "lat-1000",
+            state("1000.0", "0.0", ""),
+            &good_imu,
+            "lat_deg = 1000".to_string(),
+        ),
+        (
+            "twice-identity",
+            state(
+                "34.43",
+                "0.0",
+                "c_b_n = [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.0]]\n",
+            ),
+            &good_imu,
+            "c_b_n".to_string(),
+        ),
+        (
+            "deep",
+            state("34.43", "-1e7", ""),
+            &good_imu,
+            "h_m = -10000000".to_string(),
+        ),
+        (
+            "spike",
+            state("34.43", "0.0", ""),
+            &spike_imu,
+            // the header is line 1, row k is line k + 1
+            format!("{}:21:", spike_imu.display()),
+        ),
+    ] {
+        let (code, err, wrote) = replay(name, &text, imu);
+        assert_eq!(code, Some(2), "{name}: {err}");
+        assert!(err.contains(&want), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: one error line: {err}");
+        assert!(!wrote, "{name}: refused, yet a navigation file was written");
+    }
+}
+
 /// The velocity frames of the navigation and truth CSVs (INTERFACES.md, `NAV_HEADER`):
 /// each file's velocity is in the local NED of its own position, so subtracting the files
 /// differs from the reported error (in the true position's NED) by the rotation between

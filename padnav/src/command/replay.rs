@@ -1,7 +1,7 @@
 //! `padnav replay --imu F --initial F [--out F] [--truth F]`: navigation on a recorded IMU file.
 
 use crate::output::{read_nav_csv, Csv, NAV_HEADER};
-use crate::replay::{replay_rows, InitialState};
+use crate::replay::{replay_named, InitialState};
 use anyhow::{Context, Result};
 use padnav_sensor::replay::parse_imu;
 use std::path::Path;
@@ -19,16 +19,14 @@ pub fn run(imu: &Path, initial: &Path, out: Option<&Path>, truth: Option<&Path>)
     let file = std::fs::File::open(imu).with_context(|| format!("opening {}", imu.display()))?;
     let log = parse_imu(std::io::BufReader::new(file), &imu.display().to_string())?;
     for g in &log.gaps {
-        tracing::warn!(
-            line = g.line,
-            "time gap in {}: {} s → {} s",
-            imu.display(),
-            g.t_prev_s,
-            g.t_s
-        );
         eprintln!("warning: {}:{}: time gap {} s → {} s ({} intervals of {} s); the increment is integrated over the whole span", imu.display(), g.line, g.t_prev_s, g.t_s, ((g.t_s - g.t_prev_s) / log.dt_s).round(), log.dt_s);
     }
-    let rows = replay_rows(&init, &log)?;
+    let rows = replay_named(
+        &init,
+        &initial.display().to_string(),
+        &log,
+        &imu.display().to_string(),
+    )?;
     if let Some(p) = out {
         let mut csv = Csv::create(p, NAV_HEADER)?;
         for r in &rows {
@@ -36,7 +34,7 @@ pub fn run(imu: &Path, initial: &Path, out: Option<&Path>, truth: Option<&Path>)
         }
         csv.finish()?;
     }
-    println!(
+    crate::say!(
         "replayed {} samples ({} s to {} s, dt {} s, {} gaps)",
         log.rows.len(),
         log.rows[0].t_s,
@@ -45,7 +43,7 @@ pub fn run(imu: &Path, initial: &Path, out: Option<&Path>, truth: Option<&Path>)
         log.gaps.len()
     );
     let last = rows[rows.len() - 1];
-    println!("final: t {} s  lat {:.7}°  lon {:.7}°  h {:.2} m  v_ned [{:.3}, {:.3}, {:.3}] m/s  rpy [{:.4}, {:.4}, {:.4}]°", last.t_s, last.lat_deg, last.lon_deg, last.h_m, last.v_ned_mps[0], last.v_ned_mps[1], last.v_ned_mps[2], last.rpy_deg[0], last.rpy_deg[1], last.rpy_deg[2]);
+    crate::say!("final: t {} s  lat {:.7}°  lon {:.7}°  h {:.2} m  v_ned [{:.3}, {:.3}, {:.3}] m/s  rpy [{:.4}, {:.4}, {:.4}]°", last.t_s, last.lat_deg, last.lon_deg, last.h_m, last.v_ned_mps[0], last.v_ned_mps[1], last.v_ned_mps[2], last.rpy_deg[0], last.rpy_deg[1], last.rpy_deg[2]);
     if let Some(t) = truth {
         let truth = read_nav_csv(t)?;
         let cmp = crate::compare::compare_rows(&rows, &truth);
@@ -54,7 +52,7 @@ pub fn run(imu: &Path, initial: &Path, out: Option<&Path>, truth: Option<&Path>)
             "{}: no truth row matches a navigation time",
             t.display()
         );
-        println!("vs truth ({} matched rows): max |Δpos| {:.3} m, max |Δvel| {:.4} m/s, max |Δatt| {:.2}″; final |Δpos| {:.3} m, |Δvel| {:.4} m/s, |Δatt| {:.2}″", cmp.matched, cmp.max_pos_m, cmp.max_vel_mps, cmp.max_att_arcsec, cmp.final_pos_m, cmp.final_vel_mps, cmp.final_att_arcsec);
+        crate::say!("vs truth ({} matched rows): max |Δpos| {:.3} m, max |Δvel| {:.4} m/s, max |Δatt| {:.2}″; final |Δpos| {:.3} m, |Δvel| {:.4} m/s, |Δatt| {:.2}″", cmp.matched, cmp.max_pos_m, cmp.max_vel_mps, cmp.max_att_arcsec, cmp.final_pos_m, cmp.final_vel_mps, cmp.final_att_arcsec);
     }
     Ok(())
 }

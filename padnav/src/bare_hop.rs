@@ -129,7 +129,7 @@ pub fn bare_hop_sub(a: &BareHopSubArgs) -> Result<()> {
             let m = *s.payload();
             if m.header.seq == STOP_SEQ {
                 let hop = percentiles(&h, 0);
-                println!("{}", serde_json::to_string(&SubReport { hop, granted })?);
+                crate::say!("{}", serde_json::to_string(&SubReport { hop, granted })?);
                 return Ok(());
             }
             h.saturating_record(t_recv.saturating_sub(m.header.t_pub_ns).max(1));

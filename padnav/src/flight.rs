@@ -309,41 +309,51 @@ pub fn summarize(
 }
 
 pub fn print_summary(s: &FlySummary) {
-    println!("padnav fly — {}", s.scenario);
-    println!();
-    println!(
+    crate::say!("padnav fly — {}", s.scenario);
+    crate::say!();
+    crate::say!(
         "alignment handoff at sample {} (estimated − true): roll {:.2}″  pitch {:.2}″  yaw {:.2}″; navigation from sample {}",
         s.handoff_sample, s.handoff_err_arcsec[0], s.handoff_err_arcsec[1], s.handoff_err_arcsec[2], s.first_nav_sample
     );
-    println!();
-    println!("navigation − truth          T+ (s)   pos N/E/D (m)                    |pos| (m)  vel N/E/D (m/s)           |vel| (m/s)  att (″)");
+    crate::say!();
+    crate::say!("navigation − truth          T+ (s)   pos N/E/D (m)                    |pos| (m)  vel N/E/D (m/s)           |vel| (m/s)  att (″)");
     for e in &s.events {
         let x = &e.error;
-        println!(
+        crate::say!(
             "  {:<24} {:>7.1}  {:>9.2} {:>9.2} {:>9.2}  {:>9.2}  {:>7.3} {:>7.3} {:>7.3}  {:>9.4}  {:>7.2}",
             e.event, x.t_since_liftoff_s, x.pos_ned_m[0], x.pos_ned_m[1], x.pos_ned_m[2], x.pos_m, x.vel_ned_mps[0], x.vel_ned_mps[1], x.vel_ned_mps[2], x.vel_mps, x.att_total_arcsec
         );
     }
     if let (Some(n), Some(t)) = (&s.orbit_nav, &s.orbit_truth) {
-        println!();
-        println!("orbit at separation       a (km)      e        i (deg)   RAAN (deg)  perigee (km)  apogee (km)");
-        println!(
+        crate::say!();
+        crate::say!("orbit at separation       a (km)      e        i (deg)   RAAN (deg)  perigee (km)  apogee (km)");
+        crate::say!(
             "  navigation         {:>10.2} {:>9.5} {:>10.4} {:>10.4} {:>12.2} {:>12.2}",
-            n.a_km, n.e, n.incl_deg, n.raan_deg, n.perigee_alt_km, n.apogee_alt_km
+            n.a_km,
+            n.e,
+            n.incl_deg,
+            n.raan_deg,
+            n.perigee_alt_km,
+            n.apogee_alt_km
         );
-        println!(
+        crate::say!(
             "  truth              {:>10.2} {:>9.5} {:>10.4} {:>10.4} {:>12.2} {:>12.2}",
-            t.a_km, t.e, t.incl_deg, t.raan_deg, t.perigee_alt_km, t.apogee_alt_km
+            t.a_km,
+            t.e,
+            t.incl_deg,
+            t.raan_deg,
+            t.perigee_alt_km,
+            t.apogee_alt_km
         );
     }
     if let Some(b) = &s.budget {
-        println!();
-        println!("error budget at satellite separation (each source alone)   pos N/E/D (m)                  vel N/E/D (m/s)          incl (deg)");
+        crate::say!();
+        crate::say!("error budget at satellite separation (each source alone)   pos N/E/D (m)                  vel N/E/D (m/s)          incl (deg)");
         let mut sum_p = Vector3::zeros();
         let mut sum_v = Vector3::zeros();
         let mut sum_i = 0.0;
         for r in b {
-            println!(
+            crate::say!(
                 "  {:<46} {:>9.2} {:>9.2} {:>9.2}  {:>7.3} {:>7.3} {:>7.3}  {:>10.5}",
                 r.source,
                 r.pos_ned_m[0],
@@ -358,13 +368,20 @@ pub fn print_summary(s: &FlySummary) {
             sum_v += Vector3::from(r.vel_ned_mps);
             sum_i += r.incl_deg;
         }
-        println!(
+        crate::say!(
             "  {:<46} {:>9.2} {:>9.2} {:>9.2}  {:>7.3} {:>7.3} {:>7.3}  {:>10.5}",
-            "sum of the sources", sum_p.x, sum_p.y, sum_p.z, sum_v.x, sum_v.y, sum_v.z, sum_i
+            "sum of the sources",
+            sum_p.x,
+            sum_p.y,
+            sum_p.z,
+            sum_v.x,
+            sum_v.y,
+            sum_v.z,
+            sum_i
         );
         if let Some(e) = s.events.last() {
             let x = &e.error;
-            println!(
+            crate::say!(
                 "  {:<46} {:>9.2} {:>9.2} {:>9.2}  {:>7.3} {:>7.3} {:>7.3}  {:>10.5}",
                 "total (all sources together)",
                 x.pos_ned_m[0],

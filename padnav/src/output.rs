@@ -151,3 +151,44 @@ pub fn retain_runs(root: &Path, keep: usize) -> Result<()> {
     }
     Ok(())
 }
+
+/// `println!` that survives a reader who went away: `padnav run | head` closes stdout
+/// early, and a write then fails with EPIPE (Rust ignores SIGPIPE, so `println!` would
+/// panic). The first failed write stops the output for good — the command goes on and ends
+/// as it would (its files written, its exit status its own) — and says so once on stderr
+/// unless the reader simply left (EPIPE is the reader's choice, not an error).
+#[macro_export]
+macro_rules! say {
+    () => {
+        $crate::output::say_fmt(format_args!("\n"))
+    };
+    ($($t:tt)*) => {
+        $crate::output::say_fmt(format_args!("{}\n", format_args!($($t)*)))
+    };
+}
+
+/// [`say!`] without the newline (`print!`).
+#[macro_export]
+macro_rules! say_raw {
+    ($($t:tt)*) => {
+        $crate::output::say_fmt(format_args!($($t)*))
+    };
+}
+
+/// Whether stdout failed (then nothing more is written to it).
+static STDOUT_GONE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Write to stdout; see [`say!`].
+pub fn say_fmt(args: std::fmt::Arguments) {
+    use std::sync::atomic::Ordering;
+    if STDOUT_GONE.load(Ordering::Relaxed) {
+        return;
+    }
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_fmt(args).and_then(|()| out.flush()) {
+        STDOUT_GONE.store(true, Ordering::Relaxed);
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            eprintln!("padnav: stdout: {e}; the rest of the output is not shown");
+        }
+    }
+}

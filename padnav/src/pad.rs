@@ -209,88 +209,94 @@ fn opt_s(v: Option<f64>) -> String {
 /// Print the readable table.
 pub fn print_summary(s: &AlignSummary) {
     let c = &s.coarse;
-    println!(
+    crate::say!(
         "padnav align — {} ({} filter)",
         s.scenario,
         s.filter.to_uppercase()
     );
-    println!();
-    println!("coarse alignment (estimated − true)          measured      predicted");
-    println!(
+    crate::say!();
+    crate::say!("coarse alignment (estimated − true)          measured      predicted");
+    crate::say!(
         "  roll  (tilt from mean specific force)  {:>9.2}″  {:>9.2}″",
-        c.roll_err_arcsec, c.predicted_roll_err_arcsec
+        c.roll_err_arcsec,
+        c.predicted_roll_err_arcsec
     );
-    println!(
+    crate::say!(
         "  pitch (tilt from mean specific force)  {:>9.2}″  {:>9.2}″",
-        c.pitch_err_arcsec, c.predicted_pitch_err_arcsec
+        c.pitch_err_arcsec,
+        c.predicted_pitch_err_arcsec
     );
     match c.optical_yaw_err_arcsec {
-        Some(v) => println!(
+        Some(v) => crate::say!(
             "  yaw   (optical theodolite)             {:>9.2}″  {:>9.2}″ (the run's draw)",
-            v, c.predicted_optical_yaw_err_arcsec
+            v,
+            c.predicted_optical_yaw_err_arcsec
         ),
-        None => println!("  yaw   (optical theodolite)             no measurement arrived"),
+        None => crate::say!("  yaw   (optical theodolite)             no measurement arrived"),
     }
-    println!(
+    crate::say!(
         "  yaw   (analytic gyrocompass)           {:>9.4}°  {:>9.4}°  (±{:.2}° from the gyro pulse weight)",
         c.gyrocompass_yaw_err_arcsec / 3600.0,
         c.predicted_gyrocompass_yaw_err_arcsec / 3600.0,
         c.gyrocompass_quantization_arcsec / 3600.0
     );
-    println!();
+    crate::say!();
     let st = &s.settling_after_fine_start_s;
-    println!("settling after fine start");
-    println!(
+    crate::say!("settling after fine start");
+    crate::say!(
         "  attitude within {ATT_BAND_ARCSEC}″ of final       {}",
         opt_s(st.attitude_s)
     );
-    println!(
+    crate::say!(
         "  gyro biases within {GYRO_BAND_DEGPH} deg/h      {}",
         opt_s(st.gyro_bias_s)
     );
-    println!(
+    crate::say!(
         "  vertical accel bias within {ACCEL_BAND_UG} µg  {}",
         opt_s(st.accel_bias_s)
     );
-    println!("  |V̂z| below 1 mm/s               {}", opt_s(st.vz_s));
-    println!();
-    println!(
+    crate::say!("  |V̂z| below 1 mm/s               {}", opt_s(st.vz_s));
+    crate::say!();
+    crate::say!(
         "steady state, {}–{} s after fine start   mean        std     expected offset",
-        s.steady_window_s[0], s.steady_window_s[1]
+        s.steady_window_s[0],
+        s.steady_window_s[1]
     );
-    println!(
+    crate::say!(
         "  roll  error  {:>10.3}″ {:>9.3}″  {:>9.2}″ (unobservable accel bias)",
         s.steady_mean_err_arcsec[0],
         s.steady_std_err_arcsec[0],
         s.expected_unobservable_roll_arcsec
     );
-    println!(
+    crate::say!(
         "  pitch error  {:>10.3}″ {:>9.3}″  {:>9.2}″ (unobservable accel bias)",
         s.steady_mean_err_arcsec[1],
         s.steady_std_err_arcsec[1],
         s.expected_unobservable_pitch_arcsec
     );
-    println!(
+    crate::say!(
         "  yaw   error  {:>10.3}″ {:>9.3}″  {:>9.2}″ (optical measurement error)",
-        s.steady_mean_err_arcsec[2], s.steady_std_err_arcsec[2], s.optical_error_arcsec
+        s.steady_mean_err_arcsec[2],
+        s.steady_std_err_arcsec[2],
+        s.optical_error_arcsec
     );
-    println!();
-    println!("bias estimates at the end (S axes)     estimate       truth       error");
+    crate::say!();
+    crate::say!("bias estimates at the end (S axes)     estimate       truth       error");
     for (i, a) in ["x", "y", "z"].iter().enumerate() {
-        println!(
+        crate::say!(
             "  gyro {a}_S               {:>12.4} {:>11.4} {:>11.4} deg/h",
             s.gyro_bias_estimate_s_degph[i],
             s.gyro_bias_truth_s_degph[i],
             s.gyro_bias_error_s_degph[i]
         );
     }
-    println!(
+    crate::say!(
         "  vertical accel          {:>12.2} {:>11.2} {:>11.2} µg",
         s.vertical_accel_bias_estimate_ug,
         s.vertical_accel_bias_truth_ug,
         s.vertical_accel_bias_error_ug
     );
-    println!(
+    crate::say!(
         "  max |V̂z| after settling {:>12.3} mm/s",
         s.max_abs_vz_after_settling_mps * 1e3
     );

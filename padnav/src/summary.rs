@@ -509,10 +509,10 @@ fn opt(v: Option<f64>, d: usize, unit: &str) -> String {
 /// The outcome table, from the run's summary (the same numbers as `summary.json`); the
 /// verdict is its first and its last line.
 pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
-    println!("{}", verdict_line(s));
+    crate::say!("{}", verdict_line(s));
     let r = &s.run;
     match (r.mission_wall_s, r.realtime_factor) {
-        (Some(m), Some(f)) => println!(
+        (Some(m), Some(f)) => crate::say!(
             "padnav run ({}) — {} samples through 5 processes: mission {m:.3} s wall ({f:.0}× real time); start-up {}, shutdown {}, total {:.2} s",
             r.mode,
             r.samples,
@@ -520,30 +520,34 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
             opt(r.shutdown_s, 3, " s"),
             r.total_wall_s
         ),
-        _ => println!(
+        _ => crate::say!(
             "padnav run ({}) — the mission did not finish: {} (total {:.2} s)",
             r.mode, s.sequence.end, r.total_wall_s
         ),
     }
     s.realtime
         .iter()
-        .for_each(|r| println!("{}", r.lines().join("\n")));
+        .for_each(|r| crate::say!("{}", r.lines().join("\n")));
     for l in &r.lost_services {
-        println!("warning: {l}; the chain went on without it");
+        crate::say!("warning: {l}; the chain went on without it");
     }
     for l in &s.sequence.process_faults {
-        println!("process fault: {l}");
+        crate::say!("process fault: {l}");
     }
     if s.detections_total == 0 {
-        println!("detections: none");
+        crate::say!("detections: none");
     } else {
-        println!("detections: {} in all", s.detections_total);
-        println!(
+        crate::say!("detections: {} in all", s.detections_total);
+        crate::say!(
             "  {:<10} {:<15} {:<17} {:>8} {:>8}",
-            "receiver", "kind", "topic", "events", "samples"
+            "receiver",
+            "kind",
+            "topic",
+            "events",
+            "samples"
         );
         for d in &s.detections {
-            println!(
+            crate::say!(
                 "  {:<10} {:<15} {:<17} {:>8} {:>8}",
                 d["service"].as_str().unwrap_or(""),
                 d["kind"].as_str().unwrap_or(""),
@@ -554,7 +558,7 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
         }
     }
     for f in &s.faults {
-        println!(
+        crate::say!(
             "fault {}: {} — injected {}, detected {} ({})",
             f["index"],
             f["spec"].as_str().unwrap_or(""),
@@ -566,11 +570,11 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
     match &s.alignment {
         Some(a) => {
             match (a.roll_error_arcsec, a.pitch_error_arcsec, a.yaw_error_arcsec) {
-                (Some(r), Some(p), Some(y)) => println!(
+                (Some(r), Some(p), Some(y)) => crate::say!(
                     "alignment at liftoff (sample {}, estimated − true): roll {r:.2}″  pitch {p:.2}″  yaw {y:.2}″",
                     a.handoff_sample
                 ),
-                _ => println!(
+                _ => crate::say!(
                     "alignment handed off at sample {}; its error is unknown: no truth at that sample",
                     a.handoff_sample
                 ),
@@ -585,10 +589,12 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
                     Some(c) => format!("before the command (sample {c})"),
                     None => "no command was seen".into(),
                 };
-                println!("liftoff confirmed by the {who}'s accelerometers at sample {at}: {order}");
+                crate::say!(
+                    "liftoff confirmed by the {who}'s accelerometers at sample {at}: {order}"
+                );
             }
         }
-        None => println!(
+        None => crate::say!(
             "no alignment at liftoff: {}",
             s.reasons
                 .iter()
@@ -598,9 +604,11 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
     }
     match &s.navigation {
         Some(n) => {
-            println!(
+            crate::say!(
                 "navigation integrated samples {}..={} ({} states)",
-                n.first_sample, n.last_sample, n.states
+                n.first_sample,
+                n.last_sample,
+                n.states
             );
             let when = if n.at_separation {
                 format!("at separation (T+{:.2} s)", n.t_since_liftoff_s)
@@ -611,16 +619,16 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
                 )
             };
             match (n.position_error_m, n.velocity_error_mps, n.attitude_error_arcsec) {
-                (Some(p), Some(v), Some(a)) => println!(
+                (Some(p), Some(v), Some(a)) => crate::say!(
                     "navigation − truth {when}: position {p:.2} m (N {}, E {}, D {}), velocity {v:.4} m/s, attitude {a:.2}″",
                     opt(n.position_error_n_m, 2, ""),
                     opt(n.position_error_e_m, 2, ""),
                     opt(n.position_error_d_m, 2, "")
                 ),
-                _ => println!("navigation − truth {when}: unavailable (no truth at that sample)"),
+                _ => crate::say!("navigation − truth {when}: unavailable (no truth at that sample)"),
             }
         }
-        None if s.reasons.iter().any(|r| r.check == "navigation" && !r.ok) => println!(
+        None if s.reasons.iter().any(|r| r.check == "navigation" && !r.ok) => crate::say!(
             "navigation: none — {}",
             s.reasons
                 .iter()
@@ -631,39 +639,39 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
     }
     if let Some(ob) = &s.orbit {
         if ob.nav.perigee_km > 0.0 && ob.nav.e < 1.0 {
-            println!(
+            crate::say!(
                 "orbit (nav / truth): perigee {:.1} / {:.1} km, apogee {:.1} / {:.1} km, inclination {:.4} / {:.4}°",
                 ob.nav.perigee_km, ob.truth.perigee_km, ob.nav.apogee_km, ob.truth.apogee_km, ob.nav.inclination_deg, ob.truth.inclination_deg
             );
         } else {
-            println!(
+            crate::say!(
                 "no orbit: the state at separation is sub-orbital (perigee {:.1} km below the surface)",
                 -ob.nav.perigee_km
             );
         }
     }
     if let Some(l) = read_latency(&run.dir) {
-        println!();
-        print!("{}", padnav_telemetry::latency::table(&l));
+        crate::say!();
+        crate::say_raw!("{}", padnav_telemetry::latency::table(&l));
     }
     if let Some(c) = &s.telemetry {
-        println!(
+        crate::say!(
             "telemetry: {} records, {} packets downlinked ({} send errors), {:.2} s CPU in {:.2} s ({:.2} % of one core)",
             c.records, c.packets_sent, c.send_errors, c.cpu_s, c.wall_s, c.cpu_percent_of_one_core
         );
     }
-    println!();
+    crate::say!();
     match o {
         Some(o) => {
-            println!(
+            crate::say!(
                 "sequence accounting (recording {}):",
                 run.dir.join(padnav_telemetry::RECORDING_FILE).display()
             );
-            print!("{}", o.accounting.table());
+            crate::say_raw!("{}", o.accounting.table());
         }
-        None => println!("sequence accounting: no recording"),
+        None => crate::say!("sequence accounting: no recording"),
     }
-    println!(
+    crate::say!(
         "summary: {}   report: {}",
         run.dir.join(SUMMARY_FILE).display(),
         run.dir.join(REPORT_FILE).display()
@@ -672,7 +680,7 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
         .as_ref()
         .is_some_and(|n| n.separation.is_some())
     {
-        println!(
+        crate::say!(
             "orbit messages: {}",
             [
                 padnav_telemetry::odm::OPM_NAVIGATION,
@@ -682,7 +690,7 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
             .join("   ")
         );
     }
-    println!("{}", verdict_line(s));
+    crate::say!("{}", verdict_line(s));
 }
 
 /// Write `summary.json` and `report.html` of a run into its folder.

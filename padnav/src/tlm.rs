@@ -316,7 +316,7 @@ pub fn send(a: &SendArgs) -> Result<()> {
         bail!("sent {sent} of {n} octets to {to}");
     }
     let hex: String = buf[..n].iter().map(|b| format!("{b:02x}")).collect();
-    println!(
+    crate::say!(
         "sent {} (seq {}, {n} octets: {hex}) to {to}; its acknowledgement is the run's {} packet",
         s.name(),
         a.seq,

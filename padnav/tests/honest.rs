@@ -16,6 +16,7 @@ const EXIT_NOMINAL: i32 = 0;
 struct Outcome {
     code: Option<i32>,
     text: String,
+    stderr: String,
     summary: Value,
 }
 
@@ -41,6 +42,7 @@ fn padnav_run(scratch: &Scratch, tag: &str, args: &[&str]) -> Outcome {
     Outcome {
         code: out.status.code(),
         text,
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
         summary,
     }
 }
@@ -155,4 +157,100 @@ fn a_lost_theodolite_degrades_the_run_and_the_alignment_flags_its_gyrocompass_az
         d.contains("gyrocompass") && d.contains("the alignment flagged it"),
         "the optical reason does not say the alignment flagged its fallback: {d}"
     );
+}
+
+/// A 10 s mission (3 s coarse, 2 s fine, 5 s of flight) written where the processes read
+/// it.
+fn ten_second_mission(scratch: &Scratch) -> PathBuf {
+    let mut sc = padnav_config::Scenario::default();
+    sc.run.coarse_duration_s = 3.0;
+    sc.run.pad_duration_s = 5.0;
+    sc.run.flight_duration_s = 5.0;
+    sc.telemetry.downlink = false;
+    let p = scratch.join("ten-seconds.toml");
+    std::fs::write(&p, toml::to_string(&sc).expect("scenario as TOML")).expect("write scenario");
+    p
+}
+
+/// Issue 13, noise: a failing run — a navigation executable that exits at once
+/// (`--service-exe navigation=/bin/false`: FAILED, exit 5) — says each thing once on stderr:
+/// the run's reason on the one `padnav: run FAILED` line, each service's own error on its
+/// one `padnav-<service>:` line, no tracing ERROR line repeating either; and, stderr being a
+/// pipe, no ANSI colour codes.
+#[test]
+fn a_failure_is_said_once_without_colour_codes_when_stderr_is_a_pipe() {
+    let scratch = Scratch::new("honest-once");
+    let scen = ten_second_mission(&scratch);
+    let o = padnav_run(
+        &scratch,
+        "false",
+        &[
+            "--scenario",
+            scen.to_str().expect("utf-8 path"),
+            "--service-exe",
+            "navigation=/bin/false",
+        ],
+    );
+    assert_eq!(o.code, Some(5), "{}", o.text);
+    assert_eq!(o.summary["verdict"], "FAILED", "{}", o.text);
+    let reason = o.summary["reasons"]
+        .as_array()
+        .expect("reasons")
+        .iter()
+        .find(|r| r["check"] == "sequence")
+        .and_then(|r| r["detail"].as_str())
+        .expect("the sequence check names the failure")
+        .to_string();
+    assert!(reason.contains("navigation exited"), "{reason}");
+    // stderr alone: stdout prints the verdict with its reasons, first and last
+    let err = o.stderr.as_str();
+    assert_eq!(
+        err.matches(reason.as_str()).count(),
+        1,
+        "the reason `{reason}` is not on stderr exactly once:\n{err}"
+    );
+    for line in err.lines() {
+        if let Some((who, what)) = line.split_once(": ") {
+            if who.starts_with("padnav-") {
+                assert_eq!(err.matches(what).count(), 1, "said twice: `{what}`:\n{err}");
+            }
+        }
+    }
+    assert!(!err.contains(" ERROR "), "{err}");
+    assert!(!o.text.contains("\x1b["), "ANSI codes: {}", o.text);
+}
+
+/// Issue 13: `padnav run | head` — stdout closed before the run prints (EPIPE on every
+/// write; `head` closes it after its lines, here it is closed before the first, so the
+/// test does not depend on who is faster) — neither panics (exit 101 before) nor cuts the
+/// run short: the run goes on, its products are written, its exit status is its verdict's
+/// (NOMINAL, 0), and nothing is said about the closed pipe.
+#[test]
+fn a_reader_that_stops_early_does_not_break_the_run() {
+    let scratch = Scratch::new("honest-head");
+    let scen = ten_second_mission(&scratch);
+    let out_dir = scratch.join("head");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_padnav"))
+        .arg("run")
+        .arg("--scenario")
+        .arg(&scen)
+        .arg("--out")
+        .arg(&out_dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start padnav run");
+    // the reader goes away at once: the read end closes
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("wait for padnav run");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(EXIT_NOMINAL), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(!stderr.to_lowercase().contains("broken pipe"), "{stderr}");
+    let summary = run_folder(&out_dir)
+        .map(|d| d.join("summary.json"))
+        .expect("a run folder");
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(&summary).expect("summary"))
+        .expect("summary.json");
+    assert_eq!(s["verdict"], "NOMINAL");
 }

@@ -154,7 +154,7 @@ fn stat_cols(s: &Stat, w: usize, prec: usize) -> String {
 
 /// Print the statistics table.
 pub fn print_stats(s: &CampaignStats) {
-    println!(
+    crate::say!(
         "padnav montecarlo — {}: {} runs, seed {}, {}",
         s.scenario,
         s.runs,
@@ -166,7 +166,7 @@ pub fn print_stats(s: &CampaignStats) {
         }
     );
     let g = &s.sigmas;
-    println!(
+    crate::say!(
         "draws (1σ): gyro bias {:?} deg/h, accel bias {:?} µg, initial error {:?}″, optical {}″; sway ({:?}) direction {:?}, phase {:?}",
         g.gyro_bias_sigma_degph,
         g.accel_bias_sigma_ug,
@@ -176,9 +176,9 @@ pub fn print_stats(s: &CampaignStats) {
         g.sway_direction,
         g.sway_phase
     );
-    println!();
-    println!("alignment error at liftoff (estimated − true, arcsec)");
-    println!(
+    crate::say!();
+    crate::say!("alignment error at liftoff (estimated − true, arcsec)");
+    crate::say!(
         "                              {:>9} {:>9} {:>9} {:>9}   theory: {:>7} {:>7} {:>7}  1σ vs theory",
         "mean", "1σ", "3σ", "max|·|", "mean", "1σ", "3σ"
     );
@@ -187,7 +187,7 @@ pub fn print_stats(s: &CampaignStats) {
         ("pitch", &s.pitch, "unobservable accel bias"),
         ("yaw  ", &s.yaw, "optical error"),
     ] {
-        println!(
+        crate::say!(
             "  {n} measured              {}           {:>7.2} {:>7.2} {:>7.2}  {:>+6.1} %  ({what})",
             stat_cols(&a.measured, 9, 3),
             a.theory_mean,
@@ -196,30 +196,33 @@ pub fn print_stats(s: &CampaignStats) {
             100.0 * a.sigma_rel_err
         );
     }
-    println!("  the runs' theoretical offsets (their accel biases / g; their optical error):");
+    crate::say!("  the runs' theoretical offsets (their accel biases / g; their optical error):");
     for (n, a) in [("roll ", &s.roll), ("pitch", &s.pitch), ("yaw  ", &s.yaw)] {
-        println!("  {n} theory                {}", stat_cols(&a.theory, 9, 3));
+        crate::say!("  {n} theory                {}", stat_cols(&a.theory, 9, 3));
     }
-    println!("  what the loop leaves beyond them (measured − theory):");
+    crate::say!("  what the loop leaves beyond them (measured − theory):");
     for (n, a) in [("roll ", &s.roll), ("pitch", &s.pitch), ("yaw  ", &s.yaw)] {
-        println!(
+        crate::say!(
             "  {n} residual              {}",
             stat_cols(&a.residual, 9, 3)
         );
     }
     if let Some(f) = &s.flight {
-        println!();
-        println!(
+        crate::say!();
+        crate::say!(
             "navigation error at separation (T+{:.1} s; navigation − truth)",
             f.t_since_liftoff_s
         );
-        println!(
+        crate::say!(
             "                              {:>9} {:>9} {:>9} {:>9}",
-            "mean", "1σ", "3σ", "max|·|"
+            "mean",
+            "1σ",
+            "3σ",
+            "max|·|"
         );
         for (n, st, u) in flight_rows(f) {
             let p = crate::report::fmt::digits_for(u).unwrap_or(4);
-            println!("  {n:<27} {}", stat_cols(st, 9, p));
+            crate::say!("  {n:<27} {}", stat_cols(st, 9, p));
         }
     }
 }

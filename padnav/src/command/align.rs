@@ -36,11 +36,11 @@ pub fn run(
     print_summary(&s);
     if let Some(p) = timeseries {
         write_timeseries(p, &pad.rows)?;
-        println!("\ntime series: {}", p.display());
+        crate::say!("\ntime series: {}", p.display());
     }
     if let Some(p) = json {
         write_json(p, &s)?;
-        println!("summary: {}", p.display());
+        crate::say!("summary: {}", p.display());
     }
     Ok(())
 }

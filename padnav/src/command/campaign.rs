@@ -12,12 +12,12 @@ pub fn run(c: &CampaignCommand) -> Result<()> {
     let m = merge(&a.shards, &a.out)?;
     if let Some(s) = &m.stats {
         print_stats(s);
-        println!();
+        crate::say!();
     }
     if let Some(t) = &m.table {
-        print!("{t}");
+        crate::say_raw!("{t}");
     }
-    println!(
+    crate::say!(
         "merged {} shards of {} campaign {} ({} runs) in {:.2} s",
         m.shards,
         m.kind,
@@ -26,7 +26,7 @@ pub fn run(c: &CampaignCommand) -> Result<()> {
         t0.elapsed().as_secs_f64()
     );
     for f in &m.files {
-        println!("{}", f.display());
+        crate::say!("{}", f.display());
     }
     Ok(())
 }

@@ -12,7 +12,7 @@ pub fn run(c: &FaultsCommand) -> Result<i32> {
     let a = match c {
         FaultsCommand::Matrix(a) => a,
         FaultsCommand::Switch(s) => {
-            println!("{}", crate::faults::switch(&s.run, s.fault, s.on)?);
+            crate::say!("{}", crate::faults::switch(&s.run, s.fault, s.on)?);
             return Ok(0);
         }
         FaultsCommand::Campaign(a) => return campaign(a).map(|()| 0),
@@ -54,17 +54,17 @@ fn matrix(a: &MatrixArgs) -> Result<i32> {
         bar.set_message(case.to_string());
     })?;
     bar.finish_and_clear();
-    print!("{}", crate::matrix::text(&m));
+    crate::say_raw!("{}", crate::matrix::text(&m));
     let (jp, hp) = crate::matrix::write(&root, &m)?;
-    println!("matrix: {}   {}", jp.display(), hp.display());
+    crate::say!("matrix: {}   {}", jp.display(), hp.display());
     let problems = crate::matrix::problems(&m);
     if problems.is_empty() {
-        println!(
+        crate::say!(
             "matrix: PASSED — every case injected and was detected whole, no false alarm, the fault-free run counted none"
         );
         return Ok(0);
     }
-    println!("matrix: FAILED — {}", problems.join("; "));
+    crate::say!("matrix: FAILED — {}", problems.join("; "));
     Ok(crate::verdict::Verdict::Failed.exit_code())
 }
 
@@ -102,7 +102,7 @@ fn campaign(a: &FaultCampaignArgs) -> Result<()> {
             ))
         });
         let m = run_shard(&sc, &text, &opts, spec, &out, &mut progress)?;
-        println!(
+        crate::say!(
             "shard {spec} of fault campaign {} ({}, seed {}, {} runs): runs {}..{} in {:.1} s wall time\nshard folder: {}",
             m.campaign,
             m.scenario,
@@ -123,14 +123,14 @@ fn campaign(a: &FaultCampaignArgs) -> Result<()> {
     if tty {
         eprintln!();
     }
-    print!("{}", m.table.as_deref().unwrap_or(""));
-    println!(
+    crate::say_raw!("{}", m.table.as_deref().unwrap_or(""));
+    crate::say!(
         "{} runs in {:.1} s wall time",
         m.runs,
         t0.elapsed().as_secs_f64()
     );
     for f in &m.files {
-        println!("{}", f.display());
+        crate::say!("{}", f.display());
     }
     Ok(())
 }

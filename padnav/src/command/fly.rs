@@ -32,7 +32,7 @@ pub fn run(a: FlyArgs) -> Result<()> {
     write_files(&a, &sc, &out)?;
     if let Some(p) = &a.json {
         write_json(p, &s)?;
-        println!("summary: {}", p.display());
+        crate::say!("summary: {}", p.display());
     }
     Ok(())
 }
@@ -62,7 +62,7 @@ fn write_files(a: &FlyArgs, sc: &Scenario, out: &MissionOutcome) -> Result<()> {
             VelocityFrame::Own => "its own position's NED",
             VelocityFrame::Truth => "the true position's NED",
         };
-        println!("navigation: {} (velocity in {frame})", p.display());
+        crate::say!("navigation: {} (velocity in {frame})", p.display());
     }
     if let Some(p) = &a.truth_csv {
         let mut csv = Csv::create(p, NAV_HEADER)?;
@@ -72,7 +72,7 @@ fn write_files(a: &FlyArgs, sc: &Scenario, out: &MissionOutcome) -> Result<()> {
             csv.nav_row(&r)?;
         }
         csv.finish()?;
-        println!(
+        crate::say!(
             "truth: {} (velocity in the true position's NED)",
             p.display()
         );
@@ -92,13 +92,13 @@ fn write_files(a: &FlyArgs, sc: &Scenario, out: &MissionOutcome) -> Result<()> {
             ))?;
         }
         csv.finish()?;
-        println!("imu increments: {}", p.display());
+        crate::say!("imu increments: {}", p.display());
     }
     if let Some(p) = &a.initial_out {
         let init = initial_state(&out.handoff, sc, t0);
         std::fs::write(p, toml::to_string(&init)?)
             .with_context(|| format!("writing {}", p.display()))?;
-        println!("initial state: {}", p.display());
+        crate::say!("initial state: {}", p.display());
     }
     Ok(())
 }

@@ -14,7 +14,7 @@ pub fn run(
     match (k1, k2) {
         (Some(k1), Some(k2)) => {
             let r = analyze(k1, k2, tau_s)?;
-            println!("{r}");
+            crate::say!("{r}");
         }
         _ => {
             let bw = match (period_s, wn) {
@@ -24,9 +24,9 @@ pub fn run(
                 (None, None) => Bandwidth::PeriodS(200.0),
             };
             let d = design(bw, damping, tau_s)?;
-            println!("{d}");
-            println!();
-            println!("{}", analyze(d.k1_comp, d.k2_comp, tau_s)?);
+            crate::say!("{d}");
+            crate::say!();
+            crate::say!("{}", analyze(d.k1_comp, d.k2_comp, tau_s)?);
         }
     }
     Ok(())

@@ -102,17 +102,17 @@ pub fn run(a: &LatencyArgs) -> Result<i32> {
         bail!("the telemetry service wrote no latency summary");
     };
     if let Some(l) = &load_report {
-        println!("{}", l.line());
+        crate::say!("{}", l.line());
     }
-    println!();
-    println!("bare iceoryx2 hop, same run (publisher thread → subscriber process, {} B payload, 100 Hz, wait {}):", core::mem::size_of::<ImuSample>(), sc.run.wait.name());
-    println!("{}", bare.scheduling_lines().join("\n"));
+    crate::say!();
+    crate::say!("bare iceoryx2 hop, same run (publisher thread → subscriber process, {} B payload, 100 Hz, wait {}):", core::mem::size_of::<ImuSample>(), sc.run.wait.name());
+    crate::say!("{}", bare.scheduling_lines().join("\n"));
     let crate::bare_hop::Bare {
         hop: bare,
         publisher,
         subscriber,
     } = bare;
-    print!(
+    crate::say_raw!(
         "{}",
         table(&padnav_telemetry::latency::LatencySummary {
             mode: "bare".into(),
@@ -128,10 +128,14 @@ pub fn run(a: &LatencyArgs) -> Result<i32> {
         .map(|l| format!("{l}\n"))
         .collect::<String>()
     );
-    println!();
-    println!(
+    crate::say!();
+    crate::say!(
         "{:<30} {:>10} {:>10} {:>10} {:>10}",
-        "chain hop / bare hop", "p50", "p99", "p99.9", "max"
+        "chain hop / bare hop",
+        "p50",
+        "p99",
+        "p99.9",
+        "max"
     );
     let mut ratios = serde_json::Map::new();
     for (name, p) in &l.hops {
@@ -144,9 +148,12 @@ pub fn run(a: &LatencyArgs) -> Result<i32> {
             ratio(p.p999_us, bare.p999_us),
             ratio(p.max_us, bare.max_us),
         ];
-        println!(
+        crate::say!(
             "{name:<30} {:>9.2}× {:>9.2}× {:>9.2}× {:>9.2}×",
-            r[0], r[1], r[2], r[3]
+            r[0],
+            r[1],
+            r[2],
+            r[3]
         );
         ratios.insert(
             name.clone(),
@@ -171,7 +178,7 @@ pub fn run(a: &LatencyArgs) -> Result<i32> {
     let p = run.dir.join("latency-vs-bare.json");
     std::fs::write(&p, serde_json::to_string_pretty(&report)?)
         .with_context(|| format!("writing {}", p.display()))?;
-    println!("\nwritten: {}", p.display());
+    crate::say!("\nwritten: {}", p.display());
     Ok(s.verdict.exit_code())
 }
 

@@ -62,7 +62,7 @@ pub fn run(a: &MonteCarloArgs) -> Result<()> {
         let wall_s = t0.elapsed().as_secs_f64();
         pb.finish_and_clear();
         let n = m.end_run - m.first_run;
-        println!(
+        crate::say!(
             "shard {spec} of campaign {} ({}, seed {}, {} runs): runs {}..{}, {n} runs on {threads} threads in {wall_s:.1} s wall time ({:.1} ms per run)\nshard folder: {}",
             m.campaign,
             m.scenario,
@@ -79,8 +79,8 @@ pub fn run(a: &MonteCarloArgs) -> Result<()> {
     let wall_s = t0.elapsed().as_secs_f64();
     pb.finish_and_clear();
     print_stats(&campaign.stats);
-    println!();
-    println!(
+    crate::say!();
+    crate::say!(
         "{} runs on {} threads in {:.1} s wall time ({:.1} ms per run)",
         campaign.runs.len(),
         threads,
@@ -92,7 +92,7 @@ pub fn run(a: &MonteCarloArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/montecarlo"));
     write_outputs(&out, &campaign)?;
-    println!(
+    crate::say!(
         "per-run results: {}\nstatistics: {}\nreport: {}",
         out.join("runs.csv").display(),
         out.join("stats.json").display(),

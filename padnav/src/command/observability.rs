@@ -51,6 +51,6 @@ pub fn run(mounting: &str, attitude_deg: &str, lat_deg: f64) -> Result<()> {
     }
     let c_b_n = dcm_from_euler321(a[0] * DEG, a[1] * DEG, a[2] * DEG);
     let r = padnav_align::observability::analyze(&c_b_n, lat_deg * DEG, &c_s_b);
-    println!("{r}");
+    crate::say!("{r}");
     Ok(())
 }

@@ -24,7 +24,7 @@ pub fn run(a: &RunArgs) -> Result<i32> {
         .with_overrides(&a.service_exe)
         .map_err(|e| Refused(format!("{e:#}")))?;
     if let Some(b) = crate::faults::banner(&sc) {
-        println!("{b}");
+        crate::say!("{b}");
     }
     let mode = if a.realtime {
         Mode::Realtime

@@ -15,7 +15,7 @@ use anyhow::{bail, Result};
 pub fn run(cmd: &TlmCommand) -> Result<()> {
     match cmd {
         TlmCommand::Stats { recording } => {
-            print!("{}", stats(recording)?);
+            crate::say_raw!("{}", stats(recording)?);
             Ok(())
         }
         TlmCommand::Send(a) => send(a),

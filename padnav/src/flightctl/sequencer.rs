@@ -611,7 +611,8 @@ impl Sequencer {
                 };
                 return;
             }
-            tracing::error!(
+            // the failure below names the budget; this is its detail
+            tracing::info!(
                 "service {name} {how}: {} restarts in the last {} s, no more (a restart loop)",
                 RestartBudget::MAX_RESTARTS,
                 RestartBudget::WINDOW_S
@@ -674,7 +675,8 @@ impl Sequencer {
             tracing::warn!("{reason} (after the run had failed)");
             return;
         }
-        tracing::error!("{reason}");
+        // the reason is the run's verdict, printed once by `padnav run`
+        tracing::info!("{reason}");
         self.actions.push(Action::KillAll);
         for s in self.svc.iter_mut() {
             s.fate.down_at_end = s.fate.down_at_end || !s.fate.finished;

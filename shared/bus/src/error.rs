@@ -69,7 +69,8 @@ impl BusError {
             what,
             detail: format!("{detail:?}"),
         };
-        tracing::error!(target: "padnav_bus", "{e}");
+        // returned: the caller prints it, once
+        tracing::debug!(target: "padnav_bus", "{e}");
         e
     }
 }

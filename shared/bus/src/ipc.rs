@@ -592,7 +592,8 @@ impl<M: Message> IpcPub<M> {
                     seq,
                     deadline,
                 };
-                tracing::error!(target: "padnav_bus", "{e}");
+                // returned: the caller prints it, once
+                tracing::debug!(target: "padnav_bus", "{e}");
                 return Err(e);
             }
             Err(e) => return Err(BusError::iox(&self.name, "send", e)),

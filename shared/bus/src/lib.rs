@@ -508,7 +508,8 @@ pub(crate) fn check_reached<M: Message>(
             reached,
             expected: cfg.expected_subscribers,
         };
-        tracing::error!(target: "padnav_bus", "{e}");
+        // returned: the caller prints it, once
+        tracing::debug!(target: "padnav_bus", "{e}");
         return Err(e);
     }
     Ok(reached)

@@ -362,7 +362,8 @@ impl<M: Message> Publish<M> for LocalPub<M> {
                 seq,
                 deadline,
             };
-            tracing::error!(target: "padnav_bus", "{e}");
+            // returned: the caller prints it, once
+            tracing::debug!(target: "padnav_bus", "{e}");
             return Err(e);
         }
         check_reached::<M>(&self.cfg, seq, reached, &mut self.short_deliveries)

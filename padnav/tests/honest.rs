@@ -254,3 +254,60 @@ fn a_reader_that_stops_early_does_not_break_the_run() {
         .expect("summary.json");
     assert_eq!(s["verdict"], "NOMINAL");
 }
+
+/// Issue 13: the handoff carries the IMU counts of its own sample, so when that sample is
+/// lost on its way to the navigation (`imu/samples>navigation:drop:p=1` in a window that
+/// holds only sample h, at t = h·T) the navigation still references its counts there: it
+/// starts at h + 1, loses no increment, and its last state is the fault-free one bit for
+/// bit (the same reference counts give the same increments, and the drop changes nothing
+/// else the navigation computes).
+#[test]
+fn a_lost_handoff_sample_costs_the_navigation_no_increment() {
+    let scratch = Scratch::new("honest-handoff-sample");
+    let scen = ten_second_mission(&scratch);
+    let s = scen.to_str().expect("utf-8 path");
+    let free = padnav_run(&scratch, "free", &["--scenario", s]);
+    assert_eq!(free.code, Some(EXIT_NOMINAL), "{}", free.text);
+    let h = num(&free.summary, &["alignment", "handoff_sample"]) as u64;
+    // T = 10 ms (100 Hz); the window [h − ½, h + ½)·T holds sample h alone
+    let fault = format!(
+        "imu/samples>navigation:drop:p=1,start_s={},end_s={}",
+        (h as f64 - 0.5) * 0.01,
+        (h as f64 + 0.5) * 0.01
+    );
+    let o = padnav_run(&scratch, "lost", &["--scenario", s, "--fault", &fault]);
+    assert_eq!(o.code, Some(EXIT_NOMINAL), "{fault}: {}", o.text);
+    assert_eq!(o.summary["faults"][0]["injected"], 1, "{fault}: {}", o.text);
+    assert_eq!(o.summary["faults"][0]["detected"], 1, "{fault}: {}", o.text);
+    assert_eq!(
+        num(&o.summary, &["navigation", "first_sample"]) as u64,
+        h + 1,
+        "{}",
+        o.text
+    );
+    let nav = &o.summary["service_counts"]["navigation"];
+    assert_eq!(nav["lost_at_handoff"], 0, "{nav}");
+    assert_eq!(nav["missing_in_flight"], 0, "{nav}");
+    assert_eq!(
+        nav["integrated"], free.summary["service_counts"]["navigation"]["integrated"],
+        "{nav}"
+    );
+    let last = |tag: &str| -> Value {
+        let d = run_folder(&scratch.join(tag)).expect("run folder");
+        let v: Value = serde_json::from_str(
+            &std::fs::read_to_string(d.join("navigation.json")).expect("navigation.json"),
+        )
+        .expect("navigation.json");
+        v["last_state"].clone()
+    };
+    let (a, b) = (last("free"), last("lost"));
+    assert_eq!(a["sample_seq"], b["sample_seq"]);
+    assert_eq!(
+        a["r_e_m"], b["r_e_m"],
+        "position at separation, bit for bit"
+    );
+    assert_eq!(
+        a["v_e_mps"], b["v_e_mps"],
+        "velocity at separation, bit for bit"
+    );
+}

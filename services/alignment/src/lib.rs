@@ -75,6 +75,8 @@ pub struct AlignmentService {
     seq: u64,
     last_sample_seq: u64,
     last_t_sample_ns: i64,
+    /// The last consumed IMU sample (its counts go into the handoff).
+    last_sample: ImuSample,
     implausible: u64,
     optical_accepted: u64,
     optical_rejected: u64,
@@ -105,6 +107,7 @@ impl AlignmentService {
             seq: 0,
             last_sample_seq: 0,
             last_t_sample_ns: 0,
+            last_sample: ImuSample::default(),
             implausible: 0,
             optical_accepted: 0,
             optical_rejected: 0,
@@ -173,6 +176,7 @@ impl AlignmentService {
         }
         self.last_sample_seq = s.header.seq;
         self.last_t_sample_ns = s.header.t_sample_ns;
+        self.last_sample = *s;
         Some(self.state())
     }
 
@@ -310,6 +314,11 @@ impl AlignmentService {
             yaw_sigma_rad: q.yaw_sigma_rad,
             vz_mps: snap.vz_mps,
             residual_rad: q.residual_rad,
+            // the counts of the handoff's own sample: the navigation's reference
+            imu_gyro_counts: self.last_sample.gyro_counts,
+            imu_accel_counts: self.last_sample.accel_counts,
+            imu_gyro_quantum_rad: self.last_sample.gyro_quantum_rad,
+            imu_accel_quantum_mps: self.last_sample.accel_quantum_mps,
             ..Default::default()
         };
         h.header.seq = 0;
@@ -350,6 +359,7 @@ impl AlignmentService {
         self.decoder = ImuDecoder::starting_at(last);
         self.last_sample_seq = last.header.seq;
         self.last_t_sample_ns = last.header.t_sample_ns;
+        self.last_sample = *last;
         self.seq = next_seq;
         Ok(())
     }

@@ -237,12 +237,28 @@ impl NavigationService {
             caught_up: 0,
             samples_lost: 0,
         };
-        match first {
-            None => {
+        let own =
+            first.filter(|&i| self.ring[(self.ring_start + i) % cap].header.seq == sample_seq);
+        match (first, carried_sample(h)) {
+            // the handoff's own sample is not here (lost, or not yet arrived) but the handoff
+            // carries its counts: reference there, integrate every buffered sample after it
+            (_, Some(s0)) if own.is_none() => {
+                let after = first.unwrap_or(self.ring_len);
+                self.counters.before_handoff += after as u64;
+                self.start(&s0);
+                report.start_seq = Some(sample_seq);
+                let before = self.counters.integrated;
+                for j in after..self.ring_len {
+                    let s = self.ring[(self.ring_start + j) % cap];
+                    self.integrate(&s, out);
+                }
+                report.caught_up = self.counters.integrated - before;
+            }
+            (None, _) => {
                 self.counters.before_handoff += self.ring_len as u64;
                 self.phase = NavPhase::AwaitingSample;
             }
-            Some(i) => {
+            (Some(i), _) => {
                 self.counters.before_handoff += i as u64;
                 let s0 = self.ring[(self.ring_start + i) % cap];
                 self.start(&s0);
@@ -360,6 +376,16 @@ impl NavigationService {
     }
 
     fn integrate(&mut self, s: &ImuSample, out: &mut impl FnMut(&NavState)) {
+        if let (None, Some(h)) = (self.first_integrated_seq, self.handoff_seq) {
+            // started from the counts the handoff carried, before its own sample came: that
+            // sample is the reference itself, the ones before it are the pad's
+            if s.crc_ok() && s.header.seq <= h {
+                if s.header.seq < h {
+                    self.counters.before_handoff += 1;
+                }
+                return;
+            }
+        }
         let prev = self.decoder.last().copied();
         let (dtheta_s_rad, dv_s_mps, intervals) = match self.decoder.push(s) {
             ImuIntake::Step {
@@ -457,6 +483,28 @@ impl NavigationService {
         self.out_seq += 1;
         out(&m);
     }
+}
+
+/// The handoff's own IMU sample, rebuilt from the counts the handoff carries (sealed, as
+/// the sensor sent it, less the status bits); `None` when it carries none (pulse weights 0,
+/// as a synthetic handoff) or they are not usable.
+fn carried_sample(h: &AlignHandoff) -> Option<ImuSample> {
+    let mut s = ImuSample {
+        gyro_counts: h.imu_gyro_counts,
+        accel_counts: h.imu_accel_counts,
+        gyro_quantum_rad: h.imu_gyro_quantum_rad,
+        accel_quantum_mps: h.imu_accel_quantum_mps,
+        ..Default::default()
+    };
+    if !padnav_messages::imu::pulse_weights_ok(&s) {
+        return None;
+    }
+    s.header.seq = h.header.sample_seq;
+    s.header.sample_seq = h.header.sample_seq;
+    s.header.t_sample_ns = h.header.t_sample_ns;
+    s.header.status = status::VALID;
+    s.seal();
+    Some(s)
 }
 
 /// Contents check of a handoff whose CRC is good.

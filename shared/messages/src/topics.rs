@@ -159,6 +159,16 @@ topics! {
         vz_mps: f64, unit "m/s";
         /// Last filtered attitude error magnitude.
         residual_rad: f64, unit "rad";
+        /// Cumulative gyro pulses of the handoff's own IMU sample (`header.sample_seq`): the
+        /// navigation references its count decoder there even when that sample never
+        /// reached it, so a lost handoff sample costs no increment.
+        imu_gyro_counts: [i64; 3], unit "count";
+        /// Cumulative accelerometer pulses of the handoff's own IMU sample.
+        imu_accel_counts: [i64; 3], unit "count";
+        /// Gyro pulse weight of that sample (0: no counts carried).
+        imu_gyro_quantum_rad: f64, unit "rad";
+        /// Accelerometer pulse weight of that sample (0: no counts carried).
+        imu_accel_quantum_mps: f64, unit "m/s";
     }
 
     /// Navigation state, every sample in flight.

@@ -217,6 +217,10 @@ pub struct RunDetections {
     pub injected_events: BTreeMap<usize, u64>,
     /// Named counts per service (samples used, rejected, …).
     pub service_counts: BTreeMap<String, BTreeMap<String, u64>>,
+    /// (target of the removing fault, kind of the earlier fault) → messages the removing
+    /// fault took away after that earlier fault had changed them (`Withheld`): a target
+    /// `topic` removed them for every receiver, `topic>receiver` for that one.
+    pub withheld: BTreeMap<(String, String), u64>,
 }
 
 impl RunDetections {
@@ -250,6 +254,7 @@ pub fn gather(dir: &Path, seen: Option<&SeenDetections>, tlm: &Detections) -> Ru
         injected: BTreeMap::new(),
         injected_events: BTreeMap::new(),
         service_counts: BTreeMap::new(),
+        withheld: BTreeMap::new(),
     };
     let mut add_rows = |svc: &str, det: &Detections| {
         for (k, t, c, n) in det.rows() {
@@ -310,6 +315,13 @@ pub fn gather(dir: &Path, seen: Option<&SeenDetections>, tlm: &Detections) -> Ru
             ));
             e.3 += r["injected"].as_u64().unwrap_or(0);
             *d.injected_events.entry(i as usize).or_default() += r["events"].as_u64().unwrap_or(0);
+            for (kind, n) in r["withheld"].as_object().into_iter().flatten() {
+                let n = n.as_u64().unwrap_or(0);
+                if n > 0 {
+                    let target = r["target"].as_str().unwrap_or("?").to_string();
+                    *d.withheld.entry((target, kind.clone())).or_default() += n;
+                }
+            }
         }
         if let Some(m) = v["counts"].as_object() {
             let c = d.service_counts.entry(name).or_default();
@@ -369,8 +381,12 @@ fn receivers(spec: &FaultSpec) -> Vec<String> {
 }
 
 /// One row per fault for `summary.json`/the report: `{index, spec, kind, target,
-/// injected, detected_by: {receiver: n}, detected}` where `detected` is the smallest count
-/// over the receivers (every receiver found at least this many).
+/// injected, sent_to: {receiver: n}, detected_by: {receiver: n}, detected}`. Each receiver
+/// is tallied against what it was sent: the fault's injected messages less those another
+/// fault removed on their way to it (a drop after a corruption, on the publisher's side
+/// or on that receiver's own: `RunDetections::withheld`). `detected` is the smallest over
+/// the receivers of its detections plus what it was never sent, so it equals `injected`
+/// when every receiver detected all it was sent.
 pub fn rows(sc: &Scenario, d: &RunDetections) -> Vec<Value> {
     sc.faults
         .iter()
@@ -388,7 +404,22 @@ pub fn rows(sc: &Scenario, d: &RunDetections) -> Vec<Value> {
                 topic
             };
             let mut by = serde_json::Map::new();
+            let mut sent_to = serde_json::Map::new();
             let mut min: Option<u64> = None;
+            // a fault of the publisher's side reaches every receiver; what later faults took
+            // away of its work (publisher's side, then the receiver's own) never reached it
+            let withheld_for = |r: &str| -> u64 {
+                if spec.target.contains('>') || tally != Tally::EachReceiver {
+                    return 0;
+                }
+                let w = |t: String| {
+                    d.withheld
+                        .get(&(t, spec.kind.clone()))
+                        .copied()
+                        .unwrap_or(0)
+                };
+                w(topic.to_string()) + w(format!("{topic}>{r}"))
+            };
             if let Some(k) = detection_of(&spec.kind) {
                 // the recorder checks CRC and sequence, not values
                 let consumer_check = matches!(
@@ -409,8 +440,10 @@ pub fn rows(sc: &Scenario, d: &RunDetections) -> Vec<Value> {
                         .get(&(r.clone(), k.name().to_string(), t.to_string()))
                         .copied()
                         .unwrap_or(0);
-                    min = Some(min.map_or(n, |m: u64| m.min(n)));
+                    let w = withheld_for(&r).min(injected);
+                    min = Some(min.map_or(n + w, |m: u64| m.min(n + w)));
                     sum += n;
+                    sent_to.insert(r.clone(), json!(injected - w));
                     by.insert(r, json!(n));
                 }
                 if tally == Tally::SumOfConsumers {
@@ -424,6 +457,7 @@ pub fn rows(sc: &Scenario, d: &RunDetections) -> Vec<Value> {
                 "kind": spec.kind,
                 "target": spec.target,
                 "injected": injected,
+                "sent_to": sent_to,
                 "detected_by": by,
                 "detected": min,
             })

@@ -558,8 +558,17 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
         }
     }
     for f in &s.faults {
+        // a receiver another fault kept some of this one's messages from
+        let short = f["sent_to"]
+            .as_object()
+            .is_some_and(|m| m.values().any(|n| *n != f["injected"]));
+        let sent = if short {
+            format!("; sent {}", f["sent_to"])
+        } else {
+            String::new()
+        };
         crate::say!(
-            "fault {}: {} — injected {}, detected {} ({})",
+            "fault {}: {} — injected {}, detected {} ({}{sent})",
             f["index"],
             f["spec"].as_str().unwrap_or(""),
             f["injected"],

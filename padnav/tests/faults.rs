@@ -762,3 +762,53 @@ fn a_stuck_gyro_axis_is_detected_within_a_second_and_flagged() {
         0
     );
 }
+
+/// Issue 13: two faults at once on one topic — drops on the way to the navigation alone
+/// (`imu/samples>navigation:drop`) and a corruption every receiver sees
+/// (`imu/samples:corrupt`) — are tallied per receiver against what that receiver was sent.
+/// The corrupted samples the navigation's drop took away never reached it; the drop stage
+/// counts them (a failing CRC, `withheld`), so the navigation's CRC detections, the
+/// sensor's corruption count and the drop's withheld count balance exactly, and the
+/// corruption's row gives detected == injected, as does the drop's.
+#[test]
+fn combined_faults_tally_each_receiver_against_what_it_was_sent() {
+    let drop = "imu/samples>navigation:drop:p=0.05";
+    let corrupt = "imu/samples:corrupt:p=0.05";
+    let r = run_with(&[drop, corrupt]);
+    let mut sc = short_mission();
+    prepare(&mut sc, "test", &[drop.to_string(), corrupt.to_string()]).expect("faults");
+    let rows = padnav::faults::rows(&sc, &r.det);
+    let n = |v: &serde_json::Value| v.as_u64().unwrap_or_else(|| panic!("not a count: {v}"));
+    let c = &rows[1];
+    let injected = n(&c["injected"]);
+    let withheld = r
+        .det
+        .withheld
+        .get(&("imu/samples>navigation".to_string(), "corrupt".to_string()))
+        .copied()
+        .unwrap_or(0);
+    println!(
+        "corrupt: injected {injected}, withheld on the navigation's way {withheld}; sent {}; detected by {}",
+        c["sent_to"], c["detected_by"]
+    );
+    // 5 % of 20,001 samples ≈ 1000 corrupted; 5 % of those ≈ 50 dropped on the navigation's way
+    assert!(
+        injected > 800 && withheld > 20,
+        "injected {injected}, withheld {withheld}"
+    );
+    assert_eq!(n(&c["sent_to"]["navigation"]), injected - withheld, "{c}");
+    for who in ["alignment", "telemetry"] {
+        assert_eq!(n(&c["sent_to"][who]), injected, "{who}: {c}");
+    }
+    for who in ["alignment", "navigation", "telemetry"] {
+        assert_eq!(
+            n(&c["detected_by"][who]),
+            n(&c["sent_to"][who]),
+            "{who} detected every corrupted sample it was sent: {c}"
+        );
+    }
+    assert_eq!(n(&c["detected"]), injected, "{c}");
+    let d = &rows[0];
+    assert!(n(&d["injected"]) > 800, "{d}");
+    assert_eq!(n(&d["detected"]), n(&d["injected"]), "{d}");
+}

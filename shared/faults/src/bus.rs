@@ -53,6 +53,52 @@ pub struct FaultCounters {
     pub injected: u64,
 }
 
+/// Messages a fault removed that an earlier fault had already changed in a way a receiver
+/// detects: the receivers behind it were never sent them, so the earlier fault's count is
+/// more than they could detect (a corrupted sample dropped on its way to one subscriber).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Withheld {
+    /// Messages whose CRC already failed (`corrupt` upstream).
+    pub corrupt: u64,
+    /// Messages with a good CRC and a non-finite value (`nan` upstream).
+    pub nan: u64,
+}
+
+impl Withheld {
+    /// The count for the upstream fault kind `kind` (0 for kinds not told apart by content).
+    pub fn of_kind(&self, kind: &str) -> u64 {
+        match kind {
+            "corrupt" => self.corrupt,
+            "nan" => self.nan,
+            _ => 0,
+        }
+    }
+
+    /// Count `msg`, removed by a fault, by what an earlier fault made of it.
+    fn note<M: Message>(&mut self, msg: &M) {
+        if !msg.crc_ok() {
+            self.corrupt += 1;
+        } else if has_nonfinite(msg) {
+            self.nan += 1;
+        }
+    }
+}
+
+/// Whether a payload `f64` field (header excluded) of `msg` is NaN or infinite.
+fn has_nonfinite<M: Message>(msg: &M) -> bool {
+    let bytes = bytemuck::bytes_of(msg);
+    schema(M::TOPIC)
+        .iter()
+        .filter(|f| f.ty == FieldType::F64 && !f.name.starts_with("header."))
+        .any(|f| {
+            bytes.get(f.offset..f.offset + 8).is_some_and(|b| {
+                let mut raw = [0u8; 8];
+                raw.copy_from_slice(b);
+                !f64::from_ne_bytes(raw).is_finite()
+            })
+        })
+}
+
 /// One fault's counters, named.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FaultReport {
@@ -65,6 +111,8 @@ pub struct FaultReport {
     /// Whether it is enabled now.
     pub enabled: bool,
     pub counters: FaultCounters,
+    /// What it removed of earlier faults' work (see [`Withheld`]).
+    pub withheld: Withheld,
 }
 
 /// Which side of a topic an injector serves.
@@ -153,6 +201,7 @@ struct Stage<M> {
     max_events: Option<u64>,
     enabled: bool,
     counters: FaultCounters,
+    withheld: Withheld,
     rng: ChaCha8Rng,
     op: Op<M>,
 }
@@ -162,16 +211,22 @@ impl<M: Message> Stage<M> {
         let active = self.enabled && t >= self.start_s && t < self.end_s;
         let may_start = active && self.max_events.is_none_or(|m| self.counters.events < m);
         let Stage {
-            rng, op, counters, ..
+            rng,
+            op,
+            counters,
+            withheld,
+            ..
         } = self;
         match op {
             Op::Drop { p, burst, left } => {
                 if *left > 0 {
                     *left -= 1;
                     counters.injected += 1;
+                    withheld.note(msg);
                 } else if may_start && fire(rng, *p) {
                     counters.events += 1;
                     counters.injected += 1;
+                    withheld.note(msg);
                     *left = *burst - 1;
                 } else {
                     emit(msg);
@@ -622,6 +677,7 @@ fn stage<M: Message>(
         max_events: fault.max_events,
         enabled: true,
         counters: FaultCounters::default(),
+        withheld: Withheld::default(),
         rng: fault_rng(seed, index),
         op,
     })
@@ -822,6 +878,7 @@ impl<M: Message> BusInjector<M> {
                 target: s.target.clone(),
                 enabled: s.enabled,
                 counters: s.counters,
+                withheld: s.withheld,
             })
             .collect()
     }

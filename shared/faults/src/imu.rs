@@ -237,6 +237,7 @@ impl ImuFaults {
                 target: "imu".to_string(),
                 enabled: s.enabled,
                 counters: s.counters,
+                withheld: crate::bus::Withheld::default(),
             })
             .collect()
     }

@@ -362,6 +362,8 @@ impl FaultAccount {
                     "target": r.target,
                     "events": r.counters.events,
                     "injected": r.counters.injected,
+                    // what it removed of earlier faults' work: never sent on to the receivers
+                    "withheld": {"corrupt": r.withheld.corrupt, "nan": r.withheld.nan},
                 })
             })
             .collect();

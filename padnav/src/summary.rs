@@ -224,7 +224,7 @@ pub fn own_accounts(dir: &Path) -> OwnAccounts {
 /// Detections on the data path: every one but what a process fault or crash explains by
 /// itself (the dead node, its restart, the heartbeat silence, and what the replacement
 /// sends again), which the verdict's services check judges.
-fn data_path_detections(det: &crate::faults::RunDetections) -> u64 {
+fn data_path_detections(det: &crate::faults::RunDetections, records_dropped: u64) -> u64 {
     let process = [
         EventKind::DeadNode,
         EventKind::Restarted,
@@ -244,6 +244,11 @@ fn data_path_detections(det: &crate::faults::RunDetections) -> u64 {
                 && (k == EventKind::Duplicate.name()
                     || k == EventKind::OutOfOrder.name()
                     || k == EventKind::Gap.name()))
+        })
+        // records the recorder dropped for a slow disk leave gaps in the recording: the
+        // recording check names them, they are no detection of the data path
+        .filter(|((s, k, _), _)| {
+            !(records_dropped > 0 && s == "telemetry" && k == EventKind::Gap.name())
         })
         .map(|(_, n)| n)
         .sum()
@@ -447,13 +452,16 @@ pub fn build(sc: &Scenario, scenario_name: &str, o: Option<&Outcome>, run: &Chai
             injected: f["injected"].as_u64().unwrap_or(0),
         })
         .collect();
+    let records_dropped = read_json::<TelemetryCost>(&run.dir.join(padnav_telemetry::COST_FILE))
+        .map_or(0, |c| c.records_dropped);
     let reasons = crate::verdict::checks(&Evidence {
         sc,
         report: rep,
         outcome: o,
         faults: &injections,
-        detections_total: data_path_detections(&det),
+        detections_total: data_path_detections(&det, records_dropped),
         own: &own,
+        records_dropped,
     });
     Summary {
         verdict: crate::verdict::verdict(&reasons),

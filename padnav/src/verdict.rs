@@ -78,6 +78,8 @@ pub struct Evidence<'a> {
     pub detections_total: u64,
     /// The services' own accounts (written at their end, independent of the recorder).
     pub own: &'a OwnAccounts,
+    /// Records the recorder dropped because the disk did not keep up (`telemetry.json`).
+    pub records_dropped: u64,
 }
 
 /// What the alignment and the navigation wrote of their own products at their end
@@ -238,7 +240,9 @@ pub fn checks(e: &Evidence) -> Vec<Reason> {
         ));
     } else {
         v.push(navigation(
-            o,
+            // a recording that dropped records lacks some states: the navigation's own
+            // account speaks for them (the recording check names the loss)
+            o.filter(|_| e.records_dropped == 0 || e.own.nav.is_none()),
             handoff
                 .map(|h| h.header.sample_seq)
                 .or(e.own.handoff.map(|h| h.0)),
@@ -336,6 +340,12 @@ pub fn checks(e: &Evidence) -> Vec<Reason> {
             }
             if o.damaged_bytes > 0 {
                 why.push(format!("{} damaged bytes skipped", o.damaged_bytes));
+            }
+            if e.records_dropped > 0 {
+                why.push(format!(
+                    "{} records dropped: the disk did not keep up (the flight software was not held up)",
+                    e.records_dropped
+                ));
             }
             if imu.is_none() {
                 why.push("no IMU sample recorded".into());

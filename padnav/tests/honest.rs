@@ -311,3 +311,75 @@ fn a_lost_handoff_sample_costs_the_navigation_no_increment() {
         "velocity at separation, bit for bit"
     );
 }
+
+/// Issue 13: a slow disk degrades the recording, never the flight software. The recorder
+/// writes through a bounded queue to a writer thread; with the test hook
+/// `PADNAV_TEST_RECORDER_DELAY_MS=200` (each block of at most 64 KiB takes 200 ms more:
+/// ≤ 330 kB/s, against the ≈ 4 MB a fast run of 6,001 samples produces in a few seconds)
+/// the chain still completes, the navigation integrated every sample (its own account),
+/// the recorder counted the records it dropped, and the verdict says the recording is
+/// incomplete: DEGRADED, exit 4.
+#[test]
+fn a_slow_disk_degrades_the_recording_not_the_flight_software() {
+    let scratch = Scratch::new("honest-slow-disk");
+    let mut sc = padnav_config::Scenario::default();
+    sc.run.coarse_duration_s = 20.0;
+    sc.run.pad_duration_s = 40.0;
+    sc.run.flight_duration_s = 20.0;
+    sc.telemetry.downlink = false;
+    let scen = scratch.join("sixty-seconds.toml");
+    std::fs::write(&scen, toml::to_string(&sc).expect("TOML")).expect("write scenario");
+    let out_dir = scratch.join("slow");
+    let out = Command::new(env!("CARGO_BIN_EXE_padnav"))
+        .arg("run")
+        .arg("--scenario")
+        .arg(&scen)
+        .arg("--out")
+        .arg(&out_dir)
+        .env("PADNAV_TEST_RECORDER_DELAY_MS", "200")
+        .output()
+        .expect("start padnav run");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let d = run_folder(&out_dir).expect("run folder");
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).expect("summary"))
+            .expect("summary.json");
+    assert_eq!(out.status.code(), Some(4), "{text}");
+    assert_eq!(s["verdict"], "DEGRADED", "{text}");
+    let dropped = s["telemetry"]["records_dropped"]
+        .as_u64()
+        .expect("records_dropped");
+    assert!(dropped > 0, "{text}");
+    let reason = |check: &str| {
+        s["reasons"]
+            .as_array()
+            .expect("reasons")
+            .iter()
+            .find(|r| r["check"] == check)
+            .cloned()
+            .unwrap_or_else(|| panic!("no {check} check: {text}"))
+    };
+    let rec = reason("recording");
+    assert_eq!(rec["ok"], false, "{rec}");
+    assert!(
+        rec["detail"]
+            .as_str()
+            .is_some_and(|t| t.contains(&format!("{dropped} records dropped"))),
+        "{rec}"
+    );
+    // the flight software was not held up: the chain ended as planned, the navigation
+    // integrated every sample from the handoff to separation
+    for check in ["sequence", "services", "alignment", "navigation"] {
+        let r = reason(check);
+        assert_eq!(r["ok"], true, "{check}: {r}\n{text}");
+    }
+    let nav = &s["service_counts"]["navigation"];
+    assert_eq!(nav["missing_in_flight"], 0, "{nav}");
+    // every sample from the handoff's + 1 to the last, 6000 (40 s of pad, 20 s of flight)
+    let h = num(&s, &["alignment", "handoff_sample"]) as u64;
+    assert_eq!(nav["integrated"].as_u64(), Some(6000 - h), "{nav}");
+}

@@ -23,6 +23,7 @@ pub mod odm;
 pub mod reader;
 pub mod record;
 pub mod shell;
+pub mod sink;
 pub mod timecode;
 pub mod uplink;
 pub mod xtce;
@@ -99,6 +100,10 @@ pub const COST_FILE: &str = "telemetry.json";
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TelemetryCost {
     pub records: u64,
+    /// Records dropped because the disk did not keep up ([`sink::QueuedSink`]): the
+    /// recording is incomplete by this many (0 in a complete one).
+    #[serde(default)]
+    pub records_dropped: u64,
     pub packets_sent: u64,
     pub send_errors: u64,
     /// User + system CPU time of the process, start to end (s).

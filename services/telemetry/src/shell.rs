@@ -44,17 +44,20 @@ pub fn run(args: &shell::Args) -> Result<()> {
     let bus = args
         .bus("telemetry")
         .context("creating the iceoryx2 node")?;
-    let (report, mut w) = crate::node::run_with(
-        &bus,
-        args.mode,
-        period_ns,
-        std::io::BufWriter::with_capacity(1 << 20, file),
-        downlink,
-        args.resume,
-    )?;
-    use std::io::Write;
-    w.flush()
+    // the disk writes go to a writer thread: a slow disk drops records (counted), it never
+    // holds up the loop that drains the flight software's topics
+    let sink = crate::sink::QueuedSink::new(file).context("starting the recorder's writer")?;
+    let (report, w) =
+        crate::node::run_with(&bus, args.mode, period_ns, sink, downlink, args.resume)?;
+    let written = w
+        .finish()
         .with_context(|| format!("writing {}", path.display()))?;
+    if written.dropped > 0 {
+        tracing::warn!(
+            dropped = written.dropped,
+            "recording incomplete: the disk did not keep up"
+        );
+    }
     let table = report.accounting.table();
     std::fs::write(dir.join("accounting.txt"), &table).context("writing accounting.txt")?;
     std::fs::write(
@@ -66,6 +69,7 @@ pub fn run(args: &shell::Args) -> Result<()> {
     let wall_s = t0.elapsed().as_secs_f64();
     let cost = crate::TelemetryCost {
         records: report.records,
+        records_dropped: written.dropped,
         packets_sent: report.packets_sent,
         send_errors: report.send_errors,
         cpu_s,

@@ -314,9 +314,9 @@ fn a_lost_handoff_sample_costs_the_navigation_no_increment() {
 
 /// Issue 13: a slow disk degrades the recording, never the flight software. The recorder
 /// writes through a bounded queue to a writer thread; with the test hook
-/// `PADNAV_TEST_RECORDER_DELAY_MS=200` (each block of at most 64 KiB takes 200 ms more:
-/// ≤ 330 kB/s, against the ≈ 4 MB a fast run of 6,001 samples produces in a few seconds)
-/// the chain still completes, the navigation integrated every sample (its own account),
+/// `PADNAV_TEST_RECORDER_DELAY_MS=2000` (each block of at most 64 KiB takes 2 s more: a
+/// disk stalled beyond the 1 s a fast-mode record may wait for a free block, against the
+/// ≈ 4 MB a fast run of 6,001 samples produces in a few seconds) the chain still completes, the navigation integrated every sample (its own account),
 /// the recorder counted the records it dropped, and the verdict says the recording is
 /// incomplete: DEGRADED, exit 4.
 #[test]
@@ -336,7 +336,7 @@ fn a_slow_disk_degrades_the_recording_not_the_flight_software() {
         .arg(&scen)
         .arg("--out")
         .arg(&out_dir)
-        .env("PADNAV_TEST_RECORDER_DELAY_MS", "200")
+        .env("PADNAV_TEST_RECORDER_DELAY_MS", "2000")
         .output()
         .expect("start padnav run");
     let text = format!(

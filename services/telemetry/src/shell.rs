@@ -46,7 +46,12 @@ pub fn run(args: &shell::Args) -> Result<()> {
         .context("creating the iceoryx2 node")?;
     // the disk writes go to a writer thread: a slow disk drops records (counted), it never
     // holds up the loop that drains the flight software's topics
-    let sink = crate::sink::QueuedSink::new(file).context("starting the recorder's writer")?;
+    let max_wait = match args.mode {
+        padnav_runtime::Mode::Fast => crate::sink::FAST_MAX_WAIT,
+        padnav_runtime::Mode::Realtime => std::time::Duration::ZERO,
+    };
+    let sink =
+        crate::sink::QueuedSink::new(file, max_wait).context("starting the recorder's writer")?;
     let (report, w) =
         crate::node::run_with(&bus, args.mode, period_ns, sink, downlink, args.resume)?;
     let written = w

@@ -1,15 +1,18 @@
 //! The recorder's disk writes, off the flight software's path: the node hands whole
 //! records to a [`QueuedSink`], which fills fixed blocks and passes them over a bounded
-//! queue to a writer thread. The node never waits for the disk: when the queue and the
-//! block being filled are full, a record is dropped and counted — a slow disk degrades the
-//! recording (the verdict's **recording** check says how many), never the sensor, whose
-//! lossless publisher would otherwise wait for the recorder to make room.
+//! queue to a writer thread. When every block is queued, a record waits at most the sink's
+//! `max_wait` for the writer to free one, then is dropped and counted (and later ones are
+//! dropped at once until a block is free again) — a slow disk degrades the recording (the
+//! verdict's **recording** check says how many), never the sensor, whose lossless
+//! publisher would otherwise wait for the recorder to make room. Real time waits 0 (the
+//! sample instants do not wait for a disk); fast mode waits [`FAST_MAX_WAIT`], so a fast
+//! run that merely outpaces the disk (a loaded machine) loses nothing, as before.
 //!
 //! Memory is fixed at creation ([`BLOCKS`] × [`BLOCK_BYTES`] = 1 MiB, the size of the
 //! buffered writer this replaces); nothing allocates per record.
 
 use std::io::{self, Write};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, SyncSender, TrySendError};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -22,11 +25,15 @@ pub const BLOCKS: usize = 16;
 /// Longest wait at the end for the writer to put the queued blocks on disk: half of
 /// flightctl's `STOP_GRACE_S` (10 s), so the service still ends before it is killed.
 pub const FINAL_FLUSH: Duration = Duration::from_secs(5);
+/// Fast mode's longest wait for a free block: half the sensor's fast-mode back-pressure
+/// deadline (`padnav_bus::limits::FAST_BACKPRESSURE_DEADLINE`, 2 s), so the recorder makes
+/// room for the sensor's next samples in time even when the disk is stalled.
+pub const FAST_MAX_WAIT: Duration = Duration::from_secs(1);
 /// Test hook: a delay (ms, at most [`MAX_TEST_DELAY_MS`]) after each block the writer puts
 /// on disk, to play a slow disk. Unset in normal runs.
 pub const TEST_DELAY_ENV: &str = "PADNAV_TEST_RECORDER_DELAY_MS";
 /// Cap of [`TEST_DELAY_ENV`] (ms).
-pub const MAX_TEST_DELAY_MS: u64 = 1000;
+pub const MAX_TEST_DELAY_MS: u64 = 5000;
 
 /// What the sink did, at its end.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -47,14 +54,23 @@ pub struct QueuedSink {
     free: Receiver<Vec<u8>>,
     records: u64,
     dropped: u64,
+    /// Longest wait for a free block; see the module.
+    max_wait: Duration,
+    /// A wait ran out: drop without waiting until a block is free again.
+    stalled: bool,
     written: Arc<AtomicU64>,
+    /// Blocks passed to the writer and not yet written.
+    queued: Arc<AtomicUsize>,
     writer: Option<std::thread::JoinHandle<io::Result<()>>>,
     done: Receiver<()>,
 }
 
 impl QueuedSink {
-    /// Start the writer thread on `file`.
-    pub fn new<W: Write + Send + 'static>(mut file: W) -> io::Result<QueuedSink> {
+    /// Start the writer thread on `file`; a record waits at most `max_wait` for a free block.
+    pub fn new<W: Write + Send + 'static>(
+        mut file: W,
+        max_wait: Duration,
+    ) -> io::Result<QueuedSink> {
         let delay = std::env::var(TEST_DELAY_ENV)
             .ok()
             .and_then(|v| v.parse::<u64>().ok())
@@ -68,6 +84,8 @@ impl QueuedSink {
         let (done_tx, done_rx) = sync_channel::<()>(1);
         let written = Arc::new(AtomicU64::new(0));
         let w = Arc::clone(&written);
+        let queued = Arc::new(AtomicUsize::new(0));
+        let q = Arc::clone(&queued);
         let writer = std::thread::Builder::new()
             .name("recorder-writer".into())
             .spawn(move || {
@@ -82,6 +100,7 @@ impl QueuedSink {
                     if let Some(d) = delay {
                         std::thread::sleep(d);
                     }
+                    q.fetch_sub(1, Ordering::Relaxed);
                     block.clear();
                     let _ = free_tx.try_send(block);
                 }
@@ -95,7 +114,10 @@ impl QueuedSink {
             free: free_rx,
             records: 0,
             dropped: 0,
+            max_wait,
+            stalled: false,
             written,
+            queued,
             writer: Some(writer),
             done: done_rx,
         })
@@ -114,15 +136,28 @@ impl QueuedSink {
             self.cur = Some(block);
             return;
         }
+        self.queued.fetch_add(1, Ordering::Relaxed);
         match tx.try_send((block, self.cur_records)) {
-            Ok(()) => {
-                self.cur_records = 0;
-                self.cur = self.free.try_recv().ok();
-            }
+            Ok(()) => self.cur_records = 0,
             Err(TrySendError::Full((b, _)) | TrySendError::Disconnected((b, _))) => {
+                self.queued.fetch_sub(1, Ordering::Relaxed);
                 self.cur = Some(b);
             }
         }
+    }
+
+    /// A free block: at once, or within `max_wait` unless a wait already ran out.
+    fn take_free(&mut self) -> Option<Vec<u8>> {
+        if let Ok(b) = self.free.try_recv() {
+            self.stalled = false;
+            return Some(b);
+        }
+        if self.max_wait.is_zero() || self.stalled {
+            return None;
+        }
+        let b = self.free.recv_timeout(self.max_wait).ok();
+        self.stalled = b.is_none();
+        b
     }
 
     /// End: pass what is left, wait up to [`FINAL_FLUSH`] for the writer to put it on disk,
@@ -168,18 +203,16 @@ impl Write for QueuedSink {
     /// One whole record (or the recording's header): queued, or dropped and counted.
     fn write(&mut self, rec: &[u8]) -> io::Result<usize> {
         self.records += 1;
-        if self.cur.is_none() {
-            self.cur = self.free.try_recv().ok();
-        }
         if self
             .cur
             .as_ref()
             .is_some_and(|b| b.len() + rec.len() > b.capacity())
         {
+            // the queue has room for every block but the one being filled: this succeeds
             self.try_pass();
-            if self.cur.is_none() {
-                self.cur = self.free.try_recv().ok();
-            }
+        }
+        if self.cur.is_none() {
+            self.cur = self.take_free();
         }
         match self.cur.as_mut() {
             Some(b) if b.len() + rec.len() <= b.capacity() => {
@@ -191,9 +224,13 @@ impl Write for QueuedSink {
         Ok(rec.len())
     }
 
-    /// Hand the block to the writer if there is room (never waits).
+    /// Hand the block to the writer when the writer is idle (never waits): records reach
+    /// the disk a pass after they came, and while the disk is busy the blocks fill up
+    /// instead of queueing small ones, so the queue holds its full 1 MiB.
     fn flush(&mut self) -> io::Result<()> {
-        self.try_pass();
+        if self.queued.load(Ordering::Relaxed) == 0 {
+            self.try_pass();
+        }
         Ok(())
     }
 }
@@ -219,7 +256,8 @@ mod tests {
     #[test]
     fn a_disk_that_keeps_up_gets_every_record_in_order() {
         let got = Arc::new(Mutex::new(Vec::new()));
-        let mut s = QueuedSink::new(Slow(Arc::clone(&got), Duration::ZERO)).unwrap();
+        let mut s =
+            QueuedSink::new(Slow(Arc::clone(&got), Duration::ZERO), Duration::ZERO).unwrap();
         let mut want = Vec::new();
         for k in 0..10_000u32 {
             let rec = [k.to_le_bytes(), k.to_be_bytes()].concat();
@@ -243,10 +281,43 @@ mod tests {
     }
 
     #[test]
+    fn a_sink_that_may_wait_loses_nothing_to_a_disk_that_is_merely_slow() {
+        let got = Arc::new(Mutex::new(Vec::new()));
+        // 5 ms per block write, 2 MB of records (twice the 1 MiB of blocks): the writer
+        // frees a block within 5 ms, well inside the 1 s a record may wait
+        let mut s = QueuedSink::new(
+            Slow(Arc::clone(&got), Duration::from_millis(5)),
+            FAST_MAX_WAIT,
+        )
+        .unwrap();
+        let mut want = Vec::new();
+        for k in 0..3_500u32 {
+            let mut rec = [0u8; 600];
+            rec[..4].copy_from_slice(&k.to_le_bytes());
+            want.extend_from_slice(&rec);
+            s.write_all(&rec).unwrap();
+            s.flush().unwrap();
+        }
+        let r = s.finish().unwrap();
+        assert_eq!(
+            r,
+            SinkReport {
+                records: 3_500,
+                dropped: 0
+            }
+        );
+        assert_eq!(*got.lock().unwrap(), want);
+    }
+
+    #[test]
     fn a_stalled_disk_drops_whole_records_counted_and_never_blocks() {
         let got = Arc::new(Mutex::new(Vec::new()));
         // 50 ms per write: 100 000 records of 600 bytes (60 MB) cannot get through
-        let mut s = QueuedSink::new(Slow(Arc::clone(&got), Duration::from_millis(50))).unwrap();
+        let mut s = QueuedSink::new(
+            Slow(Arc::clone(&got), Duration::from_millis(50)),
+            Duration::ZERO,
+        )
+        .unwrap();
         let t0 = Instant::now();
         for k in 0..100_000u32 {
             let mut rec = [0u8; 600];

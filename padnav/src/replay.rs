@@ -140,7 +140,9 @@ pub fn check_increments(
     let mut t_prev = t_prev_s;
     for (r, line) in log.rows.iter().zip(&log.lines) {
         let span = r.t_s - t_prev;
-        if !(span > 0.0) {
+        // written so that NaN fails the tests
+        let after = span > 0.0;
+        if !after {
             return Err(Refused(format!(
                 "{origin}:{line}: time {} s is not after the initial state's {} s",
                 r.t_s, t_prev
@@ -149,14 +151,16 @@ pub fn check_increments(
         let span_s = intervals_of(span, log.dt_s) as f64 * log.dt_s;
         let dth = Vector3::from(r.dtheta_rad).norm();
         let dv = Vector3::from(r.dv_mps).norm();
-        if !(dth <= MAX_BODY_RATE_RADPS * span_s) {
+        let rate_ok = dth <= MAX_BODY_RATE_RADPS * span_s;
+        let force_ok = dv <= MAX_SPECIFIC_FORCE_MPS2 * span_s;
+        if !rate_ok {
             return Err(Refused(format!(
                 "{origin}:{line}: |Δθ| {dth} rad over {span_s} s is a mean body rate of {:.1} °/s, beyond the navigation's plausibility limit of {:.0} °/s (the chain rejects such a sample)",
                 (dth / span_s).to_degrees(),
                 MAX_BODY_RATE_RADPS.to_degrees()
             )));
         }
-        if !(dv <= MAX_SPECIFIC_FORCE_MPS2 * span_s) {
+        if !force_ok {
             return Err(Refused(format!(
                 "{origin}:{line}: |Δv| {dv} m/s over {span_s} s is a mean specific force of {:.1} m/s², beyond the navigation's plausibility limit of {:.1} m/s² (50 g; the chain rejects such a sample)",
                 dv / span_s,

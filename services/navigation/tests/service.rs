@@ -502,3 +502,58 @@ fn a_restarted_service_resumes_from_its_snapshot() {
         "{att:e}"
     );
 }
+
+/// The handoff of [`handoff`] carrying the IMU counts of its own sample, as the alignment
+/// sends it.
+fn carrying(sample_seq: u64) -> AlignHandoff {
+    let mut h = handoff(sample_seq);
+    let s = sample(sample_seq);
+    h.imu_gyro_counts = s.gyro_counts;
+    h.imu_accel_counts = s.accel_counts;
+    h.imu_gyro_quantum_rad = s.gyro_quantum_rad;
+    h.imu_accel_quantum_mps = s.accel_quantum_mps;
+    h.header.t_sample_ns = s.header.t_sample_ns;
+    h.seal();
+    h
+}
+
+/// Issue 13: with the counts of its sample in the handoff, a handoff sample that never
+/// reached the navigation costs nothing — it references the decoder on the carried counts
+/// and integrates every sample after it, the states equal the on-time run's bit for bit —
+/// and so does a handoff that arrives before its sample (the sample is then the reference
+/// itself: neither integrated nor counted a duplicate).
+#[test]
+fn a_handoff_carrying_its_counts_needs_not_its_sample() {
+    let (_, reference) = on_time_run(50, 80);
+    // the sample lost on the way: 0..=49 and 51..=60 buffered, the handoff, then 61..=80
+    let mut svc = NavigationService::with_params(&params());
+    let mut out = Vec::new();
+    collect(&mut svc, (0..=60).filter(|&k| k != 50), &mut out);
+    let rep = svc
+        .on_handoff(&carrying(50), &mut |m: &NavState| out.push(*m))
+        .expect("accepted");
+    assert_eq!(
+        (rep.start_seq, rep.samples_lost, rep.caught_up),
+        (Some(50), 0, 10)
+    );
+    collect(&mut svc, 61..=80, &mut out);
+    assert_eq!(svc.first_integrated_seq(), Some(51));
+    assert!(!svc.degraded());
+    assert_eq!(svc.counters().lost_at_handoff, 0);
+    assert_eq!(out, reference);
+    // the handoff before its sample: 0..=40 buffered, the handoff, then 41..=80
+    let mut svc = NavigationService::with_params(&params());
+    let mut out = Vec::new();
+    collect(&mut svc, 0..=40, &mut out);
+    let rep = svc
+        .on_handoff(&carrying(50), &mut |m: &NavState| out.push(*m))
+        .expect("accepted");
+    assert_eq!(rep.start_seq, Some(50));
+    assert_eq!(svc.phase(), NavPhase::Running);
+    collect(&mut svc, 41..=80, &mut out);
+    assert_eq!(out, reference);
+    let c = svc.counters();
+    assert_eq!((c.duplicates, c.out_of_order, c.integrated), (0, 0, 30));
+    // 0..=49 before the handoff's sample, as in the on-time run
+    assert_eq!(c.before_handoff, 50);
+}

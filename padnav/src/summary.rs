@@ -231,7 +231,7 @@ pub fn own_accounts(dir: &Path) -> OwnAccounts {
 /// Detections on the data path: every one but what a process fault or crash explains by
 /// itself (the dead node, its restart, the heartbeat silence, and what the replacement
 /// sends again), which the verdict's services check judges.
-fn data_path_detections(det: &crate::faults::RunDetections) -> u64 {
+fn data_path_detections(det: &crate::faults::RunDetections, records_dropped: u64) -> u64 {
     let process = [
         EventKind::DeadNode,
         EventKind::Restarted,
@@ -251,6 +251,11 @@ fn data_path_detections(det: &crate::faults::RunDetections) -> u64 {
                 && (k == EventKind::Duplicate.name()
                     || k == EventKind::OutOfOrder.name()
                     || k == EventKind::Gap.name()))
+        })
+        // records the recorder dropped for a slow disk leave gaps in the recording: the
+        // recording check names them, they are no detection of the data path
+        .filter(|((s, k, _), _)| {
+            !(records_dropped > 0 && s == "telemetry" && k == EventKind::Gap.name())
         })
         .map(|(_, n)| n)
         .sum()
@@ -460,13 +465,16 @@ pub fn build(sc: &Scenario, scenario_name: &str, o: Option<&Outcome>, run: &Chai
             injected: f["injected"].as_u64().unwrap_or(0),
         })
         .collect();
+    let records_dropped = read_json::<TelemetryCost>(&run.dir.join(padnav_telemetry::COST_FILE))
+        .map_or(0, |c| c.records_dropped);
     let reasons = crate::verdict::checks(&Evidence {
         sc,
         report: rep,
         outcome: o,
         faults: &injections,
-        detections_total: data_path_detections(&det),
+        detections_total: data_path_detections(&det, records_dropped),
         own: &own,
+        records_dropped,
     });
     Summary {
         verdict: crate::verdict::verdict(&reasons),
@@ -522,10 +530,10 @@ fn opt(v: Option<f64>, d: usize, unit: &str) -> String {
 /// The outcome table, from the run's summary (the same numbers as `summary.json`); the
 /// verdict is its first and its last line.
 pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
-    println!("{}", verdict_line(s));
+    crate::say!("{}", verdict_line(s));
     let r = &s.run;
     match (r.mission_wall_s, r.realtime_factor) {
-        (Some(m), Some(f)) => println!(
+        (Some(m), Some(f)) => crate::say!(
             "padnav run ({}) — {} samples through 5 processes: mission {m:.3} s wall ({f:.0}× real time); start-up {}, shutdown {}, total {:.2} s",
             r.mode,
             r.samples,
@@ -533,30 +541,34 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
             opt(r.shutdown_s, 3, " s"),
             r.total_wall_s
         ),
-        _ => println!(
+        _ => crate::say!(
             "padnav run ({}) — the mission did not finish: {} (total {:.2} s)",
             r.mode, s.sequence.end, r.total_wall_s
         ),
     }
     s.realtime
         .iter()
-        .for_each(|r| println!("{}", r.lines().join("\n")));
+        .for_each(|r| crate::say!("{}", r.lines().join("\n")));
     for l in &r.lost_services {
-        println!("warning: {l}; the chain went on without it");
+        crate::say!("warning: {l}; the chain went on without it");
     }
     for l in &s.sequence.process_faults {
-        println!("process fault: {l}");
+        crate::say!("process fault: {l}");
     }
     if s.detections_total == 0 {
-        println!("detections: none");
+        crate::say!("detections: none");
     } else {
-        println!("detections: {} in all", s.detections_total);
-        println!(
+        crate::say!("detections: {} in all", s.detections_total);
+        crate::say!(
             "  {:<10} {:<15} {:<17} {:>8} {:>8}",
-            "receiver", "kind", "topic", "events", "samples"
+            "receiver",
+            "kind",
+            "topic",
+            "events",
+            "samples"
         );
         for d in &s.detections {
-            println!(
+            crate::say!(
                 "  {:<10} {:<15} {:<17} {:>8} {:>8}",
                 d["service"].as_str().unwrap_or(""),
                 d["kind"].as_str().unwrap_or(""),
@@ -567,8 +579,17 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
         }
     }
     for f in &s.faults {
-        println!(
-            "fault {}: {} — injected {}, detected {} ({})",
+        // a receiver another fault kept some of this one's messages from
+        let short = f["sent_to"]
+            .as_object()
+            .is_some_and(|m| m.values().any(|n| *n != f["injected"]));
+        let sent = if short {
+            format!("; sent {}", f["sent_to"])
+        } else {
+            String::new()
+        };
+        crate::say!(
+            "fault {}: {} — injected {}, detected {} ({}{sent})",
             f["index"],
             f["spec"].as_str().unwrap_or(""),
             f["injected"],
@@ -579,11 +600,11 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
     match &s.alignment {
         Some(a) => {
             match (a.roll_error_arcsec, a.pitch_error_arcsec, a.yaw_error_arcsec) {
-                (Some(r), Some(p), Some(y)) => println!(
+                (Some(r), Some(p), Some(y)) => crate::say!(
                     "alignment at liftoff (sample {}, estimated − true): roll {r:.2}″  pitch {p:.2}″  yaw {y:.2}″",
                     a.handoff_sample
                 ),
-                _ => println!(
+                _ => crate::say!(
                     "alignment handed off at sample {}; its error is unknown: no truth at that sample",
                     a.handoff_sample
                 ),
@@ -598,10 +619,12 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
                     Some(c) => format!("before the command (sample {c})"),
                     None => "no command was seen".into(),
                 };
-                println!("liftoff confirmed by the {who}'s accelerometers at sample {at}: {order}");
+                crate::say!(
+                    "liftoff confirmed by the {who}'s accelerometers at sample {at}: {order}"
+                );
             }
         }
-        None => println!(
+        None => crate::say!(
             "no alignment at liftoff: {}",
             s.reasons
                 .iter()
@@ -611,9 +634,11 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
     }
     match &s.navigation {
         Some(n) => {
-            println!(
+            crate::say!(
                 "navigation integrated samples {}..={} ({} states)",
-                n.first_sample, n.last_sample, n.states
+                n.first_sample,
+                n.last_sample,
+                n.states
             );
             let when = if n.at_separation {
                 format!("at separation (T+{:.2} s)", n.t_since_liftoff_s)
@@ -624,26 +649,26 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
                 )
             };
             match (n.position_error_m, n.velocity_error_mps, n.attitude_error_arcsec) {
-                (Some(p), Some(v), Some(a)) => println!(
+                (Some(p), Some(v), Some(a)) => crate::say!(
                     "navigation − truth {when}: position {p:.2} m (N {}, E {}, D {}), velocity {v:.4} m/s, attitude {a:.2}″",
                     opt(n.position_error_n_m, 2, ""),
                     opt(n.position_error_e_m, 2, ""),
                     opt(n.position_error_d_m, 2, "")
                 ),
-                _ => println!("navigation − truth {when}: unavailable (no truth at that sample)"),
+                _ => crate::say!("navigation − truth {when}: unavailable (no truth at that sample)"),
             }
             if let (Some(p), Some(v), Some(a)) = (
                 n.claimed_position_sigma_ned_m,
                 n.claimed_velocity_sigma_ned_mps,
                 n.claimed_attitude_sigma_arcsec,
             ) {
-                println!(
+                crate::say!(
                     "navigation's claimed 1σ there: position N {:.2}, E {:.2}, D {:.2} m; velocity N {:.4}, E {:.4}, D {:.4} m/s; attitude N {:.2}, E {:.2}, D {:.2}″",
                     p[0], p[1], p[2], v[0], v[1], v[2], a[0], a[1], a[2]
                 );
             }
         }
-        None if s.reasons.iter().any(|r| r.check == "navigation" && !r.ok) => println!(
+        None if s.reasons.iter().any(|r| r.check == "navigation" && !r.ok) => crate::say!(
             "navigation: none — {}",
             s.reasons
                 .iter()
@@ -654,39 +679,39 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
     }
     if let Some(ob) = &s.orbit {
         if ob.nav.perigee_km > 0.0 && ob.nav.e < 1.0 {
-            println!(
+            crate::say!(
                 "orbit (nav / truth): perigee {:.1} / {:.1} km, apogee {:.1} / {:.1} km, inclination {:.4} / {:.4}°",
                 ob.nav.perigee_km, ob.truth.perigee_km, ob.nav.apogee_km, ob.truth.apogee_km, ob.nav.inclination_deg, ob.truth.inclination_deg
             );
         } else {
-            println!(
+            crate::say!(
                 "no orbit: the state at separation is sub-orbital (perigee {:.1} km below the surface)",
                 -ob.nav.perigee_km
             );
         }
     }
     if let Some(l) = read_latency(&run.dir) {
-        println!();
-        print!("{}", padnav_telemetry::latency::table(&l));
+        crate::say!();
+        crate::say_raw!("{}", padnav_telemetry::latency::table(&l));
     }
     if let Some(c) = &s.telemetry {
-        println!(
+        crate::say!(
             "telemetry: {} records, {} packets downlinked ({} send errors), {:.2} s CPU in {:.2} s ({:.2} % of one core)",
             c.records, c.packets_sent, c.send_errors, c.cpu_s, c.wall_s, c.cpu_percent_of_one_core
         );
     }
-    println!();
+    crate::say!();
     match o {
         Some(o) => {
-            println!(
+            crate::say!(
                 "sequence accounting (recording {}):",
                 run.dir.join(padnav_telemetry::RECORDING_FILE).display()
             );
-            print!("{}", o.accounting.table());
+            crate::say_raw!("{}", o.accounting.table());
         }
-        None => println!("sequence accounting: no recording"),
+        None => crate::say!("sequence accounting: no recording"),
     }
-    println!(
+    crate::say!(
         "summary: {}   report: {}",
         run.dir.join(SUMMARY_FILE).display(),
         run.dir.join(REPORT_FILE).display()
@@ -695,7 +720,7 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
         .as_ref()
         .is_some_and(|n| n.separation.is_some())
     {
-        println!(
+        crate::say!(
             "orbit messages: {}",
             [
                 padnav_telemetry::odm::OPM_NAVIGATION,
@@ -705,7 +730,7 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
             .join("   ")
         );
     }
-    println!("{}", verdict_line(s));
+    crate::say!("{}", verdict_line(s));
 }
 
 /// Write `summary.json` and `report.html` of a run into its folder.

@@ -16,6 +16,7 @@ const EXIT_NOMINAL: i32 = 0;
 struct Outcome {
     code: Option<i32>,
     text: String,
+    stderr: String,
     summary: Value,
 }
 
@@ -41,6 +42,7 @@ fn padnav_run(scratch: &Scratch, tag: &str, args: &[&str]) -> Outcome {
     Outcome {
         code: out.status.code(),
         text,
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
         summary,
     }
 }
@@ -155,4 +157,229 @@ fn a_lost_theodolite_degrades_the_run_and_the_alignment_flags_its_gyrocompass_az
         d.contains("gyrocompass") && d.contains("the alignment flagged it"),
         "the optical reason does not say the alignment flagged its fallback: {d}"
     );
+}
+
+/// A 10 s mission (3 s coarse, 2 s fine, 5 s of flight) written where the processes read
+/// it.
+fn ten_second_mission(scratch: &Scratch) -> PathBuf {
+    let mut sc = padnav_config::Scenario::default();
+    sc.run.coarse_duration_s = 3.0;
+    sc.run.pad_duration_s = 5.0;
+    sc.run.flight_duration_s = 5.0;
+    sc.telemetry.downlink = false;
+    let p = scratch.join("ten-seconds.toml");
+    std::fs::write(&p, toml::to_string(&sc).expect("scenario as TOML")).expect("write scenario");
+    p
+}
+
+/// Issue 13, noise: a failing run — a navigation executable that exits at once
+/// (`--service-exe navigation=/bin/false`: FAILED, exit 5) — says each thing once on stderr:
+/// the run's reason on the one `padnav: run FAILED` line, each service's own error on its
+/// one `padnav-<service>:` line, no tracing ERROR line repeating either; and, stderr being a
+/// pipe, no ANSI colour codes.
+#[test]
+fn a_failure_is_said_once_without_colour_codes_when_stderr_is_a_pipe() {
+    let scratch = Scratch::new("honest-once");
+    let scen = ten_second_mission(&scratch);
+    let o = padnav_run(
+        &scratch,
+        "false",
+        &[
+            "--scenario",
+            scen.to_str().expect("utf-8 path"),
+            "--service-exe",
+            "navigation=/bin/false",
+        ],
+    );
+    assert_eq!(o.code, Some(5), "{}", o.text);
+    assert_eq!(o.summary["verdict"], "FAILED", "{}", o.text);
+    let reason = o.summary["reasons"]
+        .as_array()
+        .expect("reasons")
+        .iter()
+        .find(|r| r["check"] == "sequence")
+        .and_then(|r| r["detail"].as_str())
+        .expect("the sequence check names the failure")
+        .to_string();
+    assert!(reason.contains("navigation exited"), "{reason}");
+    // stderr alone: stdout prints the verdict with its reasons, first and last
+    let err = o.stderr.as_str();
+    assert_eq!(
+        err.matches(reason.as_str()).count(),
+        1,
+        "the reason `{reason}` is not on stderr exactly once:\n{err}"
+    );
+    for line in err.lines() {
+        if let Some((who, what)) = line.split_once(": ") {
+            if who.starts_with("padnav-") {
+                assert_eq!(err.matches(what).count(), 1, "said twice: `{what}`:\n{err}");
+            }
+        }
+    }
+    assert!(!err.contains(" ERROR "), "{err}");
+    assert!(!o.text.contains("\x1b["), "ANSI codes: {}", o.text);
+}
+
+/// Issue 13: `padnav run | head` — stdout closed before the run prints (EPIPE on every
+/// write; `head` closes it after its lines, here it is closed before the first, so the
+/// test does not depend on who is faster) — neither panics (exit 101 before) nor cuts the
+/// run short: the run goes on, its products are written, its exit status is its verdict's
+/// (NOMINAL, 0), and nothing is said about the closed pipe.
+#[test]
+fn a_reader_that_stops_early_does_not_break_the_run() {
+    let scratch = Scratch::new("honest-head");
+    let scen = ten_second_mission(&scratch);
+    let out_dir = scratch.join("head");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_padnav"))
+        .arg("run")
+        .arg("--scenario")
+        .arg(&scen)
+        .arg("--out")
+        .arg(&out_dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("start padnav run");
+    // the reader goes away at once: the read end closes
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("wait for padnav run");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(EXIT_NOMINAL), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(!stderr.to_lowercase().contains("broken pipe"), "{stderr}");
+    let summary = run_folder(&out_dir)
+        .map(|d| d.join("summary.json"))
+        .expect("a run folder");
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(&summary).expect("summary"))
+        .expect("summary.json");
+    assert_eq!(s["verdict"], "NOMINAL");
+}
+
+/// Issue 13: the handoff carries the IMU counts of its own sample, so when that sample is
+/// lost on its way to the navigation (`imu/samples>navigation:drop:p=1` in a window that
+/// holds only sample h, at t = h·T) the navigation still references its counts there: it
+/// starts at h + 1, loses no increment, and its last state is the fault-free one bit for
+/// bit (the same reference counts give the same increments, and the drop changes nothing
+/// else the navigation computes).
+#[test]
+fn a_lost_handoff_sample_costs_the_navigation_no_increment() {
+    let scratch = Scratch::new("honest-handoff-sample");
+    let scen = ten_second_mission(&scratch);
+    let s = scen.to_str().expect("utf-8 path");
+    let free = padnav_run(&scratch, "free", &["--scenario", s]);
+    assert_eq!(free.code, Some(EXIT_NOMINAL), "{}", free.text);
+    let h = num(&free.summary, &["alignment", "handoff_sample"]) as u64;
+    // T = 10 ms (100 Hz); the window [h − ½, h + ½)·T holds sample h alone
+    let fault = format!(
+        "imu/samples>navigation:drop:p=1,start_s={},end_s={}",
+        (h as f64 - 0.5) * 0.01,
+        (h as f64 + 0.5) * 0.01
+    );
+    let o = padnav_run(&scratch, "lost", &["--scenario", s, "--fault", &fault]);
+    assert_eq!(o.code, Some(EXIT_NOMINAL), "{fault}: {}", o.text);
+    assert_eq!(o.summary["faults"][0]["injected"], 1, "{fault}: {}", o.text);
+    assert_eq!(o.summary["faults"][0]["detected"], 1, "{fault}: {}", o.text);
+    assert_eq!(
+        num(&o.summary, &["navigation", "first_sample"]) as u64,
+        h + 1,
+        "{}",
+        o.text
+    );
+    let nav = &o.summary["service_counts"]["navigation"];
+    assert_eq!(nav["lost_at_handoff"], 0, "{nav}");
+    assert_eq!(nav["missing_in_flight"], 0, "{nav}");
+    assert_eq!(
+        nav["integrated"], free.summary["service_counts"]["navigation"]["integrated"],
+        "{nav}"
+    );
+    let last = |tag: &str| -> Value {
+        let d = run_folder(&scratch.join(tag)).expect("run folder");
+        let v: Value = serde_json::from_str(
+            &std::fs::read_to_string(d.join("navigation.json")).expect("navigation.json"),
+        )
+        .expect("navigation.json");
+        v["last_state"].clone()
+    };
+    let (a, b) = (last("free"), last("lost"));
+    assert_eq!(a["sample_seq"], b["sample_seq"]);
+    assert_eq!(
+        a["r_e_m"], b["r_e_m"],
+        "position at separation, bit for bit"
+    );
+    assert_eq!(
+        a["v_e_mps"], b["v_e_mps"],
+        "velocity at separation, bit for bit"
+    );
+}
+
+/// Issue 13: a slow disk degrades the recording, never the flight software. The recorder
+/// writes through a bounded queue to a writer thread; with the test hook
+/// `PADNAV_TEST_RECORDER_DELAY_MS=2000` (each block of at most 64 KiB takes 2 s more: a
+/// disk stalled beyond the 1 s a fast-mode record may wait for a free block, against the
+/// ≈ 4 MB a fast run of 6,001 samples produces in a few seconds) the chain still completes, the navigation integrated every sample (its own account),
+/// the recorder counted the records it dropped, and the verdict says the recording is
+/// incomplete: DEGRADED, exit 4.
+#[test]
+fn a_slow_disk_degrades_the_recording_not_the_flight_software() {
+    let scratch = Scratch::new("honest-slow-disk");
+    let mut sc = padnav_config::Scenario::default();
+    sc.run.coarse_duration_s = 20.0;
+    sc.run.pad_duration_s = 40.0;
+    sc.run.flight_duration_s = 20.0;
+    sc.telemetry.downlink = false;
+    let scen = scratch.join("sixty-seconds.toml");
+    std::fs::write(&scen, toml::to_string(&sc).expect("TOML")).expect("write scenario");
+    let out_dir = scratch.join("slow");
+    let out = Command::new(env!("CARGO_BIN_EXE_padnav"))
+        .arg("run")
+        .arg("--scenario")
+        .arg(&scen)
+        .arg("--out")
+        .arg(&out_dir)
+        .env("PADNAV_TEST_RECORDER_DELAY_MS", "2000")
+        .output()
+        .expect("start padnav run");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let d = run_folder(&out_dir).expect("run folder");
+    let s: Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).expect("summary"))
+            .expect("summary.json");
+    assert_eq!(out.status.code(), Some(4), "{text}");
+    assert_eq!(s["verdict"], "DEGRADED", "{text}");
+    let dropped = s["telemetry"]["records_dropped"]
+        .as_u64()
+        .expect("records_dropped");
+    assert!(dropped > 0, "{text}");
+    let reason = |check: &str| {
+        s["reasons"]
+            .as_array()
+            .expect("reasons")
+            .iter()
+            .find(|r| r["check"] == check)
+            .cloned()
+            .unwrap_or_else(|| panic!("no {check} check: {text}"))
+    };
+    let rec = reason("recording");
+    assert_eq!(rec["ok"], false, "{rec}");
+    assert!(
+        rec["detail"]
+            .as_str()
+            .is_some_and(|t| t.contains(&format!("{dropped} records dropped"))),
+        "{rec}"
+    );
+    // the flight software was not held up: the chain ended as planned, the navigation
+    // integrated every sample from the handoff to separation
+    for check in ["sequence", "services", "alignment", "navigation"] {
+        let r = reason(check);
+        assert_eq!(r["ok"], true, "{check}: {r}\n{text}");
+    }
+    let nav = &s["service_counts"]["navigation"];
+    assert_eq!(nav["missing_in_flight"], 0, "{nav}");
+    // every sample from the handoff's + 1 to the last, 6000 (40 s of pad, 20 s of flight)
+    let h = num(&s, &["alignment", "handoff_sample"]) as u64;
+    assert_eq!(nav["integrated"].as_u64(), Some(6000 - h), "{nav}");
 }

@@ -183,7 +183,7 @@ fn stat_cols(s: &Stat, w: usize, prec: usize) -> String {
 
 /// Print the statistics table.
 pub fn print_stats(s: &CampaignStats) {
-    println!(
+    crate::say!(
         "padnav montecarlo — {} ({} filter): {} runs, seed {}, {}",
         s.scenario,
         s.filter,
@@ -196,7 +196,7 @@ pub fn print_stats(s: &CampaignStats) {
         }
     );
     let g = &s.sigmas;
-    println!(
+    crate::say!(
         "draws (1σ): gyro bias {:?} deg/h, accel bias {:?} µg, initial error {:?}″, optical {}″; sway ({:?}) direction {:?}, phase {:?}",
         g.gyro_bias_sigma_degph,
         g.accel_bias_sigma_ug,
@@ -206,9 +206,9 @@ pub fn print_stats(s: &CampaignStats) {
         g.sway_direction,
         g.sway_phase
     );
-    println!();
-    println!("alignment error at liftoff (estimated − true, arcsec)");
-    println!(
+    crate::say!();
+    crate::say!("alignment error at liftoff (estimated − true, arcsec)");
+    crate::say!(
         "                              {:>9} {:>9} {:>9} {:>9}   theory: {:>7} {:>7} {:>7}  1σ vs theory",
         "mean", "1σ", "3σ", "max|·|", "mean", "1σ", "3σ"
     );
@@ -217,7 +217,7 @@ pub fn print_stats(s: &CampaignStats) {
         ("pitch", &s.pitch, "unobservable accel bias"),
         ("yaw  ", &s.yaw, "optical error"),
     ] {
-        println!(
+        crate::say!(
             "  {n} measured              {}           {:>7.2} {:>7.2} {:>7.2}  {:>+6.1} %  ({what})",
             stat_cols(&a.measured, 9, 3),
             a.theory_mean,
@@ -226,30 +226,33 @@ pub fn print_stats(s: &CampaignStats) {
             100.0 * a.sigma_rel_err
         );
     }
-    println!("  the runs' theoretical offsets (their accel biases / g; their optical error):");
+    crate::say!("  the runs' theoretical offsets (their accel biases / g; their optical error):");
     for (n, a) in [("roll ", &s.roll), ("pitch", &s.pitch), ("yaw  ", &s.yaw)] {
-        println!("  {n} theory                {}", stat_cols(&a.theory, 9, 3));
+        crate::say!("  {n} theory                {}", stat_cols(&a.theory, 9, 3));
     }
-    println!("  what the loop leaves beyond them (measured − theory):");
+    crate::say!("  what the loop leaves beyond them (measured − theory):");
     for (n, a) in [("roll ", &s.roll), ("pitch", &s.pitch), ("yaw  ", &s.yaw)] {
-        println!(
+        crate::say!(
             "  {n} residual              {}",
             stat_cols(&a.residual, 9, 3)
         );
     }
     if let Some(f) = &s.flight {
-        println!();
-        println!(
+        crate::say!();
+        crate::say!(
             "navigation error at separation (T+{:.1} s; navigation − truth)",
             f.t_since_liftoff_s
         );
-        println!(
+        crate::say!(
             "                              {:>9} {:>9} {:>9} {:>9}",
-            "mean", "1σ", "3σ", "max|·|"
+            "mean",
+            "1σ",
+            "3σ",
+            "max|·|"
         );
         for (n, st, u) in flight_rows(f) {
             let p = crate::report::fmt::digits_for(u).unwrap_or(4);
-            println!("  {n:<27} {}", stat_cols(st, 9, p));
+            crate::say!("  {n:<27} {}", stat_cols(st, 9, p));
         }
     }
     print_consistency(&s.consistency);
@@ -257,8 +260,8 @@ pub fn print_stats(s: &CampaignStats) {
 
 /// Print the claims against the errors.
 pub fn print_consistency(c: &super::Consistency) {
-    println!();
-    println!(
+    crate::say!();
+    crate::say!(
         "consistency of the handoff's covariance: mean NEES (attitude, 3 dof) {:.3}, two-sided 95 % bound {:.3} … {:.3}{}",
         c.handoff_nees_mean,
         c.handoff_nees_bound[0],
@@ -269,25 +272,29 @@ pub fn print_consistency(c: &super::Consistency) {
             String::new()
         }
     );
-    println!(
+    crate::say!(
         "                              claimed 1σ  measured RMS  measured σ   RMS/claimed  σ/claimed"
     );
     for (n, a) in ["N (≈ roll) ", "E (≈ pitch)", "D (≈ yaw)  "]
         .iter()
         .zip(&c.handoff_axes)
     {
-        println!(
+        crate::say!(
             "  attitude {n}        {:>9.3}″  {:>11.3}″ {:>10.3}″  {:>11.3} {:>10.3}",
-            a.claimed_sigma, a.measured_rms, a.measured_sigma, a.rms_ratio, a.sigma_ratio
+            a.claimed_sigma,
+            a.measured_rms,
+            a.measured_sigma,
+            a.rms_ratio,
+            a.sigma_ratio
         );
     }
-    println!(
+    crate::say!(
         "attitude settling (within 4″ of final) after fine start: median {:.1} s, 99th percentile {:.1} s, largest {:.1} s; not settled by liftoff: {}",
         c.settling_p50_s, c.settling_p99_s, c.settling_max_s, c.not_settled
     );
     if let (Some(p), Some(v)) = (&c.nav_pos_axes, &c.nav_vel_axes) {
-        println!("navigation at separation, claimed 1σ against the dispersion:");
-        println!(
+        crate::say!("navigation at separation, claimed 1σ against the dispersion:");
+        crate::say!(
             "                              claimed 1σ  measured RMS  measured σ   RMS/claimed  σ/claimed"
         );
         for (n, a) in ["position N (m)  ", "position E (m)  ", "position D (m)  "]
@@ -299,9 +306,13 @@ pub fn print_consistency(c: &super::Consistency) {
                     .zip(v),
             )
         {
-            println!(
+            crate::say!(
                 "  {n}            {:>10.4}  {:>11.4}  {:>10.4}  {:>11.3} {:>10.3}",
-                a.claimed_sigma, a.measured_rms, a.measured_sigma, a.rms_ratio, a.sigma_ratio
+                a.claimed_sigma,
+                a.measured_rms,
+                a.measured_sigma,
+                a.rms_ratio,
+                a.sigma_ratio
             );
         }
     }

@@ -1,4 +1,5 @@
-//! The recording file format (version 7: `AlignHandoff` gained its covariance blocks and
+//! The recording file format (version 8: `AlignHandoff` carries the IMU counts of its own
+//! sample; version 7: `AlignHandoff` gained its covariance blocks and
 //! `NavState` its 1σ; version 6: the topics `uplink/telecommand`, `run/identity`,
 //! `time/correlation`, `ControlCommand::values`, the heartbeat's status split into named
 //! fields and its build identity; version 4: `Heartbeat::status`; version 3:
@@ -33,8 +34,9 @@ use std::io::Write;
 
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"PADNAVTL";
-/// Format version.
-pub const VERSION: u16 = 7;
+/// Format version (8: `align/handoff` carries its covariance blocks and its sample's IMU
+/// counts).
+pub const VERSION: u16 = 8;
 /// Topic id of the end record (no topic has id 0).
 pub const END_TOPIC: u16 = 0;
 /// Bytes of a record around the payload: len u32 + topic u16 + flags u16 + t_recv u64 + crc u32.

@@ -764,7 +764,7 @@ fn combined_faults_tally_each_receiver_against_what_it_was_sent() {
     let drop = "imu/samples>navigation:drop:p=0.05";
     let corrupt = "imu/samples:corrupt:p=0.05";
     let r = run_with(&[drop, corrupt]);
-    let mut sc = short_mission();
+    let mut sc = short_mission(11);
     prepare(&mut sc, "test", &[drop.to_string(), corrupt.to_string()]).expect("faults");
     let rows = padnav::faults::rows(&sc, &r.det);
     let n = |v: &serde_json::Value| v.as_u64().unwrap_or_else(|| panic!("not a count: {v}"));

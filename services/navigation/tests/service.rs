@@ -592,6 +592,7 @@ fn the_handoffs_covariance_is_published_grown_and_checkpointed() {
         .iter()
         .chain(&s.att_sigma_ned_rad)
         .all(|v| v.is_infinite()));
+}
 
 /// The handoff of [`handoff`] carrying the IMU counts of its own sample, as the alignment
 /// sends it.

@@ -383,3 +383,64 @@ fn a_slow_disk_degrades_the_recording_not_the_flight_software() {
     let h = num(&s, &["alignment", "handoff_sample"]) as u64;
     assert_eq!(nav["integrated"].as_u64(), Some(6000 - h), "{nav}");
 }
+
+/// The non-regression of the honest verdicts: the default mission and every scenario shipped
+/// in `config/scenarios`, fault-free through the five processes, end NOMINAL (exit 0) with
+/// zero detections — no check of the verdict raises a false alarm on a valid configuration.
+#[test]
+fn the_default_mission_and_every_shipped_scenario_are_nominal_with_zero_detections() {
+    let scratch = Scratch::new("honest");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/scenarios");
+    let mut cases: Vec<(String, Vec<String>)> = vec![("default".into(), Vec::new())];
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("config/scenarios")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(
+        files.len() >= 8,
+        "{} scenarios in {}",
+        files.len(),
+        dir.display()
+    );
+    for f in files {
+        let tag = f.file_stem().unwrap().to_string_lossy().into_owned();
+        cases.push((tag, vec!["--scenario".into(), f.display().to_string()]));
+    }
+    // two at a time: the machine has two cores and each run is five processes
+    let outcomes: Vec<(String, Outcome)> = cases
+        .chunks(2)
+        .flat_map(|pair| {
+            std::thread::scope(|s| {
+                let hs: Vec<_> = pair
+                    .iter()
+                    .map(|(tag, args)| {
+                        let scratch = &scratch;
+                        s.spawn(move || {
+                            let a: Vec<&str> = args.iter().map(String::as_str).collect();
+                            (tag.clone(), padnav_run(scratch, tag, &a))
+                        })
+                    })
+                    .collect();
+                hs.into_iter()
+                    .map(|h| h.join().expect("run thread"))
+                    .collect::<Vec<_>>()
+            })
+        })
+        .collect();
+    for (tag, o) in &outcomes {
+        assert_eq!(
+            o.summary["verdict"], "NOMINAL",
+            "{tag}: {}\n{}",
+            o.summary["reasons"], o.text
+        );
+        assert_eq!(o.code, Some(EXIT_NOMINAL), "{tag}: {}", o.text);
+        assert_eq!(
+            o.summary["detections_total"].as_u64(),
+            Some(0),
+            "{tag}: {}",
+            o.summary["detections"]
+        );
+    }
+}

@@ -33,9 +33,23 @@ struct Flown {
     summary: AlignSummary,
 }
 
+/// How long after fine start the comparison flies (s): the paper's figures span 430 s of
+/// pad, the steady-state window ends 400 s after fine start and the slowest filter (the
+/// paper's loop) settles its gyro biases by 215 s; a longer pad adds nothing to the
+/// comparison but memory (each filter's rows are kept: 96 B a sample).
+pub const COMPARE_FINE_S: f64 = 600.0;
+
+/// The pad the comparison flies: the run's, cut at [`COMPARE_FINE_S`] after fine start.
+fn compare_pad_s(sc: &Scenario) -> f64 {
+    sc.run
+        .pad_duration_s
+        .min(sc.run.coarse_duration_s + COMPARE_FINE_S)
+}
+
 fn fly(sc: &Scenario, filter: FilterKind) -> Result<Flown> {
     let mut s = sc.clone();
     s.alignment.filter = filter;
+    s.run.pad_duration_s = compare_pad_s(sc);
     s.run.flight_duration_s = 0.0;
     s.faults.clear();
     let out = run_mission(&s, HandoffSource::Alignment, true)
@@ -81,9 +95,22 @@ pub(super) fn compare(p: &mut Page, sc: &Scenario) -> Result<()> {
             })
             .collect()
     });
-    let note = "The run's pad phase flown again in-process once per filter (the run's scenario \
-                and seed, its faults left out), fine alignment only; the filter the run used \
-                is one of the three.";
+    let cut = compare_pad_s(sc) < sc.run.pad_duration_s;
+    let note = format!(
+        "The run's pad phase flown again in-process once per filter (the run's scenario and \
+         seed, its faults left out), fine alignment only; the filter the run used is one of \
+         the three.{}",
+        if cut {
+            format!(
+                " This pad is longer than the comparison needs: it is flown to {} s after fine \
+                 start, and its handoff columns are at that time, not at the run's liftoff.",
+                COMPARE_FINE_S
+            )
+        } else {
+            String::new()
+        }
+    );
+    let note = note.as_str();
     let flown = match flown {
         Ok(v) => v,
         Err(e) => {

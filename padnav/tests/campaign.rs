@@ -12,6 +12,7 @@ use std::process::Command;
 const SHORT_MISSION: &str = "[run]\npad_duration_s = 60.0\nflight_duration_s = 20.0\n\
 [pad.sway]\nkind = \"translation\"\n\
 [imu]\ngyro_arw_deg_per_rthr = 0.005\naccel_vrw_mps_per_rthr = 0.01\n\
+[datasheet]\ngyro_arw_deg_per_rthr = 0.005\naccel_vrw_mps_per_rthr = 0.01\n\
 [montecarlo]\nseed = 11\n";
 
 const RUNS: &str = "12";

@@ -32,6 +32,9 @@ fn short_mission() -> Scenario {
     sc.pad.sway.kind = SwayKind::Translation;
     sc.imu.gyro_arw_deg_per_rthr = 0.005;
     sc.imu.accel_vrw_mps_per_rthr = 0.01;
+    // the flight software's datasheet says so too (the validation keeps the unit within it)
+    sc.datasheet.gyro_arw_deg_per_rthr = 0.005;
+    sc.datasheet.accel_vrw_mps_per_rthr = 0.01;
     sc
 }
 
@@ -74,7 +77,7 @@ fn liftoff_alignment_statistics_agree_with_theory() {
     // Theory, derived here from the σ's and the mounting (default C_S^B: x_B = y_S,
     // y_B = −z_S): roll ≈ −b_a,y^B/g = b_a,zS/g, pitch ≈ b_a,x^B/g = b_a,yS/g;
     // yaw = the theodolite error.
-    let p = AlignParams::from_scenario(&sc);
+    let p = AlignParams::from_flight(&sc.flight_software());
     let g = p.g_mps2();
     let sig_roll = sc.montecarlo.accel_bias_sigma_ug[2] * UG / g / ARCSEC;
     let sig_pitch = sc.montecarlo.accel_bias_sigma_ug[1] * UG / g / ARCSEC;

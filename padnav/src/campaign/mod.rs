@@ -300,7 +300,7 @@ pub fn theory_offsets_arcsec(
     accel_bias_s_ug: &[f64; 3],
     optical_error_arcsec: f64,
 ) -> [f64; 3] {
-    let p = AlignParams::from_scenario(sc);
+    let p = AlignParams::from_flight(&sc.flight_software());
     let (r, pi) = padnav_align::coarse::expected_unobservable_offsets(
         &p.c_s_b,
         &(Vector3::from(*accel_bias_s_ug) * UG),
@@ -314,7 +314,7 @@ pub fn theory_offsets_arcsec(
 /// roll ≈ −b_a,y^B/g and pitch ≈ b_a,x^B/g with b^B = C_S^B b^S (independent axes, so
 /// σ²(b_a,i^B) = Σ_j C_ij² σ_j²), and the yaw follows the theodolite: σ_yaw = σ_optical.
 pub fn theory_sigma_arcsec(sc: &Scenario) -> [f64; 3] {
-    let p = AlignParams::from_scenario(sc);
+    let p = AlignParams::from_flight(&sc.flight_software());
     let g = p.g_mps2();
     let s = &sc.montecarlo.accel_bias_sigma_ug;
     let sigma_b = |i: usize| -> f64 {

@@ -126,10 +126,13 @@ pub fn run_mission(
     let liftoff = sim.liftoff_sample();
     let dt_s = sim.dt_s();
     let mut align = match &source {
-        HandoffSource::Alignment => Some(AlignmentService::new(sc)),
+        HandoffSource::Alignment => Some(
+            AlignmentService::new(&sc.flight_software())
+                .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad()),
+        ),
         HandoffSource::Given(_) => None,
     };
-    let mut nav = NavigationService::new(sc);
+    let mut nav = NavigationService::new(&sc.flight_software());
     let mut rows = Vec::with_capacity(if keep_pad_rows {
         liftoff as usize + 1
     } else {

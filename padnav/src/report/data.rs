@@ -45,7 +45,7 @@ pub struct Extract<'a> {
 pub fn truths(sc: &Scenario) -> Truths {
     let c_s_b = Matrix3::from_fn(|i, j| sc.imu.mounting[i][j]);
     let b_a_s_ug = Vector3::from(sc.imu.accel_bias_ug);
-    let params = padnav_align::params::AlignParams::from_scenario(sc);
+    let params = padnav_align::params::AlignParams::from_flight(&sc.flight_software());
     let c_b_s = c_s_b.transpose();
     let lat_rad = sc.site.lat_deg * DEG;
     // ALGORITHMS.md: w_ie^N = W_ie [cos L, 0, −sin L]; at rest f^N = −g^N

@@ -58,8 +58,9 @@ fn bench_steps(c: &mut Criterion) {
     let warm = 20_000; // 170 s into fine alignment: steady state
     let mut group = c.benchmark_group("align");
     for filter in [FilterKind::Pi, FilterKind::Kf] {
-        let p = AlignParams::from_scenario(&scenario(filter));
+        let p = AlignParams::from_flight(&scenario(filter).flight_software());
         let mut a = Aligner::new(&p);
+        a.set_coarse_perturbation_for_test(scenario(filter).coarse_perturbation_rad());
         a.set_optical_yaw(0.0);
         for (dth, dv) in &inc[..warm] {
             a.step(dth, dv, 1);
@@ -83,7 +84,8 @@ fn bench_steps(c: &mut Criterion) {
     }
     // the service path: decode + S→B + PI step + state message (euler, CRC seal)
     {
-        let mut svc = AlignmentService::new(&sc);
+        let mut svc = AlignmentService::new(&sc.flight_software())
+            .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
         for s in &raw[..warm] {
             svc.on_imu(s);
         }
@@ -130,7 +132,8 @@ fn bench_pad_phase(c: &mut Criterion) {
         group.bench_function(name, |b| {
             b.iter(|| {
                 let mut sim = SensorSim::new(&sc).expect("scenario");
-                let mut svc = AlignmentService::new(&sc);
+                let mut svc = AlignmentService::new(&sc.flight_software())
+                    .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
                 let n = sc.pad_samples();
                 while let Some(o) = sim.next_sample() {
                     if o.imu.header.seq > n {

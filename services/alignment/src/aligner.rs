@@ -137,7 +137,9 @@ pub struct Aligner {
     e_w1: Matrix3<f64>,
     earth_rate_comp: bool,
     bias_integrator: bool,
-    initial_error: Vector3<f64>,
+    /// Test mode only ([`Aligner::set_coarse_perturbation_for_test`]): added to the coarse
+    /// result; zero in flight.
+    test_coarse_perturbation: Vector3<f64>,
     filter: FilterKind,
     optical_sigma: f64,
     quality_beta1: f64,
@@ -184,7 +186,7 @@ impl Aligner {
             e_w1,
             earth_rate_comp: p.earth_rate_compensation,
             bias_integrator: p.bias_integrator,
-            initial_error: p.initial_error_rad,
+            test_coarse_perturbation: Vector3::zeros(),
             filter: p.filter,
             optical_sigma: p.optical_sigma_rad,
             quality_beta1: (dt / QUALITY_TAU_S).min(1.0),
@@ -201,6 +203,15 @@ impl Aligner {
             mean_ef: Vector3::zeros(),
             ref_ready: false,
         }
+    }
+
+    /// **Test mode of the simulated chain**: roll, pitch, yaw (rad) added to what coarse
+    /// alignment hands fine alignment — the paper's simulation case starts fine alignment
+    /// from a chosen error (the world's `[alignment] initial_error_arcsec`). Flight
+    /// configuration never sets it (zero unless this is called); it acts at the end of
+    /// coarse alignment only.
+    pub fn set_coarse_perturbation_for_test(&mut self, roll_pitch_yaw_rad: [f64; 3]) {
+        self.test_coarse_perturbation = Vector3::from(roll_pitch_yaw_rad);
     }
 
     /// The optical (theodolite) azimuth of B (rad). Non-finite values are ignored
@@ -297,7 +308,7 @@ impl Aligner {
             self.frame.set_yaw(report.gyrocompass_yaw_rad);
         }
         let (r, p, y) = euler321_from_dcm(&c);
-        let d = self.initial_error;
+        let d = self.test_coarse_perturbation;
         self.est = Estimate::zero();
         self.est.c_b_n = dcm_from_euler321(r + d.x, p + d.y, y + d.z);
         self.kf.reset();

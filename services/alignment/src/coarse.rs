@@ -160,7 +160,7 @@ mod tests {
 
     #[test]
     fn paper_offsets_are_positive_8_26_and_10_32_arcsec() {
-        let p = AlignParams::from_scenario(&Scenario::default());
+        let p = AlignParams::from_flight(&Scenario::default().flight_software());
         let (r, pi) = expected_unobservable_offsets(
             &p.c_s_b,
             &Vector3::new(50.0 * UG, 50.0 * UG, 40.0 * UG),
@@ -180,7 +180,7 @@ mod tests {
 
     #[test]
     fn paper_gyrocompass_prediction_is_about_plus_2_3_deg() {
-        let p = AlignParams::from_scenario(&Scenario::default());
+        let p = AlignParams::from_flight(&Scenario::default().flight_software());
         let bg_b = p.c_s_b * Vector3::new(0.2, -0.4, 0.5) * DEGPH;
         let ba_b = p.c_s_b * Vector3::new(50.0, 50.0, 40.0) * UG;
         // ALGORITHMS.md: the east gyro bias in B is −0.5 deg/h

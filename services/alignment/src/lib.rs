@@ -43,7 +43,7 @@ pub use params::{AlignParams, FilterKind, KfParams};
 pub use stuck::{StuckAxis, StuckAxisMonitor, StuckBudget, StuckThreshold};
 
 use nalgebra::{Matrix3, Vector3};
-use padnav_config::Scenario;
+use padnav_config::FlightSoftware;
 use padnav_messages::imu::{ImuCounters, ImuDecoder, ImuIntake};
 use padnav_messages::status::{self, AlignPhase};
 use padnav_messages::{AlignHandoff, AlignState, ImuSample, Message, OpticalAzimuth};
@@ -91,13 +91,22 @@ pub struct AlignmentService {
 }
 
 impl AlignmentService {
-    pub fn new(scenario: &Scenario) -> AlignmentService {
-        let params = AlignParams::from_scenario(scenario);
+    /// The service of a flight configuration (the datasheet, the site, the gains: never
+    /// the simulated world).
+    pub fn new(fs: &FlightSoftware) -> AlignmentService {
+        let params = AlignParams::from_flight(fs);
+        let budget = StuckBudget::from_flight(fs);
         AlignmentService {
-            stuck: StuckAxisMonitor::from_scenario(scenario),
+            stuck: StuckAxisMonitor::from_flight(fs),
             stuck_bias_hold_s: None,
-            stuck_bias_bound_radps: StuckBudget::from_scenario(scenario).bias_bound_radps,
-            stuck_settle_intervals: stuck::bias_settle_intervals(params.k1, params.dt_s),
+            stuck_bias_bound_radps: budget.bias_bound_radps,
+            stuck_settle_intervals: stuck::bias_settle_intervals(
+                params.k1,
+                params.k2,
+                budget.attitude_bound_rad,
+                budget.bias_bound_radps,
+                params.dt_s,
+            ),
             aligner: Aligner::new(&params),
             c_s_b: params.c_s_b,
             params,
@@ -111,6 +120,15 @@ impl AlignmentService {
             resumed: false,
             imu_fault: false,
         }
+    }
+
+    /// **Test mode of the simulated chain** (see
+    /// [`Aligner::set_coarse_perturbation_for_test`]): the world's perturbation of the
+    /// coarse result, roll, pitch, yaw (rad).
+    pub fn with_coarse_perturbation_for_test(mut self, roll_pitch_yaw_rad: [f64; 3]) -> Self {
+        self.aligner
+            .set_coarse_perturbation_for_test(roll_pitch_yaw_rad);
+        self
     }
 
     pub fn params(&self) -> &AlignParams {

@@ -50,7 +50,11 @@ pub fn run_with<B: Bus>(
     mode: Mode,
     ckpts: &Checkpoints,
 ) -> Result<AlignReport, NodeError> {
-    let mut svc = AlignmentService::new(sc);
+    // the flight software's configuration alone; the simulated world's coarse-result
+    // perturbation (the paper's case) enters through the service's named test hook
+    let fs = sc.flight_software();
+    let mut svc =
+        AlignmentService::new(&fs).with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
     let resumed: Option<AlignCheckpoint> = ckpts.load()?;
     // a replacement without a checkpoint is cold; one with it resumes (below)
     let mut resume = if ckpts.resume {
@@ -103,7 +107,7 @@ pub fn run_with<B: Bus>(
     // the countdown's T0 as armed by the sequencer; the scenario's schedule otherwise
     let mut liftoff = resumed
         .as_ref()
-        .map_or(sc.pad_samples(), |c| c.liftoff_sample);
+        .map_or(fs.pad_samples(), |c| c.liftoff_sample);
     if !resume.is_replacement() {
         // a replacement joins a running mission: the start was long ago
         ctx.wait_for_start()?;
@@ -114,8 +118,8 @@ pub fn run_with<B: Bus>(
         }
     }
     ctx.set_state(hb::RUNNING)?;
-    let mut last = liftoff.saturating_add(sc.flight_samples());
-    let dt = sc.dt_s();
+    let mut last = liftoff.saturating_add(fs.flight_samples());
+    let dt = fs.dt_s();
     let mut det = Detections::new(me);
     let mut imu_watch = resume.imu_watch();
     let mut opt_watch = TopicWatch::new(Topic::OpticalAzimuth);
@@ -301,7 +305,7 @@ pub fn run_with<B: Bus>(
             // a ground hold (None) or resume, applied while before the armed liftoff
             if report.handoff.is_none() {
                 liftoff = t0.unwrap_or(u64::MAX / 2);
-                last = liftoff.saturating_add(sc.flight_samples());
+                last = liftoff.saturating_add(fs.flight_samples());
                 tracing::info!(liftoff = ?t0, "alignment: countdown");
             }
         }

@@ -1,9 +1,10 @@
-//! Alignment parameters in SI, converted once from the scenario (its units are in its key
-//! names; from here on everything is rad, s, m/s, m/s²).
+//! Alignment parameters in SI, converted once from the flight software's configuration
+//! ([`FlightSoftware`]: its units are in its key names; from here on everything is rad, s,
+//! m/s, m/s²). Nothing of the simulated world reaches the alignment.
 
 use nalgebra::{Matrix3, Vector3};
 pub use padnav_config::FilterKind;
-use padnav_config::Scenario;
+use padnav_config::FlightSoftware;
 use padnav_frames::earth::{gravity_n, w_ie_n, Geodetic};
 use padnav_frames::units::{ARCSEC, DEG, DEGPH, UG};
 
@@ -69,8 +70,6 @@ pub struct AlignParams {
     pub w_ie_n_radps: Vector3<f64>,
     /// Fine alignment filter.
     pub filter: FilterKind,
-    /// Roll, pitch, yaw added to the coarse estimate at the start of fine alignment (rad).
-    pub initial_error_rad: Vector3<f64>,
     /// Gyro-bias integrator of the PI loop on (PI only: the KF always estimates the bias).
     pub bias_integrator: bool,
     /// Earth-rate removal in the attitude update on (PI and KF mechanization).
@@ -85,10 +84,10 @@ pub struct AlignParams {
 }
 
 impl AlignParams {
-    /// Convert a (validated) scenario to SI alignment parameters.
-    pub fn from_scenario(s: &Scenario) -> AlignParams {
+    /// Convert a (validated) flight configuration to SI alignment parameters.
+    pub fn from_flight(s: &FlightSoftware) -> AlignParams {
         let a = &s.alignment;
-        let m = &s.imu.mounting;
+        let m = &s.mounting;
         let site = Geodetic {
             lat_rad: s.site.lat_deg * DEG,
             lon_rad: s.site.lon_deg * DEG,
@@ -103,7 +102,7 @@ impl AlignParams {
             k1v: a.k1v.unwrap_or(a.k1),
             k2v: a.k2v.unwrap_or(a.k2),
             lpf_tau_s: a.lpf_tau_s,
-            tilt_window_samples: ((a.tilt_window_s * s.imu.rate_hz).round() as u64).max(1),
+            tilt_window_samples: ((a.tilt_window_s * s.imu_rate_hz).round() as u64).max(1),
             c_s_b: Matrix3::new(
                 m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
             ),
@@ -113,11 +112,6 @@ impl AlignParams {
             g_n_mps2: gravity_n(&site),
             w_ie_n_radps: w_ie_n(site.lat_rad),
             filter: a.filter,
-            initial_error_rad: Vector3::new(
-                a.initial_error_arcsec[0] * ARCSEC,
-                a.initial_error_arcsec[1] * ARCSEC,
-                a.initial_error_arcsec[2] * ARCSEC,
-            ),
             bias_integrator: a.bias_integrator,
             earth_rate_compensation: a.earth_rate_compensation,
             kf: KfParams {
@@ -129,13 +123,13 @@ impl AlignParams {
                 meas_vz_mps: k.meas_vz_mps,
                 q_arw_rad_per_rts: k.q_arw_deg_per_rthr * DEG / SQRT_S_PER_SQRT_H,
                 q_vrw_mps_per_rts: k.q_vrw_mps_per_rthr / SQRT_S_PER_SQRT_H,
-                tilt_correlation_samples: ((a.tilt_window_s * s.imu.rate_hz).round() as u64).max(1),
-                yaw_correlation_samples: ((s.imu.rate_hz / s.optical.rate_hz).round() as u64)
+                tilt_correlation_samples: ((a.tilt_window_s * s.imu_rate_hz).round() as u64).max(1),
+                yaw_correlation_samples: ((s.imu_rate_hz / s.optical_rate_hz).round() as u64)
                     .max(1),
             },
-            gyro_quantum_rad: s.imu.gyro_quantum_arcsec * ARCSEC,
-            accel_quantum_mps: s.imu.accel_quantum_mps,
-            optical_sigma_rad: s.optical.azimuth_sigma_arcsec * ARCSEC,
+            gyro_quantum_rad: s.gyro_quantum_arcsec * ARCSEC,
+            accel_quantum_mps: s.accel_quantum_mps,
+            optical_sigma_rad: s.optical_sigma_arcsec * ARCSEC,
         }
     }
 
@@ -156,7 +150,7 @@ mod tests {
 
     #[test]
     fn default_scenario_converts_to_si() {
-        let p = AlignParams::from_scenario(&Scenario::default());
+        let p = AlignParams::from_flight(&padnav_config::Scenario::default().flight_software());
         assert!((p.dt_s - 0.01).abs() < 1e-15);
         assert_eq!(p.coarse_samples, 3000);
         assert_eq!(p.tilt_window_samples, 100);
@@ -165,6 +159,5 @@ mod tests {
         assert!((p.g_mps2() - 9.797).abs() < 5e-4, "{}", p.g_mps2());
         // x_S = -z_B: C_S^B maps x_S to -z_B.
         assert_eq!(p.c_s_b * Vector3::x(), -Vector3::z());
-        assert!((p.initial_error_rad.y - 50.0 * ARCSEC).abs() < 1e-18);
     }
 }

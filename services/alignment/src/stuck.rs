@@ -23,12 +23,17 @@
 //! whatever is detectable over one window is detected within 1 s of the onset (ALGORITHMS.md
 //! § "Fine alignment": a 1 s window also nulls a 1 Hz sway, here the rocking one).
 //!
-//! # Threshold (defaults: 8.43″ over 1 s)
+//! # Threshold (defaults: 8.45″ over 1 s)
 //!
 //! `h = margin · (quantization + ARW + bias + sway + Earth-rate projection)`, each a bound on
 //! `|Σ measured − Σ expected|` of a healthy axis over the window; see [`StuckThreshold`].
 //! The window decides only when it spans exactly its length, so the terms that grow with
-//! time are evaluated at that length.
+//! time are evaluated at that length. Every term comes from the flight software's own
+//! configuration (datasheet, gains, pad-motion envelope: [`StuckBudget::from_flight`]); the
+//! scenario validation keeps the simulated world inside it (true biases, scale factors and
+//! misalignment within 6σ of the datasheet, its noise at most the datasheet's, the
+//! rocking inside the envelope, the coarse-result perturbation within 6σ of the a-priori
+//! attitude), so the false-alarm bound holds for every scenario the validation accepts.
 //!
 //! # What cannot be detected
 //!
@@ -47,7 +52,7 @@
 //!   quantization error (the counts stop), so stuck-at-0 is flagged once the whole window is
 //!   stuck if the expected `|ŵ_a| T > h`: on `y_S` (north, `W_ie cos L` = 12.41 deg/h, 12.01
 //!   with its bias) with 3.6–4.0″ to spare; on `x_S` (up, `W_ie sin L` = 8.50 deg/h, 8.70
-//!   with its bias) by a hair (0.08″ before the bias estimate is used, 0.28″ after); on
+//!   with its bias) by a hair (0.05″ before the bias estimate is used, 0.25″ after); on
 //!   `z_S` (west: no Earth rate, 0.5 deg/h of bias) never.
 //! - **Anything during coarse alignment** or before the first full window of fine
 //!   alignment: `Ĉ_B^N` is unknown while coarse alignment averages (identity before the
@@ -58,7 +63,7 @@
 //!
 //! Pure and allocation-free: a fixed ring of [`MAX_WINDOW_SAMPLES`] entries inline.
 
-use padnav_config::{Scenario, Sway, SwayKind};
+use padnav_config::{FlightSoftware, PadEnvelope, DATASHEET_SIGMAS, PRIOR_SIGMAS};
 use padnav_frames::earth::W_IE_RADPS;
 use padnav_frames::units::{ARCSEC, DEG, DEGPH};
 
@@ -74,19 +79,16 @@ pub const MARGIN: f64 = 1.2;
 /// Multiple of the ARW σ over the window: P(|N(0,1)| > 6) = 1.97e-9 per axis and decision,
 /// ≤ 1e-3 false alarms per 430 s pad phase (43,000 decisions × 3 axes) from the noise alone.
 pub const ARW_SIGMAS: f64 = 6.0;
-/// Multiple of the a-priori 1σ values (`[alignment.kf] init_gyro_bias_degph`,
-/// `init_attitude_arcsec`) taken as bounds: 3σ.
-pub const PRIOR_SIGMAS: f64 = 3.0;
 /// Pulse weight used when a scenario sets `gyro_quantum_arcsec = 0` ("no quantization"):
 /// the sim still outputs integer counts of 1e-12 rad (padnav-sensor `IDEAL_GYRO_QUANTUM_RAD`).
 const IDEAL_GYRO_QUANTUM_RAD: f64 = 1e-12;
 /// √h in √s (a per-√h random-walk coefficient divided by this is per √s).
 const SQRT_S_PER_SQRT_H: f64 = 60.0;
 
-/// The window length in nominal intervals for a scenario: [`WINDOW_S`] of samples, at most
-/// [`MAX_WINDOW_SAMPLES`] (100 at the default 100 Hz).
-pub fn window_samples(sc: &Scenario) -> u64 {
-    let n = (WINDOW_S * sc.imu.rate_hz).round();
+/// The window length in nominal intervals: [`WINDOW_S`] of samples at the datasheet's rate,
+/// at most [`MAX_WINDOW_SAMPLES`] (100 at the default 100 Hz).
+pub fn window_samples(fs: &FlightSoftware) -> u64 {
+    let n = (WINDOW_S * fs.imu_rate_hz).round();
     if n.is_finite() && n >= 1.0 {
         (n as u64).min(MAX_WINDOW_SAMPLES as u64)
     } else {
@@ -95,41 +97,80 @@ pub fn window_samples(sc: &Scenario) -> u64 {
 }
 
 /// Bound on the angle the pad sway rotates any gyro axis by over a window of `window_s`
-/// (rad). Translation (the paper's case) and no sway: 0 (the true attitude stays zero,
-/// ALGORITHMS.md "Pad motion"). Rocking by `β = (A/H) sin(2πft + φ)` about a fixed
-/// horizontal axis: the axis sees `β̇` and the window sums it to
-/// `β(t) − β(t−T_w) = 2 (A/H) sin(πf T_w) cos(2πf(t − T_w/2) + φ)`, so the bound is
-/// `2 (A/H) |sin(π f T_w)|` — zero when the window holds whole sway periods.
-pub fn sway_angle_bound_rad(sway: &Sway, window_s: f64) -> f64 {
-    match sway.kind {
-        SwayKind::None | SwayKind::Translation => 0.0,
-        SwayKind::Rocking => {
-            let beta_rad = sway.amplitude_m / sway.pivot_height_m;
-            2.0 * beta_rad
-                * (core::f64::consts::PI * sway.frequency_hz * window_s)
-                    .sin()
-                    .abs()
-        }
+/// (rad), for the flight software's pad-motion envelope (not the simulated sway: the
+/// validation keeps that inside the envelope). No rocking (translation or a still pad): 0
+/// (the true attitude stays zero, ALGORITHMS.md "Pad motion"). Rocking by
+/// `β = β₀ sin(2πft + φ)` about a fixed horizontal axis: the axis sees `β̇` and the window
+/// sums it to `β(t) − β(t−T_w) = 2 β₀ sin(πf T_w) cos(2πf(t − T_w/2) + φ)`, so the bound is
+/// `2 β₀ max |sin(π f T_w)|` over the envelope's frequency band — zero when the band is one
+/// frequency whose periods fill the window.
+pub fn sway_angle_bound_rad(envelope: &PadEnvelope, window_s: f64) -> f64 {
+    let beta_rad = envelope.rocking_amplitude_arcsec * ARCSEC;
+    if beta_rad <= 0.0 {
+        return 0.0;
     }
+    let pi = core::f64::consts::PI;
+    let (lo, hi) = (
+        envelope.sway_frequency_min_hz * window_s,
+        envelope.sway_frequency_max_hz * window_s,
+    );
+    // |sin(πx)| is 1 at half-integer x and monotone between: the endpoints, or 1 if the
+    // band holds a half-integer
+    let mut s = (pi * lo).sin().abs().max((pi * hi).sin().abs());
+    if (lo - 0.5).ceil() <= hi - 0.5 {
+        s = 1.0;
+    }
+    2.0 * beta_rad * s
 }
 
 /// Intervals of fine alignment after which the expected rate carries the loop's bias
 /// estimate: the PI loop's 2 % settling time `4/(ζω_n)` = `8/K1` (182 s with the paper's
-/// gains, ALGORITHMS.md). Before it the estimate may still be in its transient (its peak
-/// error for an initial attitude error `x0` is about `0.46 ω_n x0` at ζ = 0.7, beyond the
-/// bias itself), so the expected rate has no bias and the bias term of the budget covers
-/// the bias itself. The Kalman baseline settles 2–8 times sooner: the same wait is
-/// conservative for it. A non-positive `K1` never settles.
-pub fn bias_settle_intervals(k1_per_s: f64, dt_s: f64) -> u64 {
-    let n = (8.0 / k1_per_s / dt_s).ceil();
-    if k1_per_s > 0.0 && n.is_finite() && n < u64::MAX as f64 {
+/// gains, ALGORITHMS.md), or longer if the initial attitude error the flight software
+/// allows for (`attitude_bound_rad`, the budget's) could leave more of a transient there.
+/// Before it the expected rate has no bias and the bias term of the budget covers the bias
+/// itself (the validation keeps it inside that bound).
+///
+/// The transient: with the attitude error `e` corrected at `K1 e` and the bias estimate
+/// integrating `K2 e` (LPF left out: τ = 2 s ≪ the loop's 200 s period), from `e(0) = x0`
+/// and no bias error, `ë + K1 ė + K2 e = 0` gives a bias-estimate error
+/// `x0 (ω_n²/ω_d) e^{−ζω_n t} sin ω_d t` (ω_n = √K2, ζ = K1/(2ω_n), ω_d = ω_n√(1−ζ²); its
+/// peak is 0.46 ω_n x0 at ζ = 0.7). The wait is long enough for the envelope
+/// `x0 ω_n/√(1−ζ²) e^{−ζω_n t}` to fall under half the bias bound (26.4″/s for the default
+/// 600″ falls under 1.5″/s after 131 s, inside the 182 s). Gains with ζ ≥ 0.95 (a loop
+/// this formula does not describe) or no bias bound never use the estimate. The Kalman
+/// baseline settles 2–8 times sooner: the same wait is conservative for it.
+pub fn bias_settle_intervals(
+    k1_per_s: f64,
+    k2_per_s2: f64,
+    attitude_bound_rad: f64,
+    bias_bound_radps: f64,
+    dt_s: f64,
+) -> u64 {
+    let never = u64::MAX;
+    if !(k1_per_s > 0.0 && k2_per_s2 > 0.0 && bias_bound_radps > 0.0 && dt_s > 0.0) {
+        return never;
+    }
+    let wn = k2_per_s2.sqrt();
+    let zeta = k1_per_s / (2.0 * wn);
+    if zeta >= 0.95 {
+        return never;
+    }
+    let envelope0 = attitude_bound_rad * wn / (1.0 - zeta * zeta).sqrt();
+    let half_bound = 0.5 * bias_bound_radps;
+    let t_transient = if envelope0 > half_bound {
+        (envelope0 / half_bound).ln() / (zeta * wn)
+    } else {
+        0.0
+    };
+    let n = ((8.0 / k1_per_s).max(t_transient) / dt_s).ceil();
+    if n.is_finite() && n < u64::MAX as f64 {
         n as u64
     } else {
-        u64::MAX
+        never
     }
 }
 
-/// What the threshold is made of (SI; `from_scenario` says where each value comes from).
+/// What the threshold is made of (SI; `from_flight` says where each value comes from).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StuckBudget {
     /// Window length (s).
@@ -177,39 +218,41 @@ pub struct StuckThreshold {
 }
 
 impl StuckBudget {
-    /// The budget of a scenario over [`window_samples`] intervals, each input from the
-    /// scenario's own keys:
-    /// - quantum: `[imu] gyro_quantum_arcsec` (0 → the sim's 1e-12 rad counts);
-    /// - ARW: `[imu] gyro_arw_deg_per_rthr`;
-    /// - bias: [`PRIOR_SIGMAS`] × `[alignment.kf] init_gyro_bias_degph`, the a-priori 1σ of
-    ///   the gyro bias (the expected rate carries no bias estimate until the loop has
-    ///   settled, so the bias itself must lie inside this bound; after settling the
-    ///   estimate's error is far inside it);
-    /// - sway: `[pad.sway]` through [`sway_angle_bound_rad`];
+    /// The budget over [`window_samples`] intervals from the flight software's own
+    /// configuration — its datasheet, its gains and its pad-motion envelope, never the
+    /// simulated unit's errors or sway (the validation keeps those inside these bounds):
+    /// - quantum: `[imu] gyro_quantum_arcsec`, the datasheet's pulse weight (0 → the sim's
+    ///   1e-12 rad counts);
+    /// - ARW: `[datasheet] gyro_arw_deg_per_rthr`;
+    /// - bias: [`DATASHEET_SIGMAS`] × the largest `[datasheet] gyro_bias_sigma_degph` (the
+    ///   expected rate carries no bias estimate until the loop has settled, so the bias
+    ///   itself must lie inside this bound; after settling the estimate's error is far
+    ///   inside it);
+    /// - sway: `[pad.envelope]` through [`sway_angle_bound_rad`];
     /// - attitude: [`PRIOR_SIGMAS`] × `[alignment.kf] init_attitude_arcsec` plus
-    ///   `|[imu] misalignment_arcsec|`; scale factor: the largest `|[imu]
-    ///   gyro_scale_factor_ppm|`;
+    ///   [`DATASHEET_SIGMAS`] × √3 × `[datasheet] misalignment_sigma_arcsec`; scale factor:
+    ///   [`DATASHEET_SIGMAS`] × `[datasheet] gyro_scale_factor_sigma_ppm`;
     /// - Earth rate: [`W_IE_RADPS`] (WGS-84), margin [`MARGIN`].
-    pub fn from_scenario(sc: &Scenario) -> StuckBudget {
-        let imu = &sc.imu;
-        let kf = &sc.alignment.kf;
-        let window_s = window_samples(sc) as f64 * sc.dt_s();
-        let q = imu.gyro_quantum_arcsec * ARCSEC;
-        let m = imu.misalignment_arcsec;
-        let misalignment_rad = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt() * ARCSEC;
-        let sf_ppm = imu
-            .gyro_scale_factor_ppm
+    pub fn from_flight(fs: &FlightSoftware) -> StuckBudget {
+        let d = &fs.datasheet;
+        let kf = &fs.alignment.kf;
+        let window_s = window_samples(fs) as f64 * fs.dt_s();
+        let q = fs.gyro_quantum_arcsec * ARCSEC;
+        let bias_sigma_degph = d
+            .gyro_bias_sigma_degph
             .iter()
             .fold(0.0_f64, |a, v| a.max(v.abs()));
+        let misalignment_rad =
+            DATASHEET_SIGMAS * 3.0_f64.sqrt() * d.misalignment_sigma_arcsec * ARCSEC;
         StuckBudget {
             window_s,
             gyro_quantum_rad: if q > 0.0 { q } else { IDEAL_GYRO_QUANTUM_RAD },
-            arw_rad_per_rts: imu.gyro_arw_deg_per_rthr * DEG / SQRT_S_PER_SQRT_H,
-            bias_bound_radps: PRIOR_SIGMAS * kf.init_gyro_bias_degph * DEGPH,
-            sway_angle_bound_rad: sway_angle_bound_rad(&sc.pad.sway, window_s),
+            arw_rad_per_rts: d.gyro_arw_deg_per_rthr * DEG / SQRT_S_PER_SQRT_H,
+            bias_bound_radps: DATASHEET_SIGMAS * bias_sigma_degph * DEGPH,
+            sway_angle_bound_rad: sway_angle_bound_rad(&fs.envelope, window_s),
             earth_rate_radps: W_IE_RADPS,
             attitude_bound_rad: PRIOR_SIGMAS * kf.init_attitude_arcsec * ARCSEC + misalignment_rad,
-            scale_factor_bound: sf_ppm * 1e-6,
+            scale_factor_bound: DATASHEET_SIGMAS * d.gyro_scale_factor_sigma_ppm * 1e-6,
             margin: MARGIN,
         }
     }
@@ -298,11 +341,12 @@ impl StuckAxisMonitor {
         }
     }
 
-    /// The monitor of a scenario: [`window_samples`] and the [`StuckBudget`]'s threshold.
-    pub fn from_scenario(sc: &Scenario) -> StuckAxisMonitor {
+    /// The monitor of a flight configuration: [`window_samples`] and the [`StuckBudget`]'s
+    /// threshold.
+    pub fn from_flight(fs: &FlightSoftware) -> StuckAxisMonitor {
         Self::new(
-            window_samples(sc),
-            StuckBudget::from_scenario(sc).threshold().total_rad,
+            window_samples(fs),
+            StuckBudget::from_flight(fs).threshold().total_rad,
         )
     }
 
@@ -476,7 +520,7 @@ impl StuckAxisMonitor {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use padnav_config::SwayAxis;
+    use padnav_config::Scenario;
 
     const Q: f64 = 2.0 * ARCSEC;
     const DT: f64 = 0.01;
@@ -528,11 +572,11 @@ mod tests {
     fn default_budget() -> StuckBudget {
         let mut sc = Scenario::default();
         sc.run.flight_duration_s = 0.0;
-        StuckBudget::from_scenario(&sc)
+        StuckBudget::from_flight(&sc.flight_software())
     }
 
     #[test]
-    fn default_threshold_terms_follow_the_scenario() {
+    fn default_threshold_terms_follow_the_datasheet() {
         let b = default_budget();
         let t = b.threshold();
         assert!((b.window_s - 1.0).abs() < 1e-12, "{}", b.window_s);
@@ -540,12 +584,12 @@ mod tests {
         assert!((t.quantization_rad / ARCSEC - 4.0).abs() < 1e-12);
         // the default gyro has no white noise
         assert_eq!(t.arw_rad, 0.0);
-        // 3 × 1 deg/h over 1 s: 1 deg/h is 1″ per second
+        // 6σ of the datasheet's largest 0.5 deg/h over 1 s: 1 deg/h is 1″ per second
         assert!((t.bias_rad / ARCSEC - 3.0).abs() < 1e-12);
         // translation sway does not rotate the vehicle
         assert_eq!(t.sway_rad, 0.0);
-        // 7.292115e-5 rad/s × 300″ × 1 s
-        let er = 7.292_115e-5 * 300.0 * ARCSEC / ARCSEC;
+        // 7.292115e-5 rad/s × 6 × 100″ × 1 s
+        let er = 7.292_115e-5 * 600.0 * ARCSEC / ARCSEC;
         assert!((t.earth_rate_projection_rad / ARCSEC - er).abs() < 1e-12);
         let total = 1.2 * (4.0 + 3.0 + er);
         assert!(
@@ -559,33 +603,60 @@ mod tests {
     fn arw_and_sway_terms() {
         let mut sc = Scenario::default();
         // 0.06 deg/√h = 1e-3 deg/√s = 3.6″/√s: 6σ over 1 s is 21.6″
-        sc.imu.gyro_arw_deg_per_rthr = 0.06;
-        let t = StuckBudget::from_scenario(&sc).threshold();
+        sc.datasheet.gyro_arw_deg_per_rthr = 0.06;
+        let t = StuckBudget::from_flight(&sc.flight_software()).threshold();
         assert!(
             (t.arw_rad / ARCSEC - 21.6).abs() < 1e-9,
             "{}",
             t.arw_rad / ARCSEC
         );
-        // rocking 1 cm at 20 m: β = 5e-4 rad
-        let mut sway = Sway {
-            kind: SwayKind::Rocking,
-            axis: SwayAxis::North,
-            amplitude_m: 0.01,
-            frequency_hz: 1.0,
-            pivot_height_m: 20.0,
-            phase_deg: 0.0,
+        // an envelope of β = 5e-4 rad of rocking (1 cm at 20 m)
+        let beta_arcsec = 5e-4 / ARCSEC;
+        let env = |lo: f64, hi: f64| PadEnvelope {
+            rocking_amplitude_arcsec: beta_arcsec,
+            sway_frequency_min_hz: lo,
+            sway_frequency_max_hz: hi,
         };
         // a 1 s window holds one whole 1 Hz period: the sway sums to zero
-        assert!(sway_angle_bound_rad(&sway, 1.0) < 1e-15);
+        assert!(sway_angle_bound_rad(&env(1.0, 1.0), 1.0) < 1e-15);
         // half a period: the full peak-to-peak swing 2β
-        sway.frequency_hz = 0.5;
-        assert!((sway_angle_bound_rad(&sway, 1.0) - 1e-3).abs() < 1e-15);
+        assert!((sway_angle_bound_rad(&env(0.5, 0.5), 1.0) - 1e-3).abs() < 1e-15);
         // a quarter period: 2β sin(π/4)
-        sway.frequency_hz = 0.25;
         let expect = 1e-3 * core::f64::consts::FRAC_1_SQRT_2;
-        assert!((sway_angle_bound_rad(&sway, 1.0) - expect).abs() < 1e-15);
-        sway.kind = SwayKind::Translation;
-        assert_eq!(sway_angle_bound_rad(&sway, 1.0), 0.0);
+        assert!((sway_angle_bound_rad(&env(0.25, 0.25), 1.0) - expect).abs() < 1e-15);
+        // a band: the largest |sin(πfT)| over it, 1 when it holds a half-integer fT
+        assert!((sway_angle_bound_rad(&env(0.9, 1.6), 1.0) - 1e-3).abs() < 1e-15);
+        let expect = 2.0 * 5e-4 * (core::f64::consts::PI * 0.9).sin();
+        assert!((sway_angle_bound_rad(&env(0.9, 1.05), 1.0) - expect).abs() < 1e-15);
+        // no rocking in the envelope: nothing
+        let mut still = env(0.5, 0.5);
+        still.rocking_amplitude_arcsec = 0.0;
+        assert_eq!(sway_angle_bound_rad(&still, 1.0), 0.0);
+    }
+
+    #[test]
+    fn the_bias_wait_covers_the_initial_error_transient() {
+        let b = default_budget();
+        let (k1, k2, dt): (f64, f64, f64) = (0.04397, 0.00098651, 0.01);
+        let wn = k2.sqrt();
+        let zeta = k1 / (2.0 * wn);
+        let envelope =
+            |x0: f64, t: f64| x0 * wn / (1.0 - zeta * zeta).sqrt() * (-zeta * wn * t).exp();
+        // the paper's gains: 8/K1 = 181.9 s; the 600″ transient is under half the bias bound
+        // (1.5″/s) before then
+        let n = bias_settle_intervals(k1, k2, b.attitude_bound_rad, b.bias_bound_radps, dt);
+        assert_eq!(n, (8.0 / k1 / dt).ceil() as u64);
+        assert!(envelope(b.attitude_bound_rad, n as f64 * dt) < 0.5 * b.bias_bound_radps);
+        // ten times the attitude bound: the wait grows until the envelope is under it
+        let x0 = 10.0 * b.attitude_bound_rad;
+        let n = bias_settle_intervals(k1, k2, x0, b.bias_bound_radps, dt);
+        let t = n as f64 * dt;
+        assert!(t > 181.9, "{t}");
+        assert!(envelope(x0, t) <= 0.5 * b.bias_bound_radps);
+        assert!(envelope(x0, t - 0.02) > 0.5 * b.bias_bound_radps);
+        // no bias bound, an overdamped loop: the estimate is never used
+        assert_eq!(bias_settle_intervals(k1, k2, x0, 0.0, dt), u64::MAX);
+        assert_eq!(bias_settle_intervals(1.0, k2, x0, 1.0, dt), u64::MAX);
     }
 
     /// Drive `m` with one axis rate (rad/s) through the converter; `stuck_from`: from this
@@ -671,8 +742,8 @@ mod tests {
     #[test]
     fn no_false_alarm_over_ten_thousand_noisy_windows() {
         let mut sc = Scenario::default();
-        sc.imu.gyro_arw_deg_per_rthr = 0.06;
-        let budget = StuckBudget::from_scenario(&sc);
+        sc.datasheet.gyro_arw_deg_per_rthr = 0.06;
+        let budget = StuckBudget::from_flight(&sc.flight_software());
         let h = budget.threshold().total_rad;
         let sigma_step = budget.arw_rad_per_rts * DT.sqrt();
         let mut rng = Rng(0x5eed_5eed);

@@ -93,8 +93,9 @@ fn step_functions_allocate_nothing_after_warm_up() {
         let warm = 3500; // past coarse alignment, into fine
 
         // Aligner::step
-        let p = AlignParams::from_scenario(&sc);
+        let p = AlignParams::from_flight(&sc.flight_software());
         let mut a = Aligner::new(&p);
+        a.set_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
         a.set_optical_yaw(0.0);
         for (_, _, dth, dv) in &data[1..warm] {
             a.step(dth, dv, 1);
@@ -112,7 +113,8 @@ fn step_functions_allocate_nothing_after_warm_up() {
         let n_aligner = allocs() - before;
 
         // AlignmentService::on_imu (and on_optical)
-        let mut svc = AlignmentService::new(&sc);
+        let mut svc = AlignmentService::new(&sc.flight_software())
+            .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
         for (imu, opt, _, _) in &data[..warm] {
             if let Some(o) = opt {
                 svc.on_optical(o);

@@ -44,7 +44,8 @@ fn first_sample_at(sc: &Scenario, t_s: f64) -> u64 {
 /// Run the pad phase of `sc`, watching gyro axis `axis` (S).
 fn run(sc: &Scenario, axis: usize) -> Run {
     let mut sim = SensorSim::new(sc).expect("scenario");
-    let mut svc = AlignmentService::new(sc);
+    let mut svc = AlignmentService::new(&sc.flight_software())
+        .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
     let c_b_s = sim.c_s_b().transpose();
     let b_s = sim.model().bias_gyro_s_radps;
     let site = sim.site();
@@ -288,7 +289,7 @@ fn stuck_at_the_last_rate_under_rocking_sway_is_flagged() {
 /// KF: never a flag, and the healthy window residual stays inside its physical bound
 /// `q + T_w·max|b^S| + |w_ie|·T_w·δ_att` (quantization < 1 pulse; the expected rate's bias
 /// error is |b| before the loop has settled and ≤ 0.02 deg/h after, ALGORITHMS.md; the
-/// attitude error is within the KF prior's 3σ = 300″ used by the budget; the rocking sway
+/// attitude error is within 3σ = 300″ of the KF prior, inside the budget's 6σ; the rocking sway
 /// sums to zero over the 1 s window) — well below the threshold.
 #[test]
 fn a_fault_free_pad_phase_raises_no_flag() {
@@ -315,7 +316,7 @@ fn a_fault_free_pad_phase_raises_no_flag() {
             * padnav_frames::units::DEGPH;
         let att = 3.0 * sc.alignment.kf.init_attitude_arcsec * ARCSEC;
         let bound = q + t_w * b_max + W_IE_RADPS * t_w * att;
-        let budget = StuckBudget::from_scenario(&sc).threshold();
+        let budget = StuckBudget::from_flight(&sc.flight_software()).threshold();
         println!(
             "{kind:?} {axis:?} {filter:?}: max healthy residual {:.3}″ (bound {:.3}″, threshold {:.3}″)",
             r.max_residual_rad / ARCSEC,
@@ -336,5 +337,54 @@ fn a_fault_free_pad_phase_raises_no_flag() {
             bound / ARCSEC
         );
         assert!(bound < budget.total_rad);
+    }
+}
+
+/// Issue 13: the budget holds for every configuration the validation accepts. At its
+/// edges — true gyro biases at 6σ of the datasheet on every axis (the validation's limit),
+/// the coarse-result perturbation at 6σ of the a-priori attitude (its limit), with the
+/// default datasheet and with a 10× worse unit whose datasheet says so, and a large
+/// perturbation with the a-priori attitude raised to cover it — a fault-free pad phase
+/// raises no flag. Why: before the bias estimate is used the residual is the quantization
+/// (< 1 pulse) plus the true bias (≤ the budget's bias term) plus the Earth rate resolved
+/// through the attitude error (≤ the projection term); the wait for the estimate covers the
+/// loop's transient of the largest allowed initial error (`stuck::bias_settle_intervals`).
+#[test]
+fn the_budget_holds_at_the_edges_of_the_validation() {
+    let edge = |sigma_degph: f64, init_att_arcsec: f64, filter: FilterKind| {
+        let mut sc = paper(SwayKind::Translation, SwayAxis::North, filter);
+        sc.datasheet.gyro_bias_sigma_degph = [sigma_degph; 3];
+        // 6σ, signs that add on no axis in particular
+        sc.imu.gyro_bias_degph = [6.0 * sigma_degph, -6.0 * sigma_degph, 6.0 * sigma_degph];
+        sc.alignment.kf.init_attitude_arcsec = init_att_arcsec;
+        // |e| = 6σ: 0.6, 0.64, −0.48 of it (0.36 + 0.4096 + 0.2304 = 1)
+        let e = 6.0 * init_att_arcsec;
+        sc.alignment.initial_error_arcsec = [0.6 * e, 0.64 * e, -0.48 * e];
+        sc.validate("edge").expect("the edge is accepted");
+        sc
+    };
+    let cases = [
+        ("default datasheet, PI", edge(0.5, 100.0, FilterKind::Pi)),
+        ("default datasheet, KF", edge(0.5, 100.0, FilterKind::Kf)),
+        ("5 deg/h datasheet, PI", edge(5.0, 100.0, FilterKind::Pi)),
+        (
+            "1000″ a-priori attitude, PI",
+            edge(0.5, 1000.0, FilterKind::Pi),
+        ),
+    ];
+    for (label, sc) in cases {
+        let r = run(&sc, 1);
+        println!(
+            "{label}: max healthy residual {:.3}″, threshold {:.3}″",
+            r.max_residual_rad / ARCSEC,
+            r.threshold_rad / ARCSEC
+        );
+        assert_eq!(r.states.len() as u64, sc.pad_samples() + 1, "{label}");
+        assert!(r.max_residual_rad > 0.0, "{label}: windows were decided");
+        assert_eq!(r.stuck_detections, 0, "{label}: false stuck_axis");
+        assert!(
+            r.states.iter().all(|s| !s.1 && s.2.is_none()),
+            "{label}: IMU_FAULT raised"
+        );
     }
 }

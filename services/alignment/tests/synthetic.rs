@@ -28,11 +28,38 @@ fn stationary(
     }
 }
 
-fn params(filter: FilterKind, initial_error_arcsec: [f64; 3]) -> AlignParams {
+/// The flight software's parameters and the simulated world's perturbation of the coarse
+/// result (the alignment's test mode).
+struct Params {
+    p: AlignParams,
+    perturbation_rad: [f64; 3],
+}
+impl std::ops::Deref for Params {
+    type Target = AlignParams;
+    fn deref(&self) -> &AlignParams {
+        &self.p
+    }
+}
+impl std::ops::DerefMut for Params {
+    fn deref_mut(&mut self) -> &mut AlignParams {
+        &mut self.p
+    }
+}
+
+fn params(filter: FilterKind, initial_error_arcsec: [f64; 3]) -> Params {
     let mut s = Scenario::default();
     s.alignment.filter = filter;
     s.alignment.initial_error_arcsec = initial_error_arcsec;
-    AlignParams::from_scenario(&s)
+    Params {
+        p: AlignParams::from_flight(&s.flight_software()),
+        perturbation_rad: s.coarse_perturbation_rad(),
+    }
+}
+
+fn new_aligner(p: &Params) -> Aligner {
+    let mut a = Aligner::new(&p.p);
+    a.set_coarse_perturbation_for_test(p.perturbation_rad);
+    a
 }
 
 /// Euler errors (estimated − true) in arcsec.
@@ -47,8 +74,8 @@ fn err_arcsec(c_est: &Matrix3<f64>, c_true: &Matrix3<f64>) -> [f64; 3] {
 }
 
 /// Run `seconds` of pad time; returns the aligner. The optical yaw is the true one.
-fn run(p: &AlignParams, inp: &Stationary, seconds: f64) -> Aligner {
-    let mut a = Aligner::new(p);
+fn run(p: &Params, inp: &Stationary, seconds: f64) -> Aligner {
+    let mut a = new_aligner(p);
     let (_, _, yaw) = euler321_from_dcm(&inp.c_true);
     a.set_optical_yaw(yaw);
     let n = (seconds / p.dt_s).round() as u64;
@@ -65,7 +92,7 @@ fn ideal_inputs_without_initial_error_stay_below_half_an_arcsec_pi_and_kf() {
         // also away from B = N: an arbitrary attitude (the pad case is B = N)
         for c in [Matrix3::identity(), dcm_from_euler321(0.02, -0.03, 1.2)] {
             let inp = stationary(&p, c, Vector3::zeros(), Vector3::zeros());
-            let mut a = Aligner::new(&p);
+            let mut a = new_aligner(&p);
             let (_, _, yaw) = euler321_from_dcm(&c);
             a.set_optical_yaw(yaw);
             let mut worst: f64 = 0.0;
@@ -114,7 +141,7 @@ fn gyrocompass_azimuth_is_used_when_no_optical_arrives() {
     let p = params(FilterKind::Pi, [0.0; 3]);
     let c = dcm_from_euler321(0.0, 0.0, 40.0 * DEG);
     let inp = stationary(&p, c, Vector3::zeros(), Vector3::zeros());
-    let mut a = Aligner::new(&p);
+    let mut a = new_aligner(&p);
     for _ in 0..3000 {
         a.step(&inp.dtheta, &inp.dv, 1);
     }
@@ -195,7 +222,7 @@ fn lost_samples_do_not_change_the_steady_state() {
     let inp = stationary(&p, Matrix3::identity(), bg_b, ba_b);
     let full = run(&p, &inp, 430.0);
     // every 7th increment spans 3 intervals (2 samples lost before it)
-    let mut a = Aligner::new(&p);
+    let mut a = new_aligner(&p);
     a.set_optical_yaw(0.0);
     let mut k = 0u64;
     let mut i = 0u64;
@@ -225,7 +252,7 @@ fn restore_resumes_from_the_snapshot() {
         let inp = stationary(&p, Matrix3::identity(), bg_b, ba_b);
         let mut a = run(&p, &inp, 230.0);
         let snap = a.snapshot();
-        let mut b = Aligner::new(&p);
+        let mut b = new_aligner(&p);
         b.restore(&snap).unwrap();
         assert!((b.snapshot().c_b_n - snap.c_b_n).abs().max() < 1e-15);
         for _ in 0..20_000 {

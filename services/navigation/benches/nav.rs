@@ -16,7 +16,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 fn navigator() -> Navigator {
-    let p = NavParams::from_scenario(&Scenario::default());
+    let p = NavParams::from_flight(&Scenario::default().flight_software());
     let init = NavInit::from_geodetic(
         34.43 * DEG,
         127.53 * DEG,
@@ -124,7 +124,7 @@ fn bench(c: &mut Criterion) {
             let mut remaining = iters as usize;
             while remaining > 0 {
                 let n = remaining.min(samples.len());
-                let mut svc = NavigationService::new(&Scenario::default());
+                let mut svc = NavigationService::new(&Scenario::default().flight_software());
                 svc.on_imu(&sample(0), &mut sink);
                 svc.on_handoff(&h, &mut sink).expect("handoff");
                 let t0 = Instant::now();

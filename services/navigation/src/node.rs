@@ -49,7 +49,8 @@ pub fn run_with<B: Bus>(
     mode: Mode,
     ckpts: &Checkpoints,
 ) -> Result<NavReport, NodeError> {
-    let mut svc = NavigationService::new(sc);
+    let fs = sc.flight_software();
+    let mut svc = NavigationService::new(&fs);
     let resumed: Option<NavCheckpoint> = ckpts.load()?;
     // a replacement without a checkpoint is cold; one with it resumes (below)
     let mut resume = if ckpts.resume {
@@ -96,9 +97,9 @@ pub fn run_with<B: Bus>(
     }
     ctx.set_state(hb::RUNNING)?;
     // the countdown's T0 (a ground hold moves it, below) and the last sample after it
-    let mut liftoff = sc.pad_samples();
-    let mut last = liftoff + sc.flight_samples();
-    let dt = sc.dt_s();
+    let mut liftoff = fs.pad_samples();
+    let mut last = liftoff + fs.flight_samples();
+    let dt = fs.dt_s();
     let mut detector = LiftoffDetector::new();
     let mut report = NavReport::default();
     let mut pub_err: Option<BusError> = None;
@@ -280,7 +281,7 @@ pub fn run_with<B: Bus>(
             // a ground hold (None) or resume before liftoff: the end moves with the liftoff
             if svc.phase() == NavPhase::AwaitingHandoff {
                 liftoff = t0.unwrap_or(u64::MAX / 2);
-                last = liftoff.saturating_add(sc.flight_samples());
+                last = liftoff.saturating_add(fs.flight_samples());
                 tracing::info!(liftoff = ?t0, "navigation: countdown");
             }
         }

@@ -2,7 +2,7 @@
 //! named limits of the service.
 
 use nalgebra::{Matrix3, Vector3};
-use padnav_config::Scenario;
+use padnav_config::FlightSoftware;
 use padnav_frames::earth::{c_n_e, geodetic_to_ecef, Geodetic};
 use padnav_messages::AlignHandoff;
 
@@ -43,10 +43,11 @@ pub struct NavParams {
 }
 
 impl NavParams {
-    /// From a scenario: `imu.rate_hz`, `imu.mounting`, `navigation.coning_sculling`,
-    /// `navigation.history_depth` (default [`DEFAULT_HISTORY_DEPTH`]).
-    pub fn from_scenario(s: &Scenario) -> NavParams {
-        let m = &s.imu.mounting;
+    /// From the flight software's configuration: the IMU rate and mounting,
+    /// `navigation.coning_sculling`, `navigation.history_depth` (default
+    /// [`DEFAULT_HISTORY_DEPTH`]).
+    pub fn from_flight(s: &FlightSoftware) -> NavParams {
+        let m = &s.mounting;
         NavParams {
             dt_s: s.dt_s(),
             c_s_b: Matrix3::new(

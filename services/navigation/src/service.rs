@@ -6,7 +6,7 @@ use crate::params::{
     MAX_BODY_RATE_RADPS, MAX_CONSECUTIVE_IMPLAUSIBLE, MAX_SPECIFIC_FORCE_MPS2,
 };
 use nalgebra::{Matrix3, Vector3};
-use padnav_config::Scenario;
+use padnav_config::FlightSoftware;
 use padnav_messages::imu::{ImuDecoder, ImuIntake};
 use padnav_messages::{status, AlignHandoff, Header, ImuSample, Message, NavState};
 
@@ -123,9 +123,9 @@ pub struct NavigationService {
 }
 
 impl NavigationService {
-    /// From a scenario (see [`NavParams::from_scenario`]).
-    pub fn new(scenario: &Scenario) -> NavigationService {
-        NavigationService::with_params(&NavParams::from_scenario(scenario))
+    /// From the flight software's configuration (see [`NavParams::from_flight`]).
+    pub fn new(fs: &FlightSoftware) -> NavigationService {
+        NavigationService::with_params(&NavParams::from_flight(fs))
     }
 
     /// From explicit parameters (history depth at least 1).

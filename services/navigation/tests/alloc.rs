@@ -57,7 +57,7 @@ fn sample(seq: u64) -> ImuSample {
 #[test]
 fn hot_paths_do_not_allocate() {
     // Navigator
-    let p = NavParams::from_scenario(&Scenario::default());
+    let p = NavParams::from_flight(&Scenario::default().flight_software());
     let init = NavInit::from_geodetic(
         0.6,
         2.2,
@@ -83,7 +83,7 @@ fn hot_paths_do_not_allocate() {
     assert!(acc.is_finite());
 
     // Service: construction allocates the ring; after it, nothing does
-    let mut svc = NavigationService::new(&Scenario::default());
+    let mut svc = NavigationService::new(&Scenario::default().flight_software());
     let mut h = AlignHandoff {
         c_b_n: rows_from_mat(&dcm_from_euler321(0.0, 0.0, 0.0)),
         lat_rad: 0.6,

@@ -28,7 +28,7 @@ fn f_b() -> Vector3<f64> {
 }
 
 fn params() -> NavParams {
-    NavParams::from_scenario(&Scenario::default())
+    NavParams::from_flight(&Scenario::default().flight_software())
 }
 
 fn pad() -> Geodetic {
@@ -125,7 +125,7 @@ fn on_time_run(h_seq: u64, last: u64) -> (NavigationService, Vec<NavState>) {
 #[test]
 fn initial_state_equals_the_handoff_bit_for_bit() {
     let h = handoff(300);
-    let mut svc = NavigationService::new(&Scenario::default());
+    let mut svc = NavigationService::new(&Scenario::default().flight_software());
     let mut out = Vec::new();
     collect(&mut svc, 0..=300, &mut out);
     assert!(out.is_empty(), "nothing is published on the pad");

@@ -166,6 +166,10 @@ fn whole_sensor_counts_follow_the_closed_form_on_a_still_pad() {
         accel_bias_ug: [0.0; 3],
         ..imu_with_errors()
     };
+    // the datasheet of a unit with these errors (the validation keeps the simulated unit
+    // within 6σ of it): 2000 ppm and 90″ at most
+    sc.datasheet.gyro_scale_factor_sigma_ppm = 2000.0 / 6.0;
+    sc.datasheet.misalignment_sigma_arcsec = 90.0 / 6.0;
     let (qg, qa) = (
         sc.imu.gyro_quantum_arcsec * ARCSEC,
         sc.imu.accel_quantum_mps,
@@ -241,6 +245,7 @@ fn allan_deviation_recovers_arw_and_vrw() {
     sc.imu.accel_quantum_mps = 0.0;
     sc.imu.gyro_arw_deg_per_rthr = 0.01;
     sc.imu.accel_vrw_mps_per_rthr = 0.01;
+    sc.datasheet.gyro_arw_deg_per_rthr = 0.01;
     let n_arw = 0.01 * DEG / 60.0;
     let n_vrw = 0.01 / 60.0;
     let mut sim = SensorSim::new(&sc).unwrap();

@@ -9,10 +9,12 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 pub mod faults;
+pub mod flight_sw;
 pub mod ground;
 mod montecarlo;
 pub mod realtime;
 pub use faults::{CampaignCase, Fault, FaultKind, FaultParam, FaultSpec, FaultTarget};
+pub use flight_sw::{AlignmentConfig, FlightSoftware, PadEnvelope};
 pub use ground::{Time, Uplink};
 pub use montecarlo::{MonteCarlo, Spread};
 pub use realtime::{Realtime, SchedPolicy};
@@ -46,6 +48,27 @@ pub enum ConfigError {
 /// Largest scenario file read: 1 MiB (the shipped ones are under 4 kB; a thousand
 /// `[[faults]]` entries fit).
 pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
+
+/// Largest sway acceleration amplitude `(2πf)²·A` of the simulated pad (m/s²): 0.5 g. A
+/// vehicle standing on the pad reads gravity's 1 g reaction; a sway beyond 0.5 g would take
+/// the specific force under the alignment's pad floor (padnav-align
+/// `PAD_MIN_SPECIFIC_FORCE_MPS2`, 0.5 g) — the vehicle would be falling, not swaying. The
+/// paper's 1 cm at 1 Hz is 0.39 m/s²; 1 m at 25 Hz would be 24,674 m/s² (2,516 g).
+pub const MAX_SWAY_ACCEL_MPS2: f64 = 0.5 * 9.806_65;
+
+/// The simulated unit's true errors must lie within this many datasheet σ (P(|N(0,1)| > 6)
+/// = 2e-9: a unit beyond is out of its specification); the flight software's detectors take
+/// the same multiple of the datasheet as their bounds (padnav-align `stuck`).
+pub const DATASHEET_SIGMAS: f64 = 6.0;
+
+/// Multiple of the flight software's a-priori attitude 1σ (`[alignment.kf]
+/// init_attitude_arcsec`) the simulated coarse-result perturbation (`[alignment]
+/// initial_error_arcsec`) may reach, and the bound the stuck-gyro budget takes for the
+/// attitude error: 6σ (a `[montecarlo]` draw about the paper's 25/50/40″ with 1σ of the same
+/// size stays inside 600″ but for a 2e-9 tail; at 600″ the PI loop's bias transient,
+/// ≈ 0.46 ω_n x0 = 8.7″/s at its peak, has decayed to 0.17″/s when the stuck monitor starts
+/// using the bias estimate, `8/K1` = 182 s into fine alignment).
+pub const PRIOR_SIGMAS: f64 = 6.0;
 
 /// The whole scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -290,7 +313,10 @@ impl Default for Datasheet {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct Pad {
+    /// The sway the simulator plays (the simulated world).
     pub sway: Sway,
+    /// The pad motion the flight software expects (flight configuration).
+    pub envelope: PadEnvelope,
 }
 
 /// Kind of pad sway.
@@ -765,6 +791,7 @@ impl Scenario {
             "m",
         )?;
         range(o, "pad.sway.phase_deg", w.phase_deg, -360.0, 360.0, "deg")?;
+        self.validate_world_in_envelope(o)?;
         let p = &self.optical;
         range(
             o,
@@ -927,6 +954,141 @@ impl Scenario {
     }
 }
 
+impl Scenario {
+    /// The simulated world must be physically plausible and inside what the flight
+    /// software was configured for (its datasheet, its pad-motion envelope, its a-priori
+    /// attitude uncertainty): the detectors' false-alarm bounds hold only there.
+    fn validate_world_in_envelope(&self, o: &str) -> Result<(), ConfigError> {
+        let invalid = |key: &str, message: String| ConfigError::Invalid {
+            origin: o.into(),
+            key: key.into(),
+            message,
+        };
+        let w = &self.pad.sway;
+        let e = &self.pad.envelope;
+        range(
+            o,
+            "pad.envelope.rocking_amplitude_arcsec",
+            e.rocking_amplitude_arcsec,
+            0.0,
+            36_000.0,
+            "arcsec",
+        )?;
+        range(
+            o,
+            "pad.envelope.sway_frequency_min_hz",
+            e.sway_frequency_min_hz,
+            0.01,
+            0.25 * self.imu.rate_hz,
+            "Hz (below a quarter of imu.rate_hz)",
+        )?;
+        range(
+            o,
+            "pad.envelope.sway_frequency_max_hz",
+            e.sway_frequency_max_hz,
+            e.sway_frequency_min_hz,
+            0.25 * self.imu.rate_hz,
+            "Hz (from sway_frequency_min_hz to a quarter of imu.rate_hz)",
+        )?;
+        if w.kind != SwayKind::None {
+            let omega = 2.0 * core::f64::consts::PI * w.frequency_hz;
+            let accel = omega * omega * w.amplitude_m;
+            if accel > MAX_SWAY_ACCEL_MPS2 {
+                return Err(invalid(
+                    "pad.sway.amplitude_m",
+                    format!(
+                        "{} m at {} Hz (pad.sway.frequency_hz) is a sway acceleration (2πf)²·A of {accel:.1} m/s² ({:.1} g), above the {:.2} m/s² (0.5 g) a vehicle standing on its pad can sway with (MAX_SWAY_ACCEL_MPS2)",
+                        w.amplitude_m,
+                        w.frequency_hz,
+                        accel / 9.806_65,
+                        MAX_SWAY_ACCEL_MPS2
+                    ),
+                ));
+            }
+        }
+        if w.kind == SwayKind::Rocking {
+            let beta_arcsec =
+                w.amplitude_m / w.pivot_height_m * 180.0 * 3600.0 / core::f64::consts::PI;
+            if beta_arcsec > e.rocking_amplitude_arcsec {
+                return Err(invalid(
+                    "pad.sway",
+                    format!(
+                        "rocking of {beta_arcsec:.1}″ (amplitude_m / pivot_height_m) exceeds the flight software's pad envelope: raise pad.envelope.rocking_amplitude_arcsec (now {}″)",
+                        e.rocking_amplitude_arcsec
+                    ),
+                ));
+            }
+            if w.frequency_hz < e.sway_frequency_min_hz || w.frequency_hz > e.sway_frequency_max_hz
+            {
+                return Err(invalid(
+                    "pad.sway.frequency_hz",
+                    format!(
+                        "{} Hz is outside the flight software's pad envelope [{}, {}] Hz (pad.envelope.sway_frequency_min_hz, sway_frequency_max_hz)",
+                        w.frequency_hz, e.sway_frequency_min_hz, e.sway_frequency_max_hz
+                    ),
+                ));
+            }
+        }
+        let i = &self.imu;
+        let d = &self.datasheet;
+        let n = DATASHEET_SIGMAS;
+        for k in 0..3 {
+            let bound = n * d.gyro_bias_sigma_degph[k];
+            if i.gyro_bias_degph[k].abs() > bound {
+                return Err(invalid(
+                    &format!("imu.gyro_bias_degph[{k}]"),
+                    format!(
+                        "{} deg/h is beyond {n}σ of the datasheet (datasheet.gyro_bias_sigma_degph[{k}] = {}: at most {bound} deg/h); the simulated unit would be out of its specification",
+                        i.gyro_bias_degph[k], d.gyro_bias_sigma_degph[k]
+                    ),
+                ));
+            }
+            let bound = n * d.gyro_scale_factor_sigma_ppm;
+            if i.gyro_scale_factor_ppm[k].abs() > bound {
+                return Err(invalid(
+                    &format!("imu.gyro_scale_factor_ppm[{k}]"),
+                    format!(
+                        "{} ppm is beyond {n}σ of the datasheet (datasheet.gyro_scale_factor_sigma_ppm = {}: at most {bound} ppm)",
+                        i.gyro_scale_factor_ppm[k], d.gyro_scale_factor_sigma_ppm
+                    ),
+                ));
+            }
+            let bound = n * d.misalignment_sigma_arcsec;
+            if i.misalignment_arcsec[k].abs() > bound {
+                return Err(invalid(
+                    &format!("imu.misalignment_arcsec[{k}]"),
+                    format!(
+                        "{}″ is beyond {n}σ of the datasheet (datasheet.misalignment_sigma_arcsec = {}: at most {bound}″)",
+                        i.misalignment_arcsec[k], d.misalignment_sigma_arcsec
+                    ),
+                ));
+            }
+        }
+        if i.gyro_arw_deg_per_rthr > d.gyro_arw_deg_per_rthr {
+            return Err(invalid(
+                "imu.gyro_arw_deg_per_rthr",
+                format!(
+                    "{} deg/√h is noisier than the datasheet's {} (datasheet.gyro_arw_deg_per_rthr)",
+                    i.gyro_arw_deg_per_rthr, d.gyro_arw_deg_per_rthr
+                ),
+            ));
+        }
+        let ie = self.alignment.initial_error_arcsec;
+        let norm = (ie[0] * ie[0] + ie[1] * ie[1] + ie[2] * ie[2]).sqrt();
+        let bound = PRIOR_SIGMAS * self.alignment.kf.init_attitude_arcsec;
+        if norm > bound {
+            return Err(invalid(
+                "alignment.initial_error_arcsec",
+                format!(
+                    "|e| = {norm:.1}″ exceeds the flight software's a-priori attitude bound {PRIOR_SIGMAS}σ = {bound}″ (alignment.kf.init_attitude_arcsec = {}); raise that 1σ to simulate a worse coarse alignment",
+                    self.alignment.kf.init_attitude_arcsec
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
 fn range(origin: &str, key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), ConfigError> {
     if v.is_finite() && v >= lo && v <= hi {
         Ok(())
@@ -1024,5 +1186,126 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("wobble"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod world_tests {
+    use super::*;
+
+    fn err(toml: &str) -> String {
+        Scenario::from_toml(toml, "x.toml").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn implausible_sway_is_refused_naming_the_key() {
+        // 1 m at 25 Hz: (2π·25)²·1 = 24,674 m/s² ≈ 2,516 g
+        let e = err("[pad.sway]\namplitude_m = 1.0\nfrequency_hz = 25.0\n");
+        assert!(
+            e.contains("pad.sway.amplitude_m") && e.contains("MAX_SWAY_ACCEL_MPS2"),
+            "{e}"
+        );
+        assert!(e.contains("24674") && e.contains("2516"), "{e}");
+        assert!(!e.contains('\n'), "one line: {e}");
+        // just under 0.5 g passes: 1 cm at 3.5 Hz is (2π·3.5)²·0.01 = 4.84 m/s²
+        Scenario::from_toml("[pad.sway]\namplitude_m = 0.01\nfrequency_hz = 3.5\n", "x").unwrap();
+        // just over: 1 cm at 3.6 Hz is 5.12 m/s²
+        let e = err("[pad.sway]\namplitude_m = 0.01\nfrequency_hz = 3.6\n");
+        assert!(e.contains("pad.sway.amplitude_m"), "{e}");
+        // a still pad has no sway acceleration whatever the (unused) amplitude
+        Scenario::from_toml(
+            "[pad.sway]\nkind = \"none\"\namplitude_m = 1.0\nfrequency_hz = 25.0\n",
+            "x",
+        )
+        .unwrap();
+    }
+
+    #[test]
+    fn the_world_must_lie_inside_the_flight_softwares_datasheet_and_envelope() {
+        // a true gyro bias beyond 6σ of the datasheet (6 × 0.4 = 2.4 deg/h on y)
+        let e = err("[imu]\ngyro_bias_degph = [0.2, 2.5, 0.5]\n");
+        assert!(
+            e.contains("imu.gyro_bias_degph[1]") && e.contains("2.4"),
+            "{e}"
+        );
+        Scenario::from_toml("[imu]\ngyro_bias_degph = [1.2, -2.4, 3.0]\n", "x").unwrap();
+        // a larger bias is fine once the datasheet says so
+        Scenario::from_toml(
+            "[imu]\ngyro_bias_degph = [0, 50, 0]\n[datasheet]\ngyro_bias_sigma_degph = [10, 10, 10]\n",
+            "x",
+        )
+        .unwrap();
+        // noisier than the datasheet
+        let e = err("[imu]\ngyro_arw_deg_per_rthr = 0.01\n");
+        assert!(e.contains("imu.gyro_arw_deg_per_rthr"), "{e}");
+        // the coarse-result perturbation beyond 6 × the a-priori 100″
+        let e = err("[alignment]\ninitial_error_arcsec = [0, 601, 0]\n");
+        assert!(
+            e.contains("alignment.initial_error_arcsec") && e.contains("init_attitude_arcsec"),
+            "{e}"
+        );
+        Scenario::from_toml("[alignment]\ninitial_error_arcsec = [0, 600, 0]\n", "x").unwrap();
+        Scenario::from_toml(
+            "[alignment]\ninitial_error_arcsec = [0, 3600, 0]\n[alignment.kf]\ninit_attitude_arcsec = 600.0\n",
+            "x",
+        )
+        .unwrap();
+        // rocking outside the envelope: the default envelope has none
+        let e = err("[pad.sway]\nkind = \"rocking\"\n");
+        assert!(
+            e.contains("pad.envelope.rocking_amplitude_arcsec") && e.contains("103.1"),
+            "{e}"
+        );
+        let rocking =
+            "[pad.sway]\nkind = \"rocking\"\n[pad.envelope]\nrocking_amplitude_arcsec = 110.0\n";
+        Scenario::from_toml(rocking, "x").unwrap();
+        // a rocking frequency inside a wider band passes, one outside it does not
+        Scenario::from_toml(
+            &rocking.replace(
+                "[pad.envelope]",
+                "frequency_hz = 1.5\n[pad.envelope]\nsway_frequency_max_hz = 2.0",
+            ),
+            "x",
+        )
+        .unwrap();
+        let e = err(
+            "[pad.sway]\nkind = \"rocking\"\nfrequency_hz = 0.5\n[pad.envelope]\nrocking_amplitude_arcsec = 110.0\n",
+        );
+        assert!(e.contains("pad.sway.frequency_hz"), "{e}");
+    }
+
+    #[test]
+    fn every_shipped_scenario_still_loads() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config");
+        let mut n = 0;
+        for sub in [dir.clone(), dir.join("scenarios")] {
+            for e in std::fs::read_dir(&sub).unwrap() {
+                let p = e.unwrap().path();
+                if p.extension().is_some_and(|x| x == "toml")
+                    && p.file_name().is_some_and(|f| f != "iceoryx2.toml")
+                {
+                    Scenario::load(&p).unwrap_or_else(|e| panic!("{e}"));
+                    n += 1;
+                }
+            }
+        }
+        assert_eq!(n, 7);
+    }
+
+    #[test]
+    fn the_flight_software_configuration_carries_no_world_value() {
+        // two worlds differing in everything the simulator plays give the same flight
+        // configuration
+        let a = Scenario::default();
+        let mut b = a.clone();
+        b.imu.gyro_bias_degph = [0.0; 3];
+        b.imu.accel_bias_ug = [1.0; 3];
+        b.pad.sway.kind = SwayKind::None;
+        b.pad.sway.amplitude_m = 0.02;
+        b.alignment.initial_error_arcsec = [0.0; 3];
+        b.truth.gravity = TruthGravity::Wgs84J2;
+        b.flight.launch_azimuth_deg = 90.0;
+        assert_eq!(a.flight_software(), b.flight_software());
+        assert_ne!(a.coarse_perturbation_rad(), b.coarse_perturbation_rad());
     }
 }

@@ -19,6 +19,11 @@ pub fn paper(kind: SwayKind, axis: SwayAxis, filter: FilterKind) -> Scenario {
     let mut s = Scenario::default();
     s.pad.sway.kind = kind;
     s.pad.sway.axis = axis;
+    if kind == SwayKind::Rocking {
+        // the flight software's envelope of config/scenarios/rocking.toml (1 cm at 20 m
+        // rocks 103″ at 1 Hz)
+        s.pad.envelope.rocking_amplitude_arcsec = 110.0;
+    }
     s.run.flight_duration_s = 0.0;
     s.alignment.filter = filter;
     s
@@ -97,7 +102,8 @@ fn euler_err(c_est: &Matrix3<f64>, c_true: &Matrix3<f64>) -> [f64; 3] {
 /// Run the pad phase of `sc` through the service.
 pub fn run_pad(sc: &Scenario) -> PadRun {
     let mut sim = SensorSim::new(sc).expect("scenario");
-    let mut svc = AlignmentService::new(sc);
+    let mut svc = AlignmentService::new(&sc.flight_software())
+        .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
     let params = svc.params().clone();
     let site = sim.site();
     let c_e_n = c_n_e(site.lat_rad, site.lon_rad).transpose();

@@ -74,6 +74,11 @@ pub fn replay_rows(
     let mut t_prev = init.t_s.unwrap_or(log.rows[0].t_s - log.dt_s);
     let mut rows = Vec::with_capacity(log.rows.len());
     for (r, line) in log.rows.iter().zip(&log.lines) {
+        if init.t_s.is_some_and(|t0| r.t_s < t0 + 0.5 * log.dt_s) {
+            // a file from power-on (`padnav fly --imu-csv`): the rows up to the initial
+            // state's time are the pad phase before it
+            continue;
+        }
         let span = r.t_s - t_prev;
         anyhow::ensure!(
             span > 0.0,

@@ -9,12 +9,56 @@ pub const DEFAULT_MISSION: &str = include_str!("../../config/default.toml");
 /// The built-in pad case (`config/scenarios/paper-sway-north.toml`).
 pub const DEFAULT_PAD: &str = include_str!("../../config/scenarios/paper-sway-north.toml");
 
-/// Load `path`, or parse the built-in `fallback` when no path is given.
+/// Load `path`, or parse the built-in `fallback` when no path is given. A file source
+/// (`[sensor] source = "file"`) takes its timeline from its IMU file: the pad phase ends at
+/// the liftoff (given or detected), the flight at the last row — so every process of the
+/// run reads the same, consistent scenario.
 pub fn load(path: Option<&Path>, fallback: &str, fallback_name: &str) -> Result<Scenario> {
-    Ok(match path {
+    let mut sc = match path {
         Some(p) => Scenario::load(p)?,
         None => Scenario::from_toml(fallback, fallback_name)?,
-    })
+    };
+    if sc.sensor.source == padnav_config::SourceKind::File {
+        let t = padnav_sensor::file::timeline(&sc)?;
+        let dt = sc.dt_s();
+        sc.run.pad_duration_s = t.liftoff_sample as f64 * dt;
+        sc.run.flight_duration_s = (t.last_sample - t.liftoff_sample) as f64 * dt;
+        // the sensor reads the same liftoff whether it was given or detected
+        sc.sensor.liftoff_s = Some(sc.run.pad_duration_s);
+        sc.validate(&format!(
+            "{} (timeline of {})",
+            path.map_or(fallback_name.to_string(), |p| p.display().to_string()),
+            sc.sensor.imu_csv.as_deref().unwrap_or("?")
+        ))?;
+        let how = if t.liftoff_detected {
+            "detected from the accelerometers"
+        } else {
+            "given"
+        };
+        println!(
+            "file source: {} IMU rows to sample {} ({:.2} s), liftoff at sample {} ({how}), {} optical rows, {}",
+            t.imu_rows,
+            t.last_sample,
+            t.last_sample as f64 * dt,
+            t.liftoff_sample,
+            t.optical_rows,
+            if t.truth_rows > 0 {
+                format!("{} truth rows", t.truth_rows)
+            } else {
+                "no truth (errors against truth unavailable)".into()
+            }
+        );
+        if !t.gaps.is_empty() {
+            println!(
+                "file source: {} gaps, {} samples missing (first before line {} of {})",
+                t.gaps.len(),
+                t.gaps.iter().map(|g| g.missing).sum::<u64>(),
+                t.gaps[0].line,
+                sc.sensor.imu_csv.as_deref().unwrap_or("?")
+            );
+        }
+    }
+    Ok(sc)
 }
 
 /// [`load`], and the text it parsed (a campaign's shards carry it verbatim, so a merge

@@ -64,6 +64,12 @@ pub struct RunFacts {
 #[derive(Debug, Clone, Serialize)]
 pub struct AlignmentFacts {
     pub handoff_sample: u64,
+    /// The handoff's attitude of B in N, 3-2-1 Euler angles (deg), and its own 1σ tilt and
+    /// azimuth uncertainty (arcsec): products of the flight software alone (absent when
+    /// only the alignment's own account of the handoff exists).
+    pub attitude_rpy_deg: Option<[f64; 3]>,
+    pub tilt_sigma_arcsec: Option<f64>,
+    pub yaw_sigma_arcsec: Option<f64>,
     /// Estimated − true attitude at the handoff, 3-2-1 Euler angles (arcsec); absent
     /// without the truth at that sample.
     pub roll_error_arcsec: Option<f64>,
@@ -166,6 +172,8 @@ pub struct Summary {
     pub navigation: Option<NavigationFacts>,
     /// The orbit of the last state, when it is the separation state and truth exists.
     pub orbit: Option<OrbitPair>,
+    /// The navigation's own orbit at separation (with or without truth).
+    pub orbit_navigation: Option<Orbit>,
     /// Per hop, percentiles in µs (see padnav_telemetry::latency).
     pub latency: BTreeMap<String, Percentiles>,
     /// Sensor publish period − nominal period (µs).
@@ -313,8 +321,13 @@ pub fn build(sc: &Scenario, scenario_name: &str, o: Option<&Outcome>, run: &Chai
             let c_true = padnav_frames::earth::c_n_e(g.lat_rad, g.lon_rad).transpose() * ts.c_b_e;
             euler_error_arcsec(&Matrix3::from_fn(|i, j| h.c_b_n[i][j]), &c_true)
         });
+        let (r, p, y) =
+            padnav_frames::rot::euler321_from_dcm(&Matrix3::from_fn(|i, j| h.c_b_n[i][j]));
         Some(AlignmentFacts {
             handoff_sample: k,
+            attitude_rpy_deg: Some([r.to_degrees(), p.to_degrees(), y.to_degrees()]),
+            tilt_sigma_arcsec: Some(h.tilt_sigma_rad / padnav_frames::units::ARCSEC),
+            yaw_sigma_arcsec: Some(h.yaw_sigma_rad / padnav_frames::units::ARCSEC),
             roll_error_arcsec: e.map(|e| e[0]),
             pitch_error_arcsec: e.map(|e| e[1]),
             yaw_error_arcsec: e.map(|e| e[2]),
@@ -329,7 +342,7 @@ pub fn build(sc: &Scenario, scenario_name: &str, o: Option<&Outcome>, run: &Chai
             ),
         })
     });
-    let (mut navigation, mut orbit) = (None, None);
+    let (mut navigation, mut orbit, mut orbit_navigation) = (None, None, None);
     if let Some((o, first, last)) = o.and_then(|o| Some((o, o.nav_first?, o.nav_last?))) {
         let k = last.header.sample_seq;
         let t_since = (k as f64 - liftoff as f64) * dt;
@@ -357,6 +370,13 @@ pub fn build(sc: &Scenario, scenario_name: &str, o: Option<&Outcome>, run: &Chai
                 .filter(|_| at_separation)
                 .and_then(|a| padnav_telemetry::odm::separation_of(a).ok()),
         });
+        if at_separation {
+            orbit_navigation = Some(Orbit::from(&elements_from_ecef(
+                &Vector3::from(last.r_e_m),
+                &Vector3::from(last.v_e_mps),
+                k as f64 * dt,
+            )));
+        }
         if let (true, Some(ts)) = (at_separation, truth) {
             let on = elements_from_ecef(
                 &Vector3::from(last.r_e_m),
@@ -376,6 +396,9 @@ pub fn build(sc: &Scenario, scenario_name: &str, o: Option<&Outcome>, run: &Chai
         let (k, _) = own.handoff?;
         Some(AlignmentFacts {
             handoff_sample: k,
+            attitude_rpy_deg: None,
+            tilt_sigma_arcsec: None,
+            yaw_sigma_arcsec: None,
             roll_error_arcsec: None,
             pitch_error_arcsec: None,
             yaw_error_arcsec: None,
@@ -471,6 +494,7 @@ pub fn build(sc: &Scenario, scenario_name: &str, o: Option<&Outcome>, run: &Chai
         alignment,
         navigation,
         orbit,
+        orbit_navigation,
         latency,
         jitter,
         deadline_misses: lat
@@ -575,6 +599,14 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
                     a.handoff_sample
                 ),
             }
+            if let (Some(rpy), Some(ts), Some(ys)) =
+                (a.attitude_rpy_deg, a.tilt_sigma_arcsec, a.yaw_sigma_arcsec)
+            {
+                println!(
+                    "alignment at liftoff (its own estimate): roll {:.5}°  pitch {:.5}°  yaw {:.5}°, 1σ tilt {ts:.2}″  azimuth {ys:.2}″",
+                    rpy[0], rpy[1], rpy[2]
+                );
+            }
             for (who, at) in [
                 ("alignment", a.liftoff_detected_alignment_sample),
                 ("navigation", a.liftoff_detected_navigation_sample),
@@ -628,6 +660,19 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
                 .map_or("", |r| r.detail.as_str())
         ),
         None => {}
+    }
+    if let (None, Some(on)) = (&s.orbit, &s.orbit_navigation) {
+        if on.perigee_km > 0.0 && on.e < 1.0 {
+            println!(
+                "orbit (navigation; truth unavailable): perigee {:.1} km, apogee {:.1} km, inclination {:.4}°",
+                on.perigee_km, on.apogee_km, on.inclination_deg
+            );
+        } else {
+            println!(
+                "no orbit: the state at separation is sub-orbital (perigee {:.1} km below the surface)",
+                -on.perigee_km
+            );
+        }
     }
     if let Some(ob) = &s.orbit {
         if ob.nav.perigee_km > 0.0 && ob.nav.e < 1.0 {

@@ -66,6 +66,21 @@ pub struct MissionOutcome {
     pub events: Vec<(String, f64)>,
     /// Flight IMU increments in S per flight sample (for the replay file).
     pub imu_increments_s: Vec<([f64; 3], [f64; 3])>,
+    /// The whole mission as the sensor published it, for the file source's files
+    /// ([`run_mission_recorded`]); `None` unless asked for.
+    pub replay: Option<ReplayRecord>,
+}
+
+/// What `padnav fly --imu-csv` writes: every sample from power-on.
+#[derive(Debug, Clone, Default)]
+pub struct ReplayRecord {
+    /// `(sample, Δθ in S, Δv in S)` for samples 1..=last, exactly as the decoder computes
+    /// them from the published counts.
+    pub imu: Vec<(u64, [f64; 3], [f64; 3])>,
+    /// `(sample, azimuth (rad), σ (rad))` of every optical message.
+    pub optical: Vec<(u64, f64, f64)>,
+    /// `(sample, truth)` for samples 1..=last.
+    pub truth: Vec<(u64, TruthState)>,
 }
 
 fn facts(sim: &SensorSim) -> PadTruthFacts {
@@ -119,6 +134,22 @@ pub fn run_mission(
     source: HandoffSource,
     keep_pad_rows: bool,
 ) -> Result<MissionOutcome> {
+    run_mission_recorded(sc, source, keep_pad_rows, false)
+}
+
+/// [`run_mission`], keeping the whole mission's samples for the file source's files when
+/// `record` is set.
+pub fn run_mission_recorded(
+    sc: &Scenario,
+    source: HandoffSource,
+    keep_pad_rows: bool,
+    record: bool,
+) -> Result<MissionOutcome> {
+    anyhow::ensure!(
+        sc.sensor.source == padnav_config::SourceKind::Sim,
+        "the in-process runner simulates its world; a scenario with [sensor] source = \"file\" runs through the chain (`padnav run`)"
+    );
+    let mut replay = record.then(ReplayRecord::default);
     let mut sim = SensorSim::new(sc).context("starting the sensor simulation")?;
     let site = sim.site();
     let site_c_n_e = c_n_e(site.lat_rad, site.lon_rad);
@@ -183,6 +214,16 @@ pub fn run_mission(
         } else {
             nav.on_imu(&out.imu, &mut |s| nav_out.push(*s));
         }
+        if let Some(r) = replay.as_mut() {
+            if let Some(o) = out.optical.as_ref() {
+                r.optical.push((k, o.yaw_rad, o.sigma_rad));
+            }
+            if let Some(p) = prev_imu.as_ref() {
+                let (dth, dv) = increments_s(p, &out.imu);
+                r.imu.push((k, dth, dv));
+                r.truth.push((k, out.truth));
+            }
+        }
         if out.phase == SimPhase::Flight {
             truth.push(out.truth);
             if let Some(p) = prev_imu {
@@ -221,6 +262,7 @@ pub fn run_mission(
         dt_s,
         events,
         imu_increments_s: incs,
+        replay,
     })
 }
 

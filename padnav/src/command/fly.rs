@@ -1,7 +1,8 @@
 //! `padnav fly --scenario F [--json F] [--nav-csv F [--nav-velocity-frame own|truth]] [--truth-csv F] [--budget]`: pad + flight in one process.
 
 use crate::chain::plain::{
-    nav_row_msg, nav_row_msg_in_ned_of, run_mission, truth_row, HandoffSource, MissionOutcome,
+    nav_row_msg, nav_row_msg_in_ned_of, run_mission_recorded, truth_row, HandoffSource,
+    MissionOutcome,
 };
 use crate::cli::{FlyArgs, VelocityFrame};
 use crate::flight::{print_summary, summarize};
@@ -26,7 +27,7 @@ pub fn run(a: FlyArgs) -> Result<()> {
         .as_ref()
         .map(|p| p.display().to_string())
         .unwrap_or_else(|| "built-in naro1".into());
-    let out = run_mission(&sc, HandoffSource::Alignment, false)?;
+    let out = run_mission_recorded(&sc, HandoffSource::Alignment, false, a.imu_csv.is_some())?;
     let s = summarize(&sc, &name, &out, a.budget)?;
     print_summary(&s);
     write_files(&a, &sc, &out)?;
@@ -78,21 +79,7 @@ fn write_files(a: &FlyArgs, sc: &Scenario, out: &MissionOutcome) -> Result<()> {
         );
     }
     if let Some(p) = &a.imu_csv {
-        let mut csv = Csv::create(p, padnav_sensor::replay::IMU_HEADER)?;
-        for (i, (dth, dv)) in out.imu_increments_s.iter().enumerate() {
-            csv.row(format_args!(
-                "{},{},{},{},{},{},{}",
-                t0 + (i + 1) as f64 * out.dt_s,
-                dth[0],
-                dth[1],
-                dth[2],
-                dv[0],
-                dv[1],
-                dv[2]
-            ))?;
-        }
-        csv.finish()?;
-        println!("imu increments: {}", p.display());
+        write_replay_files(p, sc, out)?;
     }
     if let Some(p) = &a.initial_out {
         let init = initial_state(&out.handoff, sc, t0);
@@ -100,5 +87,86 @@ fn write_files(a: &FlyArgs, sc: &Scenario, out: &MissionOutcome) -> Result<()> {
             .with_context(|| format!("writing {}", p.display()))?;
         println!("initial state: {}", p.display());
     }
+    Ok(())
+}
+
+/// The file source's inputs for the whole mission from power-on: the IMU file `p`, and
+/// beside it `<stem>-optical.csv`, `<stem>-truth.csv` and `<stem>-scenario.toml` (this
+/// scenario with `[sensor] source = "file"` naming the three files), so that
+/// `padnav run --scenario <stem>-scenario.toml` replays the mission through the chain.
+fn write_replay_files(p: &std::path::Path, sc: &Scenario, out: &MissionOutcome) -> Result<()> {
+    use padnav_sensor::file::{OPTICAL_HEADER_RAD, TRUTH_HEADER};
+    let r = out
+        .replay
+        .as_ref()
+        .context("the mission was not recorded for the replay files")?;
+    let dt = out.dt_s;
+    let stem = p
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "imu".into());
+    let dir = p.parent().unwrap_or(std::path::Path::new(""));
+    let name = |suffix: &str| dir.join(format!("{stem}-{suffix}"));
+    let mut csv = Csv::create(p, padnav_sensor::replay::IMU_HEADER)?;
+    for (k, dth, dv) in &r.imu {
+        csv.row(format_args!(
+            "{},{},{},{},{},{},{}",
+            *k as f64 * dt,
+            dth[0],
+            dth[1],
+            dth[2],
+            dv[0],
+            dv[1],
+            dv[2]
+        ))?;
+    }
+    csv.finish()?;
+    println!("imu increments (from power-on): {}", p.display());
+    let opt = name("optical.csv");
+    let mut csv = Csv::create(&opt, OPTICAL_HEADER_RAD)?;
+    for (k, yaw_rad, sigma_rad) in &r.optical {
+        csv.row(format_args!(
+            "{},{},{},{}",
+            *k as f64 * dt,
+            yaw_rad.to_degrees(),
+            sigma_rad / padnav_frames::units::ARCSEC,
+            yaw_rad
+        ))?;
+    }
+    csv.finish()?;
+    println!("optical azimuths: {}", opt.display());
+    let tru = name("truth.csv");
+    let mut csv = Csv::create(&tru, TRUTH_HEADER)?;
+    for (k, t) in &r.truth {
+        let mut row = truth_row(t);
+        row.t_s = *k as f64 * dt;
+        csv.nav_row(&row)?;
+    }
+    csv.finish()?;
+    println!("truth (from power-on): {}", tru.display());
+    let mut replay = sc.clone();
+    let file_name = |q: &std::path::Path| {
+        q.file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    replay.sensor = padnav_config::Sensor {
+        source: padnav_config::SourceKind::File,
+        imu_csv: Some(file_name(p)),
+        optical_csv: Some(file_name(&opt)),
+        truth_csv: Some(file_name(&tru)),
+        liftoff_s: Some(out.liftoff_sample as f64 * dt),
+    };
+    let scen = name("scenario.toml");
+    std::fs::write(
+        &scen,
+        format!(
+            "# Replay of a `padnav fly` mission through the chain: `padnav run --scenario {}`\n{}",
+            scen.display(),
+            toml::to_string(&replay)?
+        ),
+    )
+    .with_context(|| format!("writing {}", scen.display()))?;
+    println!("replay scenario: {}", scen.display());
     Ok(())
 }

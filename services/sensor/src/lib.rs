@@ -15,6 +15,7 @@
 //! flight samples are `n_pad+1 ..= n_pad+n_flight`.
 
 pub mod ascent;
+pub mod file;
 pub mod gravity;
 pub mod imu_model;
 pub mod node;

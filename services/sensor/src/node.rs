@@ -4,6 +4,7 @@
 //! Publishes `imu/samples`, `optical/azimuth`, `sim/truth` and the end-of-run event;
 //! paces them in real time with absolute deadlines, or as fast as back-pressure allows.
 
+use crate::file::FileSource;
 use crate::{truth_message, SensorSim};
 use padnav_bus::{clock::monotonic_ns, Bus, PubConfig, Publish};
 use padnav_config::Scenario;
@@ -42,9 +43,100 @@ fn batched(cfg: PubConfig, mode: Mode) -> PubConfig {
     }
 }
 
-/// Run the sim source to the end of the scenario.
+/// The samples' origin: the simulated world or a recording (`[sensor] source`).
+enum Source {
+    Sim(Box<SensorSim>),
+    File(Box<FileSource>),
+}
+
+/// One sample of either source, as published.
+struct SourceOutput {
+    imu: ImuSample,
+    optical: Option<OpticalAzimuth>,
+    truth: Option<Truth>,
+}
+
+impl Source {
+    fn new(sc: &Scenario) -> Result<Source, NodeError> {
+        let e = |e: crate::SensorError| NodeError::Logic(e.to_string());
+        Ok(match sc.sensor.source {
+            padnav_config::SourceKind::Sim => Source::Sim(Box::new(SensorSim::new(sc).map_err(e)?)),
+            padnav_config::SourceKind::File => {
+                let f = FileSource::open(sc).map_err(e)?;
+                let s = f.summary();
+                tracing::info!(
+                    imu_rows = s.imu_rows,
+                    optical_rows = s.optical_rows,
+                    truth_rows = s.truth_rows,
+                    liftoff_sample = s.liftoff_sample,
+                    "sensor: file source"
+                );
+                if let Some(g) = s.gaps.first() {
+                    tracing::warn!(
+                        gaps = s.gaps.len(),
+                        missing = s.gaps.iter().map(|g| g.missing).sum::<u64>(),
+                        first_line = g.line,
+                        "sensor: the IMU file has gaps (their samples are not published)"
+                    );
+                }
+                Source::File(Box::new(f))
+            }
+        })
+    }
+    fn dt_s(&self) -> f64 {
+        match self {
+            Source::Sim(s) => s.dt_s(),
+            Source::File(f) => f.dt_s(),
+        }
+    }
+    fn last_sample(&self) -> u64 {
+        match self {
+            Source::Sim(s) => s.last_sample(),
+            Source::File(f) => f.last_sample(),
+        }
+    }
+    fn next_sample(&mut self) -> Option<SourceOutput> {
+        match self {
+            Source::Sim(s) => s.next_sample().map(|o| SourceOutput {
+                truth: Some(truth_message(
+                    &o.truth,
+                    o.imu.header.seq,
+                    o.imu.header.t_sample_ns,
+                )),
+                imu: o.imu,
+                optical: o.optical,
+            }),
+            Source::File(f) => f.next_sample().map(|o| SourceOutput {
+                imu: o.imu,
+                optical: o.optical,
+                truth: o.truth,
+            }),
+        }
+    }
+    /// A countdown hold or resume: a recording cannot be held (refused).
+    fn set_liftoff(&mut self, at: Option<u64>) -> bool {
+        match self {
+            Source::Sim(s) => s.set_liftoff(at),
+            Source::File(_) => false,
+        }
+    }
+    fn set_imu_fault(&mut self, index: usize, on: bool) -> bool {
+        match self {
+            Source::Sim(s) => s.set_imu_fault(index, on),
+            Source::File(_) => false,
+        }
+    }
+    fn imu_fault_report(&self) -> Vec<padnav_faults::FaultReport> {
+        match self {
+            Source::Sim(s) => s.imu_fault_report(),
+            Source::File(_) => Vec::new(),
+        }
+    }
+}
+
+/// Run the source (the simulator or a recording) to its end.
 pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, NodeError> {
-    let mut sim = SensorSim::new(sc).map_err(|e| NodeError::Logic(e.to_string()))?;
+    let mut sim = Source::new(sc)?;
     // publishers first (padnav-runtime start-up rule)
     let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc, ServiceId::Sensor)?;
     let n_imu = Topic::ImuSamples.subscribers().len();
@@ -104,7 +196,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
         next_k = k + 1;
         let mut s = out.imu;
         // everything computed before the deadline: after it, only publishing
-        let mut tr = truth_message(&out.truth, k, s.header.t_sample_ns);
+        let mut tr = out.truth;
         if ctx.hold_due(k) {
             // a process fault is due: everything before k is out, nothing of k yet
             opt.flush()?;
@@ -137,7 +229,9 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
             opt.publish(&mut o)?;
         }
         imu.publish(&mut s)?;
-        truth.publish(&mut tr)?;
+        if let Some(tr) = tr.as_mut() {
+            truth.publish(tr)?;
+        }
         last = k;
         if mode == Mode::Realtime || k % FAST_BATCH == 0 {
             opt.flush()?;

@@ -13,11 +13,13 @@ pub mod flight_sw;
 pub mod ground;
 mod montecarlo;
 pub mod realtime;
+pub mod source;
 pub use faults::{CampaignCase, Fault, FaultKind, FaultParam, FaultSpec, FaultTarget};
 pub use flight_sw::{AlignmentConfig, FlightSoftware, PadEnvelope};
 pub use ground::{Time, Uplink};
 pub use montecarlo::{MonteCarlo, Spread};
 pub use realtime::{Realtime, SchedPolicy};
+pub use source::{Sensor, SourceKind};
 
 /// A configuration error: names the file, the key and what is allowed.
 #[derive(Debug, thiserror::Error)]
@@ -75,6 +77,8 @@ pub const PRIOR_SIGMAS: f64 = 6.0;
 #[serde(deny_unknown_fields, default)]
 pub struct Scenario {
     pub run: Run,
+    /// `[sensor]`: the simulator or a recording.
+    pub sensor: Sensor,
     pub site: Site,
     pub imu: Imu,
     pub datasheet: Datasheet,
@@ -566,7 +570,16 @@ impl Scenario {
             origin: path.display().to_string(),
             message: format!("not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
         })?;
-        Scenario::from_toml(&text, &path.display().to_string())
+        let mut sc = Scenario::from_toml(&text, &path.display().to_string())?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let dir = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
+        let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+        sc.sensor.resolve_paths(&dir);
+        Ok(sc)
     }
 
     /// Sample interval T (s).
@@ -946,6 +959,7 @@ impl Scenario {
                 "(every Nth message; 0 = none)",
             )?;
         }
+        self.sensor.validate(o)?;
         self.time.validate(o)?;
         self.uplink.validate(o)?;
         self.montecarlo.validate(o)?;

@@ -1,0 +1,562 @@
+//! File source (`[sensor] source = "file"`): a recorded IMU stream replayed through the
+//! chain as the same `imu/samples` the simulator publishes (INTERFACES.md "File source").
+//!
+//! - **IMU** (`imu_csv`, the replay format of [`crate::replay`]): increments over
+//!   `(t_{k−1}, t_k]` in S, pad and flight, from power-on. Row time `t_s` is sample
+//!   `k = t_s/T` (T = 1/`imu.rate_hz`), which must lie on that grid to 1e-6 of an interval.
+//!   Sample 0 (power-on, all counts 0) is published first, as the simulator does; then one
+//!   sample per row with the cumulative counts of the AF converter at the datasheet's pulse
+//!   weights (`imu.gyro_quantum_arcsec`, `imu.accel_quantum_mps`), the sub-pulse remainder
+//!   carried on (a file written from counts, as `padnav fly --imu-csv` writes it, gives back
+//!   exactly its counts). A missing row is a gap: its sample is not published (the
+//!   consumers count it as lost, as for a dropped message) and the gap is counted with its
+//!   line. Malformed rows, non-monotonic or off-grid times are errors naming the line.
+//! - **Liftoff**: `liftoff_s` (the last pad sample is `liftoff_s/T`), else detected from
+//!   the accelerometers (the shared `LiftoffDetector`: the sample before sustained specific
+//!   force above 1.1 g).
+//! - **Optical** (`optical_csv`, optional): `t_s,azimuth_deg,sigma_arcsec[,azimuth_rad]`,
+//!   published with the IMU sample at `t_s` (the exact `azimuth_rad`, when given, wins).
+//! - **Truth** (`truth_csv`, optional): the navigation/truth columns
+//!   `t_s,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,roll_deg,pitch_deg,yaw_deg`, published
+//!   as `sim/truth` at its sample (specific force: the recorded accelerometers'). Without
+//!   it nothing is published on `sim/truth` and the errors against truth are unavailable.
+//!
+//! The files are read whole at start (the default mission's 97,000 rows are 8 MB as
+//! samples); the 100 Hz step then only indexes them.
+
+use crate::imu_model::{IDEAL_ACCEL_QUANTUM_MPS, IDEAL_GYRO_QUANTUM_RAD};
+use crate::replay::{parse_imu, ReplayError};
+use crate::SensorError;
+use nalgebra::{Matrix3, Vector3};
+use padnav_config::Scenario;
+use padnav_frames::earth::{c_n_e, geodetic_to_ecef, Geodetic};
+use padnav_frames::rot::dcm_from_euler321;
+use padnav_frames::units::{ARCSEC, DEG};
+use padnav_messages::imu::LiftoffDetector;
+use padnav_messages::{status, Header, ImuSample, Message, OpticalAzimuth, Truth};
+use std::io::BufRead;
+
+/// Header of the optical file (the fourth column is optional).
+pub const OPTICAL_HEADER: &str = "t_s,azimuth_deg,sigma_arcsec";
+/// Header of the optical file with the exact azimuth in radians.
+pub const OPTICAL_HEADER_RAD: &str = "t_s,azimuth_deg,sigma_arcsec,azimuth_rad";
+/// Header of the truth file (INTERFACES.md navigation/truth columns).
+pub const TRUTH_HEADER: &str =
+    "t_s,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,roll_deg,pitch_deg,yaw_deg";
+/// A row time must be within this fraction of an interval of the sample grid.
+pub const GRID_TOLERANCE: f64 = 1e-6;
+
+/// A gap in the IMU file: samples missing before the row at `line`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FileGap {
+    pub line: usize,
+    /// Samples missing before it.
+    pub missing: u64,
+}
+
+/// What the file source read.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FileSummary {
+    pub imu_rows: u64,
+    pub optical_rows: u64,
+    pub truth_rows: u64,
+    pub gaps: Vec<FileGap>,
+    /// The liftoff sample and whether it was given (`liftoff_s`) or detected.
+    pub liftoff_sample: u64,
+    pub liftoff_detected: bool,
+    pub last_sample: u64,
+}
+
+/// One sample of the file source.
+#[derive(Debug, Clone, Copy)]
+pub struct FileOutput {
+    pub imu: ImuSample,
+    pub optical: Option<OpticalAzimuth>,
+    pub truth: Option<Truth>,
+}
+
+/// The file source, read and checked at start.
+pub struct FileSource {
+    /// One entry per published sample (sample 0 first), in order.
+    samples: Vec<ImuSample>,
+    optical: Vec<(u64, f64, f64)>,
+    truth: Vec<Truth>,
+    next: usize,
+    next_optical: usize,
+    next_truth: usize,
+    optical_seq: u64,
+    dt_s: f64,
+    summary: FileSummary,
+}
+
+fn malformed(file: &str, line: usize, message: String) -> SensorError {
+    SensorError::Replay(ReplayError::Malformed {
+        file: file.into(),
+        line,
+        message,
+    })
+}
+
+fn open(path: &str) -> Result<std::io::BufReader<std::fs::File>, SensorError> {
+    std::fs::File::open(path)
+        .map(std::io::BufReader::new)
+        .map_err(|source| {
+            SensorError::Replay(ReplayError::Io {
+                file: path.into(),
+                source,
+            })
+        })
+}
+
+/// Sample number of a row time on the grid of `dt_s`, or an error naming the line.
+fn sample_of(t_s: f64, dt_s: f64, file: &str, line: usize) -> Result<u64, SensorError> {
+    let x = t_s / dt_s;
+    let k = x.round();
+    if !(k >= 0.0 && (x - k).abs() <= GRID_TOLERANCE && k < 1e15) {
+        return Err(malformed(
+            file,
+            line,
+            format!("time {t_s} s is not on the IMU's sample grid (every {dt_s} s from power-on)"),
+        ));
+    }
+    Ok(k as u64)
+}
+
+/// Numeric rows of a small CSV with one of the given headers: `(line, values)`.
+fn parse_table<R: BufRead>(
+    reader: R,
+    file: &str,
+    headers: &[&str],
+) -> Result<Vec<(usize, Vec<f64>)>, SensorError> {
+    let mut cols = 0;
+    let mut rows = Vec::new();
+    for (i, line) in reader.lines().enumerate() {
+        let n = i + 1;
+        let line = line.map_err(|source| {
+            SensorError::Replay(ReplayError::Io {
+                file: file.into(),
+                source,
+            })
+        })?;
+        let l = line.trim();
+        if l.is_empty() || l.starts_with('#') {
+            continue;
+        }
+        if cols == 0 {
+            let h = l.replace(' ', "");
+            match headers.iter().find(|x| **x == h) {
+                Some(x) => cols = x.split(',').count(),
+                None => {
+                    return Err(malformed(
+                        file,
+                        n,
+                        format!("expected the header `{}`, found `{l}`", headers[0]),
+                    ))
+                }
+            }
+            continue;
+        }
+        let v: Vec<&str> = l.split(',').collect();
+        if v.len() != cols {
+            return Err(malformed(
+                file,
+                n,
+                format!("expected {cols} columns, found {}", v.len()),
+            ));
+        }
+        let mut row = Vec::with_capacity(cols);
+        for (j, f) in v.iter().enumerate() {
+            let f = f.trim();
+            match f.parse::<f64>() {
+                Ok(x) if x.is_finite() => row.push(x),
+                _ => {
+                    return Err(malformed(
+                        file,
+                        n,
+                        format!("column {}: `{f}` is not a finite number", j + 1),
+                    ))
+                }
+            }
+        }
+        if let Some((_, prev)) = rows.last() {
+            let prev: &Vec<f64> = prev;
+            if row[0] <= prev[0] {
+                return Err(malformed(
+                    file,
+                    n,
+                    format!(
+                        "time {} s is not after the previous row's {} s (non-monotonic)",
+                        row[0], prev[0]
+                    ),
+                ));
+            }
+        }
+        rows.push((n, row));
+    }
+    if cols == 0 {
+        return Err(malformed(
+            file,
+            1,
+            format!("missing header `{}`", headers[0]),
+        ));
+    }
+    Ok(rows)
+}
+
+/// Cumulative counts of increments at pulse weight `q`, the remainder carried on: an
+/// increment that is a whole number of pulses (to 1e-9 of one) gives exactly that number.
+#[derive(Debug, Clone, Copy)]
+struct Counter {
+    q: f64,
+    counts: i64,
+    residual_pulses: f64,
+}
+impl Counter {
+    fn push(&mut self, d: f64) -> i64 {
+        let x = self.residual_pulses + d / self.q;
+        let n = (x + 1e-9).floor();
+        self.residual_pulses = x - n;
+        self.counts += n as i64;
+        self.counts
+    }
+}
+
+impl FileSource {
+    /// Read and check the files of `sc.sensor` (validated scenario, `source = "file"`).
+    pub fn open(sc: &Scenario) -> Result<FileSource, SensorError> {
+        let cfg = &sc.sensor;
+        let dt_s = sc.dt_s();
+        let dt_ns = (1e9 / sc.imu.rate_hz).round() as i64;
+        let imu_path = cfg
+            .imu_csv
+            .as_deref()
+            .ok_or_else(|| SensorError::Scenario("sensor.imu_csv is required".into()))?;
+        let log = parse_imu(open(imu_path)?, imu_path)?;
+        let qg = if sc.imu.gyro_quantum_arcsec > 0.0 {
+            sc.imu.gyro_quantum_arcsec * ARCSEC
+        } else {
+            IDEAL_GYRO_QUANTUM_RAD
+        };
+        let qa = if sc.imu.accel_quantum_mps > 0.0 {
+            sc.imu.accel_quantum_mps
+        } else {
+            IDEAL_ACCEL_QUANTUM_MPS
+        };
+        let header = |k: u64| Header {
+            seq: k,
+            sample_seq: k,
+            t_sample_ns: k as i64 * dt_ns,
+            status: status::VALID,
+            ..Default::default()
+        };
+        let mut gyro = [Counter {
+            q: qg,
+            counts: 0,
+            residual_pulses: 0.0,
+        }; 3];
+        let mut accel = [Counter {
+            q: qa,
+            counts: 0,
+            residual_pulses: 0.0,
+        }; 3];
+        let mut samples = Vec::with_capacity(log.rows.len() + 1);
+        let mut s0 = ImuSample {
+            header: header(0),
+            gyro_quantum_rad: qg,
+            accel_quantum_mps: qa,
+            ..Default::default()
+        };
+        s0.seal();
+        samples.push(s0);
+        let mut summary = FileSummary::default();
+        let mut prev_k = 0u64;
+        let mut f_b = Vec::with_capacity(log.rows.len() + 1);
+        f_b.push((0u64, Vector3::zeros()));
+        let c_s_b = Matrix3::from_fn(|i, j| sc.imu.mounting[i][j]);
+        for (r, &line) in log.rows.iter().zip(&log.lines) {
+            let k = sample_of(r.t_s, dt_s, imu_path, line)?;
+            if k <= prev_k {
+                return Err(malformed(
+                    imu_path,
+                    line,
+                    format!(
+                        "time {} s is sample {k}, not after the previous row's sample {prev_k} (power-on is sample 0)",
+                        r.t_s
+                    ),
+                ));
+            }
+            if k > prev_k + 1 {
+                summary.gaps.push(FileGap {
+                    line,
+                    missing: k - prev_k - 1,
+                });
+            }
+            let mut s = ImuSample {
+                header: header(k),
+                gyro_quantum_rad: qg,
+                accel_quantum_mps: qa,
+                ..Default::default()
+            };
+            for i in 0..3 {
+                s.gyro_counts[i] = gyro[i].push(r.dtheta_rad[i]);
+                s.accel_counts[i] = accel[i].push(r.dv_mps[i]);
+            }
+            f_b.push((
+                k,
+                c_s_b * Vector3::from(r.dv_mps) / (dt_s * (k - prev_k) as f64),
+            ));
+            samples.push(s);
+            prev_k = k;
+        }
+        summary.imu_rows = log.rows.len() as u64;
+        summary.last_sample = prev_k;
+        // liftoff: given, or the sample before sustained thrust
+        let liftoff = match cfg.liftoff_s {
+            Some(t) => {
+                let k = (t / dt_s).round() as u64;
+                if k == 0 || k > prev_k {
+                    return Err(SensorError::Scenario(format!(
+                        "sensor.liftoff_s = {t} s is outside the IMU file ({} s to {} s)",
+                        dt_s,
+                        prev_k as f64 * dt_s
+                    )));
+                }
+                k
+            }
+            None => {
+                let mut det = LiftoffDetector::new();
+                let found = samples.iter().find_map(|s| det.push(s, dt_s));
+                summary.liftoff_detected = true;
+                match found {
+                    Some(k) if k >= 1 => k - 1,
+                    _ => prev_k,
+                }
+            }
+        };
+        summary.liftoff_sample = liftoff;
+        for s in samples.iter_mut() {
+            if s.header.seq > liftoff {
+                s.header.status |= status::IN_FLIGHT;
+            }
+            s.seal();
+        }
+        let mut optical = Vec::new();
+        if let Some(p) = cfg.optical_csv.as_deref() {
+            for (line, v) in parse_table(open(p)?, p, &[OPTICAL_HEADER, OPTICAL_HEADER_RAD])? {
+                let k = sample_of(v[0], dt_s, p, line)?;
+                let yaw_rad = if v.len() == 4 { v[3] } else { v[1] * DEG };
+                optical.push((k, yaw_rad, v[2] * ARCSEC));
+            }
+            summary.optical_rows = optical.len() as u64;
+        }
+        let mut truth = Vec::new();
+        if let Some(p) = cfg.truth_csv.as_deref() {
+            let mut j = 0;
+            for (line, v) in parse_table(open(p)?, p, &[TRUTH_HEADER])? {
+                let k = sample_of(v[0], dt_s, p, line)?;
+                while j + 1 < f_b.len() && f_b[j].0 < k {
+                    j += 1;
+                }
+                let f = if f_b[j].0 == k {
+                    f_b[j].1
+                } else {
+                    Vector3::zeros()
+                };
+                truth.push(truth_of(&v, k, k as i64 * dt_ns, &f));
+            }
+            summary.truth_rows = truth.len() as u64;
+        }
+        Ok(FileSource {
+            samples,
+            optical,
+            truth,
+            next: 0,
+            next_optical: 0,
+            next_truth: 0,
+            optical_seq: 0,
+            dt_s,
+            summary,
+        })
+    }
+
+    /// What was read (rows, gaps, liftoff).
+    pub fn summary(&self) -> &FileSummary {
+        &self.summary
+    }
+    /// Sample interval (s).
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+    /// The last sample's number.
+    pub fn last_sample(&self) -> u64 {
+        self.summary.last_sample
+    }
+
+    /// The next sample (with the optical reading and truth at it), `None` after the last.
+    pub fn next_sample(&mut self) -> Option<FileOutput> {
+        let imu = *self.samples.get(self.next)?;
+        self.next += 1;
+        let k = imu.header.seq;
+        let mut optical = None;
+        // readings between published samples (a gap) go out with the next sample
+        while let Some(&(ko, yaw_rad, sigma_rad)) = self.optical.get(self.next_optical) {
+            if ko > k {
+                break;
+            }
+            self.next_optical += 1;
+            let mut m = OpticalAzimuth {
+                header: Header {
+                    seq: self.optical_seq,
+                    sample_seq: k,
+                    t_sample_ns: imu.header.t_sample_ns,
+                    status: status::VALID,
+                    ..Default::default()
+                },
+                yaw_rad,
+                sigma_rad,
+            };
+            self.optical_seq += 1;
+            m.seal();
+            optical = Some(m);
+        }
+        let mut truth = None;
+        while let Some(t) = self.truth.get(self.next_truth) {
+            if t.header.sample_seq > k {
+                break;
+            }
+            self.next_truth += 1;
+            if t.header.sample_seq == k {
+                truth = Some(*t);
+            }
+        }
+        Some(FileOutput {
+            imu,
+            optical,
+            truth,
+        })
+    }
+}
+
+/// The `sim/truth` message of a truth row (NAV_HEADER columns).
+fn truth_of(v: &[f64], k: u64, t_sample_ns: i64, f_b: &Vector3<f64>) -> Truth {
+    let g = Geodetic {
+        lat_rad: v[1] * DEG,
+        lon_rad: v[2] * DEG,
+        h_m: v[3],
+    };
+    let c_ne = c_n_e(g.lat_rad, g.lon_rad);
+    let v_ned = Vector3::new(v[4], v[5], v[6]);
+    let rpy = [v[7] * DEG, v[8] * DEG, v[9] * DEG];
+    let c_b_e = c_ne * dcm_from_euler321(rpy[0], rpy[1], rpy[2]);
+    let mut m = Truth {
+        header: Header {
+            seq: k,
+            sample_seq: k,
+            t_sample_ns,
+            status: status::VALID,
+            ..Default::default()
+        },
+        r_e_m: geodetic_to_ecef(&g).into(),
+        v_e_mps: (c_ne * v_ned).into(),
+        c_b_e: crate::rows(&c_b_e),
+        lat_rad: g.lat_rad,
+        lon_rad: g.lon_rad,
+        h_m: g.h_m,
+        v_ned_mps: v_ned.into(),
+        rpy_rad: rpy,
+        f_b_mps2: (*f_b).into(),
+    };
+    m.seal();
+    m
+}
+
+/// The timeline of a file source, for the scenario every process reads: the liftoff
+/// sample and the last sample (reads the IMU file).
+pub fn timeline(sc: &Scenario) -> Result<FileSummary, SensorError> {
+    FileSource::open(sc).map(|f| f.summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.display().to_string()
+    }
+
+    fn scenario(imu: String) -> Scenario {
+        let mut sc = Scenario::default();
+        sc.sensor.source = padnav_config::SourceKind::File;
+        sc.sensor.imu_csv = Some(imu);
+        sc
+    }
+
+    #[test]
+    fn counts_gaps_and_bad_rows() {
+        let dir = std::env::temp_dir().join(format!("padnav-file-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let q = 2.0 * ARCSEC;
+        // 3 pulses, then a gap of 2 samples, then 1 pulse; dv 0.0017 m/s pulses
+        let text = format!(
+            "{}\n0.01,{},0,0,0,0,-0.0170\n0.02,{},0,0,0,0,-0.0170\n0.05,{},0,0,0,0,-0.0170\n",
+            crate::replay::IMU_HEADER,
+            3.0 * q,
+            3.0 * q,
+            q
+        );
+        let mut sc = scenario(write(&dir, "imu.csv", &text));
+        sc.sensor.liftoff_s = Some(0.02);
+        let mut f = FileSource::open(&sc).unwrap();
+        assert_eq!(
+            f.summary().gaps,
+            vec![FileGap {
+                line: 4,
+                missing: 2
+            }]
+        );
+        assert_eq!(f.summary().liftoff_sample, 2);
+        let seqs: Vec<(u64, i64, i64, bool)> = std::iter::from_fn(|| f.next_sample())
+            .map(|o| {
+                (
+                    o.imu.header.seq,
+                    o.imu.gyro_counts[0],
+                    o.imu.accel_counts[2],
+                    o.imu.header.status & status::IN_FLIGHT != 0,
+                )
+            })
+            .collect();
+        assert_eq!(
+            seqs,
+            vec![
+                (0, 0, 0, false),
+                (1, 3, -10, false),
+                (2, 6, -20, false),
+                (5, 7, -30, true)
+            ]
+        );
+        // off the grid, before power-on, non-monotonic: errors naming the line
+        for (body, line, what) in [
+            ("0.015,0,0,0,0,0,0\n", 2, "sample grid"),
+            (
+                "0.01,0,0,0,0,0,0\n0.01000000001,0,0,0,0,0,0\n",
+                3,
+                "not after",
+            ),
+            ("0.02,0,0,0,0,0,0\n0.01,0,0,0,0,0,0\n", 3, "non-monotonic"),
+        ] {
+            let sc = scenario(write(
+                &dir,
+                "bad.csv",
+                &format!("{}\n{body}", crate::replay::IMU_HEADER),
+            ));
+            let e = FileSource::open(&sc).err().expect("refused").to_string();
+            assert!(
+                e.contains(&format!("bad.csv:{line}:")) && e.contains(what),
+                "{e}"
+            );
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -1,0 +1,145 @@
+//! The sensor's file source (issue 15): the files `padnav fly --imu-csv` writes for the
+//! default mission, replayed through the five processes, give the simulated chain's
+//! navigation states byte for byte and its handoff; without the truth file the run still
+//! produces every product and prints no error against truth.
+
+use padnav::chain::decode;
+use padnav::chain::processes::run_processes;
+use padnav_config::{Scenario, SourceKind};
+use padnav_messages::{AlignHandoff, NavState};
+use padnav_runtime::Mode;
+use std::process::Command;
+
+mod common;
+use common::Scratch;
+
+/// A message without the transport's stamps (t_pub_ns, t_in_ns, crc).
+fn strip_nav(n: &NavState) -> Vec<u8> {
+    let mut m = *n;
+    m.header.t_pub_ns = 0;
+    m.header.t_in_ns = 0;
+    m.header.crc = 0;
+    bytemuck::bytes_of(&m).to_vec()
+}
+fn strip_handoff(h: &AlignHandoff) -> Vec<u8> {
+    let mut m = *h;
+    m.header.t_pub_ns = 0;
+    m.header.t_in_ns = 0;
+    m.header.crc = 0;
+    bytemuck::bytes_of(&m).to_vec()
+}
+
+/// `padnav fly --imu-csv <dir>/imu.csv` on the built-in default mission; the replay
+/// scenario it wrote beside it.
+fn fly_files(scratch: &Scratch) -> std::path::PathBuf {
+    let imu = scratch.join("imu.csv");
+    let out = Command::new(env!("CARGO_BIN_EXE_padnav"))
+        .args(["fly", "--imu-csv"])
+        .arg(&imu)
+        .output()
+        .expect("padnav fly runs");
+    assert!(
+        out.status.success(),
+        "padnav fly: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "imu.csv",
+        "imu-optical.csv",
+        "imu-truth.csv",
+        "imu-scenario.toml",
+    ] {
+        assert!(scratch.join(f).is_file(), "{f} written");
+    }
+    scratch.join("imu-scenario.toml")
+}
+
+#[test]
+fn the_file_chain_reproduces_the_simulated_chain_byte_for_byte() {
+    let scratch = Scratch::new("file-source");
+    let scen = fly_files(&scratch);
+    let sim = Scenario::from_toml(padnav::scenario::DEFAULT_MISSION, "default").unwrap();
+    let file = padnav::scenario::load(Some(&scen), "", "").expect("replay scenario");
+    assert_eq!(file.sensor.source, SourceKind::File);
+    // the timeline the file gives is the mission's: liftoff at 430 s, 540 s of flight
+    assert_eq!(
+        (file.pad_samples(), file.flight_samples()),
+        (sim.pad_samples(), sim.flight_samples())
+    );
+    let runs = scratch.join("runs");
+    let a = run_processes(&sim, Mode::Fast, &runs, false).expect("simulated chain");
+    let b = run_processes(&file, Mode::Fast, &runs, false).expect("file chain");
+    let a = decode(&a.recording().expect("recording"));
+    let b = decode(&b.recording().expect("recording"));
+    let n = sim.flight_samples() as usize;
+    assert_eq!(a.nav.len(), n, "simulated chain: every flight sample");
+    assert_eq!(b.nav.len(), n, "file chain: every flight sample");
+    for i in 0..n {
+        assert_eq!(
+            strip_nav(&a.nav[i]),
+            strip_nav(&b.nav[i]),
+            "nav state {i} differs"
+        );
+    }
+    assert_eq!(
+        strip_handoff(a.handoff.as_ref().expect("handoff (sim)")),
+        strip_handoff(b.handoff.as_ref().expect("handoff (file)")),
+        "the handoff differs"
+    );
+}
+
+#[test]
+fn without_truth_every_product_is_produced_and_no_truth_error_is_printed() {
+    let scratch = Scratch::new("file-source");
+    let scen = fly_files(&scratch);
+    let text = std::fs::read_to_string(&scen).unwrap();
+    let no_truth: String = text
+        .lines()
+        .filter(|l| !l.starts_with("truth_csv"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let scen = scratch.join("no-truth.toml");
+    std::fs::write(&scen, no_truth).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_padnav"))
+        .args(["run", "--fast", "--scenario"])
+        .arg(&scen)
+        .arg("--out")
+        .arg(scratch.join("runs"))
+        .output()
+        .expect("padnav run");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "padnav run: {stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("no truth (errors against truth unavailable)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("verdict: NOMINAL"), "{stdout}");
+    // every product: the alignment with its uncertainty, the trajectory, the orbit,
+    // latency, accounting
+    for want in [
+        "alignment at liftoff (its own estimate): roll",
+        "1σ tilt",
+        "navigation integrated samples 43001..=97000 (54000 states)",
+        "orbit (navigation; truth unavailable): perigee",
+        "latency (µs)",
+        "sequence accounting",
+    ] {
+        assert!(stdout.contains(want), "`{want}` missing:\n{stdout}");
+    }
+    // and no number against truth
+    for line in stdout.lines() {
+        let l = line.to_lowercase();
+        if l.contains("truth") || l.contains("estimated − true") {
+            assert!(
+                l.contains("unavailable") || l.contains("unknown"),
+                "a truth comparison printed: {line}"
+            );
+        }
+    }
+    assert!(!stdout.contains("estimated − true"), "{stdout}");
+    assert!(!stdout.contains("orbit (nav / truth)"), "{stdout}");
+}

@@ -143,3 +143,79 @@ fn without_truth_every_product_is_produced_and_no_truth_error_is_printed() {
     assert!(!stdout.contains("estimated − true"), "{stdout}");
     assert!(!stdout.contains("orbit (nav / truth)"), "{stdout}");
 }
+
+/// Bad input: a gap (4 rows removed from the flight) runs, DEGRADED (exit 4), naming the
+/// gap and its line, every receiver counting the 4 samples; a malformed row is refused before
+/// anything starts (exit 2) naming the file and line.
+#[test]
+fn a_gap_is_counted_and_degrades_the_verdict_and_a_bad_row_is_refused() {
+    let scratch = Scratch::new("file-source");
+    let scen = fly_files(&scratch);
+    let text = std::fs::read_to_string(&scen).unwrap();
+    let imu = std::fs::read_to_string(scratch.join("imu.csv")).unwrap();
+    // lines 50002..=50005 are samples 50001..=50004 (line 1 is the header)
+    let gap: String = imu
+        .lines()
+        .enumerate()
+        .filter(|(i, _)| !(50_001..50_005).contains(i))
+        .map(|(_, l)| format!("{l}\n"))
+        .collect();
+    std::fs::write(scratch.join("imu-gap.csv"), gap).unwrap();
+    let bad: String = imu
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 59_999 {
+                "599.99,abc,0,0,0,0,0\n".to_string()
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    std::fs::write(scratch.join("imu-bad.csv"), bad).unwrap();
+    let run = |imu_file: &str| {
+        let s = scratch.join(format!("{imu_file}.toml"));
+        std::fs::write(
+            &s,
+            text.replace(
+                "imu_csv = \"imu.csv\"",
+                &format!("imu_csv = \"{imu_file}\""),
+            ),
+        )
+        .unwrap();
+        let out = Command::new(env!("CARGO_BIN_EXE_padnav"))
+            .args(["run", "--fast", "--scenario"])
+            .arg(&s)
+            .arg("--out")
+            .arg(scratch.join("runs"))
+            .output()
+            .expect("padnav run");
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (code, stdout, stderr) = run("imu-gap.csv");
+    assert_eq!(code, Some(4), "{stdout}\n{stderr}");
+    assert!(
+        stdout.contains("1 gaps, 4 samples missing (first before line 50002"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("verdict: DEGRADED"), "{stdout}");
+    for who in ["alignment", "navigation"] {
+        assert!(
+            stdout
+                .lines()
+                .any(|l| l.contains(who) && l.contains("gap") && l.trim_end().ends_with(" 4")),
+            "{who} counts the 4 samples:\n{stdout}"
+        );
+    }
+    let (code, stdout, stderr) = run("imu-bad.csv");
+    assert_eq!(code, Some(2), "{stdout}\n{stderr}");
+    assert!(
+        stderr.contains("imu-bad.csv:60000:") && stderr.contains("not a number"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.lines().count(), 1, "one line: {stderr}");
+}

@@ -79,7 +79,7 @@ pub struct ReplayRecord {
     pub imu: Vec<(u64, [f64; 3], [f64; 3])>,
     /// `(sample, azimuth (rad), σ (rad))` of every optical message.
     pub optical: Vec<(u64, f64, f64)>,
-    /// `(sample, truth)` for samples 1..=last.
+    /// `(sample, truth)` for samples 0..=last.
     pub truth: Vec<(u64, TruthState)>,
 }
 
@@ -221,8 +221,8 @@ pub fn run_mission_recorded(
             if let Some(p) = prev_imu.as_ref() {
                 let (dth, dv) = increments_s(p, &out.imu);
                 r.imu.push((k, dth, dv));
-                r.truth.push((k, out.truth));
             }
+            r.truth.push((k, out.truth));
         }
         if out.phase == SimPhase::Flight {
             truth.push(out.truth);

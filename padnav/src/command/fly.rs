@@ -143,7 +143,7 @@ fn write_replay_files(p: &std::path::Path, sc: &Scenario, out: &MissionOutcome) 
         csv.nav_row(&row)?;
     }
     csv.finish()?;
-    println!("truth (from power-on): {}", tru.display());
+    println!("truth (from power-on, sample 0 on): {}", tru.display());
     let mut replay = sc.clone();
     let file_name = |q: &std::path::Path| {
         q.file_name()

@@ -180,6 +180,8 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
     };
     let mut last = 0;
     let mut next_k = 0u64;
+    // a recording's gaps leave holes in the seq streams, as dropped messages would
+    let mut next_truth_k: Option<u64> = None;
     loop {
         if mode == Mode::Realtime {
             // compute each sample just before its instant, not right after publishing the
@@ -228,8 +230,16 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
         if let Some(mut o) = out.optical {
             opt.publish(&mut o)?;
         }
+        if k > 0 && k > last + 1 {
+            imu.skip_seq(k - last - 1);
+        }
         imu.publish(&mut s)?;
         if let Some(tr) = tr.as_mut() {
+            let kt = tr.header.sample_seq;
+            if let Some(n) = next_truth_k.filter(|&n| kt > n) {
+                truth.skip_seq(kt - n);
+            }
+            next_truth_k = Some(kt + 1);
             truth.publish(tr)?;
         }
         last = k;

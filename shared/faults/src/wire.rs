@@ -93,8 +93,19 @@ impl<P: Publish<M>, M: Message> FaultyPublisher<P, M> {
         self.inner.publish_raw(msg)
     }
 
-    /// No faults at all: the wrapped port stamps and sends, and its seq is followed.
+    /// Leave `n` seqs out, as `n` dropped messages would: the source itself lost those
+    /// samples (a recording's gap), and the receivers see the hole and count them missing.
+    pub fn skip_seq(&mut self, n: u64) {
+        self.seq += n;
+    }
+
+    /// No faults at all: the wrapped port stamps and sends, and its seq is followed (after
+    /// a [`skip_seq`](Self::skip_seq) this port stamps the seqs itself).
     fn publish_plain(&mut self, msg: &mut M) -> Result<usize, BusError> {
+        if self.seq != self.inner.next_seq() {
+            self.stamp(msg);
+            return self.inner.publish_raw(msg);
+        }
         let r = self.inner.publish(msg);
         self.seq = self.inner.next_seq();
         r

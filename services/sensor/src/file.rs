@@ -324,12 +324,21 @@ impl FileSource {
                 k
             }
             None => {
+                // the detector decodes sealed samples
+                for s in samples.iter_mut() {
+                    s.seal();
+                }
                 let mut det = LiftoffDetector::new();
                 let found = samples.iter().find_map(|s| det.push(s, dt_s));
                 summary.liftoff_detected = true;
                 match found {
-                    Some(k) if k >= 1 => k - 1,
-                    _ => prev_k,
+                    Some(k) if k >= 2 => k - 1,
+                    _ => {
+                        return Err(SensorError::Scenario(format!(
+                            "{imu_path}: no liftoff found (no sustained specific force above {:.2} m/s²); give sensor.liftoff_s",
+                            padnav_messages::imu::LIFTOFF_SPECIFIC_FORCE_MPS2
+                        )))
+                    }
                 }
             }
         };
@@ -557,6 +566,32 @@ mod tests {
                 "{e}"
             );
         }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn liftoff_is_detected_from_the_accelerometers_or_refused() {
+        let dir = std::env::temp_dir().join(format!("padnav-file-lo-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // 1 g along −x_S for 200 samples, then 2 g (above the 1.1 g threshold) for 50
+        let mut text = format!("{}\n", crate::replay::IMU_HEADER);
+        for k in 1..=250u32 {
+            let g = if k <= 200 { 9.80665 } else { 2.0 * 9.80665 };
+            text += &format!("{},0,0,0,{},0,0\n", k as f64 * 0.01, -g * 0.01);
+        }
+        let sc = scenario(write(&dir, "lo.csv", &text));
+        let f = FileSource::open(&sc).unwrap();
+        // sample 201 is the first of sustained thrust: the pad phase ends at 200
+        assert_eq!(f.summary().liftoff_sample, 200);
+        assert!(f.summary().liftoff_detected);
+        // no thrust at all: refused, not a liftoff at the end of the file
+        let still: String = text.lines().take(201).map(|l| format!("{l}\n")).collect();
+        let sc = scenario(write(&dir, "still.csv", &still));
+        let e = FileSource::open(&sc).err().expect("refused").to_string();
+        assert!(
+            e.contains("no liftoff found") && e.contains("sensor.liftoff_s"),
+            "{e}"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -960,6 +960,15 @@ impl Scenario {
             )?;
         }
         self.sensor.validate(o)?;
+        if self.sensor.source == SourceKind::File {
+            if let Some(i) = self.faults.iter().position(|f| f.target == "imu") {
+                return Err(ConfigError::Invalid {
+                    origin: o.into(),
+                    key: format!("faults[{i}]"),
+                    message: "an `imu` fault acts on the simulated IMU model, which a file source (sensor.source = \"file\") does not have; faults on the `imu/samples` topic do apply".into(),
+                });
+            }
+        }
         self.time.validate(o)?;
         self.uplink.validate(o)?;
         self.montecarlo.validate(o)?;
@@ -1286,6 +1295,18 @@ mod world_tests {
             "[pad.sway]\nkind = \"rocking\"\nfrequency_hz = 0.5\n[pad.envelope]\nrocking_amplitude_arcsec = 110.0\n",
         );
         assert!(e.contains("pad.sway.frequency_hz"), "{e}");
+    }
+
+    #[test]
+    fn the_file_source_needs_its_imu_file_and_has_no_imu_model_to_fault() {
+        let e = err("[sensor]\nsource = \"file\"\n");
+        assert!(e.contains("sensor.imu_csv"), "{e}");
+        let e = err("[sensor]\nimu_csv = \"a.csv\"\n");
+        assert!(e.contains("sensor.source"), "{e}");
+        let e = err(
+            "[sensor]\nsource = \"file\"\nimu_csv = \"a.csv\"\n[[faults]]\ntarget = \"imu\"\nkind = \"stuck\"\nparams = { axis = \"y\", sensor = \"gyro\" }\n",
+        );
+        assert!(e.contains("faults[0]") && e.contains("file source"), "{e}");
     }
 
     #[test]

@@ -27,6 +27,9 @@ pub struct FaultyPublisher<P: Publish<M>, M: Message> {
     injector: BusInjector<M>,
     /// The seq the next publish stamps (the inner port's counter is not used once wrapped).
     seq: u64,
+    /// Set by [`FaultyPublisher::skip_seq`]: from then on this port stamps the seqs itself
+    /// even without faults (the inner port's counter no longer matches).
+    stamps_itself: bool,
 }
 
 impl<P: Publish<M> + core::fmt::Debug, M: Message> core::fmt::Debug for FaultyPublisher<P, M> {
@@ -47,6 +50,7 @@ impl<P: Publish<M>, M: Message> FaultyPublisher<P, M> {
             inner,
             injector,
             seq,
+            stamps_itself: false,
         }
     }
 
@@ -97,12 +101,13 @@ impl<P: Publish<M>, M: Message> FaultyPublisher<P, M> {
     /// samples (a recording's gap), and the receivers see the hole and count them missing.
     pub fn skip_seq(&mut self, n: u64) {
         self.seq += n;
+        self.stamps_itself = true;
     }
 
     /// No faults at all: the wrapped port stamps and sends, and its seq is followed (after
     /// a [`skip_seq`](Self::skip_seq) this port stamps the seqs itself).
     fn publish_plain(&mut self, msg: &mut M) -> Result<usize, BusError> {
-        if self.seq != self.inner.next_seq() {
+        if self.stamps_itself {
             self.stamp(msg);
             return self.inner.publish_raw(msg);
         }

@@ -131,14 +131,19 @@ pub fn validate_initial(init: &InitialState, origin: &str) -> Result<(), Refused
 /// applies to each sample (`MAX_BODY_RATE_RADPS` 400 °/s and `MAX_SPECIFIC_FORCE_MPS2`
 /// 50 g, mean over the row's span): where the chain rejects such a sample as implausible, a
 /// replay refuses the file at its line. `origin` names the file. `t_prev_s` is the initial
-/// state's time.
+/// state's time; with `skip_before`, the rows up to it are the pad phase before the initial
+/// state (a file from power-on, `padnav fly --imu-csv`) and are not replayed.
 pub fn check_increments(
     log: &padnav_sensor::replay::ImuLog,
     t_prev_s: f64,
+    skip_before: bool,
     origin: &str,
 ) -> Result<(), Refused> {
     let mut t_prev = t_prev_s;
     for (r, line) in log.rows.iter().zip(&log.lines) {
+        if skip_before && r.t_s < t_prev_s + 0.5 * log.dt_s {
+            continue;
+        }
         let span = r.t_s - t_prev;
         // written so that NaN fails the tests
         let after = span > 0.0;
@@ -177,6 +182,12 @@ fn intervals_of(span_s: f64, dt_s: f64) -> u64 {
     ((span_s / dt_s).round() as u64).max(1)
 }
 
+/// A row of a file from power-on before the initial state's time (`init.t_s`): the pad
+/// phase before it, not replayed.
+fn skipped(init: &InitialState, t_s: f64, dt_s: f64) -> bool {
+    init.t_s.is_some_and(|t0| t_s < t0 + 0.5 * dt_s)
+}
+
 /// A solution row that is not finite stops the replay: the error names the sample (1-based
 /// row), its line and time.
 pub fn ensure_finite(row: &NavRow, sample: usize, line: usize) -> Result<()> {
@@ -211,7 +222,7 @@ pub fn replay_named(
 ) -> Result<Vec<NavRow>> {
     validate_initial(init, init_origin)?;
     let t0_s = init.t_s.unwrap_or(log.rows[0].t_s - log.dt_s);
-    check_increments(log, t0_s, imu_origin)?;
+    check_increments(log, t0_s, init.t_s.is_some(), imu_origin)?;
     let c_s_b = init
         .mounting
         .map(|m| Matrix3::from_fn(|i, j| m[i][j]))
@@ -245,6 +256,9 @@ pub fn replay_named(
     let mut t_prev = t0_s;
     let mut rows = Vec::with_capacity(log.rows.len());
     for (k, (r, line)) in log.rows.iter().zip(&log.lines).enumerate() {
+        if skipped(init, r.t_s, log.dt_s) {
+            continue;
+        }
         let intervals = intervals_of(r.t_s - t_prev, log.dt_s);
         let dth_b = c_s_b * Vector3::from(r.dtheta_rad);
         let dv_b = c_s_b * Vector3::from(r.dv_mps);

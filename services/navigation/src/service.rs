@@ -7,7 +7,7 @@ use crate::params::{
     MAX_BODY_RATE_RADPS, MAX_CONSECUTIVE_IMPLAUSIBLE, MAX_SPECIFIC_FORCE_MPS2,
 };
 use nalgebra::{Matrix3, Vector3};
-use padnav_config::Scenario;
+use padnav_config::FlightSoftware;
 use padnav_frames::earth::c_n_e;
 use padnav_frames::units::DEG;
 use padnav_messages::imu::{ImuDecoder, ImuIntake};
@@ -134,10 +134,11 @@ pub struct NavigationService {
 }
 
 impl NavigationService {
-    /// From a scenario (see [`NavParams::from_scenario`]).
-    pub fn new(scenario: &Scenario) -> NavigationService {
-        let mut s = NavigationService::with_params(&NavParams::from_scenario(scenario));
-        s.set_noise(noise_from_datasheet(&scenario.datasheet));
+    /// From the flight software's configuration (see [`NavParams::from_flight`]): its
+    /// datasheet's noise densities grow the covariance.
+    pub fn new(fs: &FlightSoftware) -> NavigationService {
+        let mut s = NavigationService::with_params(&NavParams::from_flight(fs));
+        s.set_noise(noise_from_datasheet(&fs.datasheet));
         s
     }
 

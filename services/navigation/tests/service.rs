@@ -28,7 +28,7 @@ fn f_b() -> Vector3<f64> {
 }
 
 fn params() -> NavParams {
-    NavParams::from_scenario(&Scenario::default())
+    NavParams::from_flight(&Scenario::default().flight_software())
 }
 
 fn pad() -> Geodetic {
@@ -125,7 +125,7 @@ fn on_time_run(h_seq: u64, last: u64) -> (NavigationService, Vec<NavState>) {
 #[test]
 fn initial_state_equals_the_handoff_bit_for_bit() {
     let h = handoff(300);
-    let mut svc = NavigationService::new(&Scenario::default());
+    let mut svc = NavigationService::new(&Scenario::default().flight_software());
     let mut out = Vec::new();
     collect(&mut svc, 0..=300, &mut out);
     assert!(out.is_empty(), "nothing is published on the pad");
@@ -528,7 +528,7 @@ fn the_handoffs_covariance_is_published_grown_and_checkpointed() {
         [0.0, 0.0, (2.0 * UG).powi(2)],
     ];
     h.seal();
-    let mut svc = NavigationService::new(&Scenario::default());
+    let mut svc = NavigationService::new(&Scenario::default().flight_software());
     let mut out = Vec::new();
     collect(&mut svc, 0..=100, &mut out);
     svc.on_handoff(&h, &mut |m: &NavState| out.push(*m))
@@ -560,7 +560,7 @@ fn the_handoffs_covariance_is_published_grown_and_checkpointed() {
     let cp = padnav_nav::checkpoint::NavCheckpoint::new(&snap);
     let text = serde_json::to_string(&cp).expect("json");
     let back: padnav_nav::checkpoint::NavCheckpoint = serde_json::from_str(&text).expect("json");
-    let mut resumed = NavigationService::new(&Scenario::default());
+    let mut resumed = NavigationService::new(&Scenario::default().flight_software());
     resumed.resume(&back.snapshot().expect("valid checkpoint"));
     let (mut a, mut b) = (Vec::new(), Vec::new());
     collect(&mut svc, 301..=400, &mut a);
@@ -580,7 +580,7 @@ fn the_handoffs_covariance_is_published_grown_and_checkpointed() {
     assert!(a.pos_sigma_ned_m.iter().all(|v| *v > 0.0));
 
     // a handoff without a covariance (coarse alignment's): no claim
-    let mut svc = NavigationService::new(&Scenario::default());
+    let mut svc = NavigationService::new(&Scenario::default().flight_software());
     let mut out = Vec::new();
     collect(&mut svc, 0..=100, &mut out);
     svc.on_handoff(&handoff(100), &mut |m: &NavState| out.push(*m))

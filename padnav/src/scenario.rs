@@ -35,7 +35,7 @@ pub fn load(path: Option<&Path>, fallback: &str, fallback_name: &str) -> Result<
         } else {
             "given"
         };
-        println!(
+        crate::say!(
             "file source: {} IMU rows to sample {} ({:.2} s), liftoff at sample {} ({how}), {} optical rows, {}",
             t.imu_rows,
             t.last_sample,
@@ -49,7 +49,7 @@ pub fn load(path: Option<&Path>, fallback: &str, fallback_name: &str) -> Result<
             }
         );
         if !t.gaps.is_empty() {
-            println!(
+            crate::say!(
                 "file source: {} gaps, {} samples missing (first before line {} of {})",
                 t.gaps.len(),
                 t.gaps.iter().map(|g| g.missing).sum::<u64>(),

@@ -636,7 +636,7 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
             if let (Some(rpy), Some(ts), Some(ys)) =
                 (a.attitude_rpy_deg, a.tilt_sigma_arcsec, a.yaw_sigma_arcsec)
             {
-                println!(
+                crate::say!(
                     "alignment at liftoff (its own estimate): roll {:.5}°  pitch {:.5}°  yaw {:.5}°, 1σ tilt {ts:.2}″  azimuth {ys:.2}″",
                     rpy[0], rpy[1], rpy[2]
                 );
@@ -711,12 +711,12 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
     }
     if let (None, Some(on)) = (&s.orbit, &s.orbit_navigation) {
         if on.perigee_km > 0.0 && on.e < 1.0 {
-            println!(
+            crate::say!(
                 "orbit (navigation; truth unavailable): perigee {:.1} km, apogee {:.1} km, inclination {:.4}°",
                 on.perigee_km, on.apogee_km, on.inclination_deg
             );
         } else {
-            println!(
+            crate::say!(
                 "no orbit: the state at separation is sub-orbital (perigee {:.1} km below the surface)",
                 -on.perigee_km
             );

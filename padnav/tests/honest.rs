@@ -429,6 +429,19 @@ fn the_default_mission_and_every_shipped_scenario_are_nominal_with_zero_detectio
             })
         })
         .collect();
+    // the pre-start disk check's estimate is the recording's size (events, heartbeats and
+    // optical azimuths are the rest: well under 3 %)
+    let sc = padnav::scenario::load(None, padnav::scenario::DEFAULT_MISSION, "built-in")
+        .expect("the default mission");
+    let est = padnav::chain::space::recording_bytes(&sc) as f64;
+    let rec = run_folder(&scratch.join("default"))
+        .expect("the default run's folder")
+        .join("recording.pnr");
+    let size = std::fs::metadata(&rec).expect("recording.pnr").len() as f64;
+    assert!(
+        (size / est - 1.0).abs() < 0.03,
+        "recording {size} bytes against the estimate {est}"
+    );
     for (tag, o) in &outcomes {
         assert_eq!(
             o.summary["verdict"], "NOMINAL",

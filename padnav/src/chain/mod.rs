@@ -7,6 +7,7 @@
 pub mod outcome;
 pub mod plain;
 pub mod processes;
+pub mod space;
 pub mod threads;
 
 pub use outcome::{decode, truth_state, ChainRun, Decoded, Outcome};

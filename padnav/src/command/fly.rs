@@ -121,7 +121,7 @@ fn write_replay_files(p: &std::path::Path, sc: &Scenario, out: &MissionOutcome) 
         ))?;
     }
     csv.finish()?;
-    println!("imu increments (from power-on): {}", p.display());
+    crate::say!("imu increments (from power-on): {}", p.display());
     let opt = name("optical.csv");
     let mut csv = Csv::create(&opt, OPTICAL_HEADER_RAD)?;
     for (k, yaw_rad, sigma_rad) in &r.optical {
@@ -134,7 +134,7 @@ fn write_replay_files(p: &std::path::Path, sc: &Scenario, out: &MissionOutcome) 
         ))?;
     }
     csv.finish()?;
-    println!("optical azimuths: {}", opt.display());
+    crate::say!("optical azimuths: {}", opt.display());
     let tru = name("truth.csv");
     let mut csv = Csv::create(&tru, TRUTH_HEADER)?;
     for (k, t) in &r.truth {
@@ -143,7 +143,7 @@ fn write_replay_files(p: &std::path::Path, sc: &Scenario, out: &MissionOutcome) 
         csv.nav_row(&row)?;
     }
     csv.finish()?;
-    println!("truth (from power-on, sample 0 on): {}", tru.display());
+    crate::say!("truth (from power-on, sample 0 on): {}", tru.display());
     let mut replay = sc.clone();
     let file_name = |q: &std::path::Path| {
         q.file_name()
@@ -167,6 +167,6 @@ fn write_replay_files(p: &std::path::Path, sc: &Scenario, out: &MissionOutcome) 
         ),
     )
     .with_context(|| format!("writing {}", scen.display()))?;
-    println!("replay scenario: {}", scen.display());
+    crate::say!("replay scenario: {}", scen.display());
     Ok(())
 }

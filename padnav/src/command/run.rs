@@ -32,6 +32,8 @@ pub fn run(a: &RunArgs) -> Result<i32> {
         Mode::Fast
     };
     let root = a.out.clone().unwrap_or_else(|| PathBuf::from("out"));
+    // a recording that cannot fit is refused now, not when the disk fills
+    crate::chain::space::check(&sc, &root).map_err(Refused)?;
     let run = run_processes_with(&sc, mode, &root, std::io::stderr().is_terminal(), exe)?;
     let (s, o) = crate::summary::conclude(&sc, &origin, &run)?;
     crate::summary::print(&s, o.as_ref(), &run);

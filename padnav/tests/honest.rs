@@ -457,3 +457,91 @@ fn the_default_mission_and_every_shipped_scenario_are_nominal_with_zero_detectio
         );
     }
 }
+
+/// The named reasons of `summary.json` whose check failed, as `check: detail` lines.
+fn failed_reasons(summary: &Value) -> String {
+    summary["reasons"]
+        .as_array()
+        .map(|rs| {
+            rs.iter()
+                .filter(|r| r["ok"] == false)
+                .map(|r| format!("{}: {}", r["check"].as_str().unwrap_or("?"), r["detail"]))
+                .collect::<Vec<_>>()
+                .join("\n")
+        })
+        .unwrap_or_default()
+}
+
+/// Issue 13, exit 0 with missing results: a handoff that never reaches the navigation
+/// (`align/handoff:drop:p=1`) is a FAILED run (exit 5) whose reason says there is no
+/// navigation, and no separation error is given — not "detections: none" and an exit 0.
+#[test]
+fn a_handoff_that_never_arrives_fails_the_run_naming_the_navigation() {
+    let scratch = Scratch::new("honest");
+    let sc = ten_second_mission(&scratch);
+    let o = padnav_run(
+        &scratch,
+        "handoff-lost",
+        &[
+            "--scenario",
+            sc.to_str().unwrap(),
+            "--fault",
+            "align/handoff:drop:p=1",
+        ],
+    );
+    assert_eq!(o.summary["verdict"], "FAILED", "{}", o.text);
+    assert_eq!(o.code, Some(5), "{}", o.text);
+    let why = failed_reasons(&o.summary);
+    // said as "the navigation never started: no handoff" or "no navigation state was
+    // recorded" (whichever evidence the recording holds), never as numbers
+    assert!(
+        why.lines().any(|l| l.starts_with("navigation:")
+            && (l.contains("never started") || l.contains("no navigation state"))),
+        "{why}"
+    );
+    assert!(
+        o.summary["navigation"]["position_error_m"].is_null(),
+        "{}",
+        o.summary["navigation"]
+    );
+}
+
+/// Issue 13, hangs and late failures: a sensor killed for good ends the run at once as
+/// FAILED naming the clock master (it hung before); one killed with a restart the design
+/// cannot carry out is refused before anything starts (exit 2), naming why.
+#[test]
+fn a_killed_sensor_ends_the_run_at_once_and_its_restart_is_refused_before_the_start() {
+    let scratch = Scratch::new("honest");
+    let sc = ten_second_mission(&scratch);
+    let sc = sc.to_str().unwrap();
+    let t0 = std::time::Instant::now();
+    let o = padnav_run(
+        &scratch,
+        "sensor-killed",
+        &["--scenario", sc, "--fault", "sensor:kill:at_s=4"],
+    );
+    let took_s = t0.elapsed().as_secs_f64();
+    assert_eq!(o.summary["verdict"], "FAILED", "{}", o.text);
+    assert_eq!(o.code, Some(5), "{}", o.text);
+    let why = failed_reasons(&o.summary);
+    assert!(why.contains("clock master"), "{why}");
+    // the sequencer's deadlines are 30 s; a run that waited for one of them would show it
+    assert!(took_s < 25.0, "the run took {took_s:.1} s to end");
+    let o = padnav_run(
+        &scratch,
+        "sensor-restart",
+        &[
+            "--scenario",
+            sc,
+            "--fault",
+            "sensor:kill:at_s=4,restart=true",
+        ],
+    );
+    assert_eq!(o.code, Some(2), "{}", o.text);
+    assert!(
+        o.stderr.contains("the sensor cannot be restarted"),
+        "{}",
+        o.stderr
+    );
+    assert!(o.summary.is_null(), "a refused run leaves no summary");
+}

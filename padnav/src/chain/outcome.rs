@@ -340,6 +340,9 @@ struct Builder {
     watch: crate::faults::RecordingWatch,
     pending_nav: std::collections::VecDeque<NavState>,
     pending_align: std::collections::VecDeque<AlignState>,
+    /// The handoff's sample, when its truth had not been recorded yet (the recorder drains
+    /// the topics in its own order: the handoff can precede its sample's truth).
+    pending_handoff_truth: Option<u64>,
     /// The orbit messages' inputs.
     corr: Option<padnav_messages::TimeCorrelation>,
     ident: Option<padnav_messages::RunIdentity>,
@@ -494,6 +497,7 @@ impl Builder {
             watch: crate::faults::RecordingWatch::default(),
             pending_nav: std::collections::VecDeque::new(),
             pending_align: std::collections::VecDeque::new(),
+            pending_handoff_truth: None,
             corr: None,
             ident: None,
             oem_samples: Vec::new(),
@@ -531,6 +535,10 @@ impl Builder {
                         .push(k, x, Vector3::from(t.f_b_mps2).norm());
                 }
                 self.ring.put(t);
+                if self.pending_handoff_truth == Some(k) {
+                    self.pending_handoff_truth = None;
+                    self.o.truth_at_handoff = Some(t);
+                }
                 if self.pending_nav.iter().any(|n| n.header.sample_seq == k) {
                     let (now, rest): (Vec<_>, Vec<_>) = self
                         .pending_nav
@@ -612,7 +620,11 @@ impl Builder {
                 };
                 o.handoffs += 1;
                 if o.handoff.is_none() {
-                    o.truth_at_handoff = self.ring.get(h.header.sample_seq).copied();
+                    let k = h.header.sample_seq;
+                    o.truth_at_handoff = self.ring.get(k).copied();
+                    if o.truth_at_handoff.is_none() {
+                        self.pending_handoff_truth = Some(k);
+                    }
                     o.handoff = Some(h);
                 }
             }

@@ -1355,7 +1355,8 @@ mod world_tests {
                 }
             }
         }
-        assert_eq!(n, 7);
+        // the files were found (the count grows with the shipped scenarios)
+        assert!(n >= 8, "{n} scenario files under {}", dir.display());
     }
 
     #[test]

@@ -984,7 +984,10 @@ impl Scenario {
                 return Err(ConfigError::Invalid {
                     origin: o.into(),
                     key: format!("faults[{i}]"),
-                    message: "an `imu` fault acts on the simulated IMU model, which a file source (sensor.source = \"file\") does not have; faults on the `imu/samples` topic do apply".into(),
+                    message: format!(
+                        "an `imu` fault acts on the simulated IMU model, which a file source (sensor.source = \"file\") does not have; faults on the `{}` topic do apply",
+                        padnav_messages::Topic::ImuSamples.name()
+                    ),
                 });
             }
         }

@@ -1,5 +1,6 @@
 //! padnav-testkit — what the workspace's tests share (a dev-dependency only, never in a
-//! product): the counting global allocator of the "the 100 Hz step allocates nothing" tests.
+//! product): the counting global allocator of the "the 100 Hz step allocates nothing" tests,
+//! and the flight-software boundary check ([`boundary`]).
 //!
 //! ```ignore
 //! #[global_allocator]
@@ -12,6 +13,8 @@
 //! The count is per thread: the test harness's main thread allocates when it parks waiting
 //! for a slow test, and a process-wide counter saw 4 of those in about one run in ten on a
 //! loaded machine.
+
+pub mod boundary;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

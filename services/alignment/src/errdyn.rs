@@ -3,7 +3,7 @@
 //! on ([`crate::schedule`]) and what the PI loops' covariance is propagated with
 //! ([`crate::covariance`]). Plain 3 × 3 arrays: no allocation.
 
-use crate::schedule::Gains;
+use crate::gains::Gains;
 
 pub(crate) type M3 = [[f64; 3]; 3];
 

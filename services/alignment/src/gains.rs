@@ -270,6 +270,16 @@ impl fmt::Display for GainReport {
     }
 }
 
+/// Gains of one interval of a fine alignment: attitude K1, K2 (τ-compensated where
+/// scheduled) and vertical K1v, K2v.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gains {
+    pub k1: f64,
+    pub k2: f64,
+    pub k1v: f64,
+    pub k2v: f64,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -70,6 +70,7 @@
 //! equation in the 100 Hz path.
 
 use crate::errdyn::{attitude_step, sandwich, M3};
+pub use crate::gains::Gains;
 use crate::gains::{analyze, GainError};
 
 /// Both scheduled gains within this fraction of their steady state for good: the schedule
@@ -82,15 +83,6 @@ pub const END_TOLERANCE: f64 = 0.01;
 /// filter's convergence. Ten natural periods of the paper's loop would be 2,000 s; a
 /// schedule that needs 600 s has a prior or noise out of all proportion.
 const MAX_SCHEDULE_S: f64 = 600.0;
-
-/// Gains of one interval: attitude K1, K2 (τ-compensated where scheduled) and vertical K1v, K2v.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Gains {
-    pub k1: f64,
-    pub k2: f64,
-    pub k1v: f64,
-    pub k2v: f64,
-}
 
 /// The single-axis error model one channel's Kalman filter is designed on (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]

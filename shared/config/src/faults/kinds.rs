@@ -2,10 +2,10 @@
 //! its parameters. The names, the order of the documentation's table and the
 //! CLI's list of kinds all come from [`KINDS`].
 
-use super::params::{invalid, parse_target, Params, Problem};
+use super::params::{invalid, parse_target, Label, Params, Problem};
 use super::spec::FaultSpec;
 use super::*;
-use crate::topic_list;
+use crate::{topic_list, ConfigError};
 
 /// What a kind may be aimed at.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -128,6 +128,23 @@ impl Read<'_> {
             )?
             .map(|c| c as u64);
         Ok(())
+    }
+}
+
+impl FaultSpec {
+    /// Check the entry and give the typed fault. `origin` names the scenario in errors,
+    /// `index` the entry (`faults[index]`).
+    pub fn resolve(&self, origin: &str, index: usize) -> Result<Fault, ConfigError> {
+        self.check(&Label::Entry(index), origin, MAX_MISSION_TIME_S)
+    }
+
+    pub(super) fn check(
+        &self,
+        label: &Label,
+        origin: &str,
+        run_end_s: f64,
+    ) -> Result<Fault, ConfigError> {
+        typed(self, run_end_s).map_err(|p| p.into_error(origin, label, &self.to_string()))
     }
 }
 

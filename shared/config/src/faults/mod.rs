@@ -62,7 +62,8 @@ mod spec;
 pub use model::{
     BiasStep, DelayBy, Fault, FaultKind, FaultTarget, ImuAxis, ImuSensor, SpikeSize, StuckAt,
 };
-pub use spec::{CampaignCase, FaultParam, FaultSpec};
+pub use params::FaultParam;
+pub use spec::{CampaignCase, FaultSpec};
 
 use crate::ConfigError;
 

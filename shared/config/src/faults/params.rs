@@ -1,10 +1,51 @@
 //! The parameter reader of one entry (every key used once, each value in its range) and
 //! the problems it finds, named by the entry's keys when they become errors.
 
-use super::spec::FaultParam;
 use super::{FaultTarget, ImuAxis, SERVICE_NAMES};
 use crate::{topic_list, ConfigError};
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+
+/// One parameter value as written (TOML value or CLI text).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum FaultParam {
+    Bool(bool),
+    Int(i64),
+    Float(f64),
+    Text(String),
+}
+
+impl core::fmt::Display for FaultParam {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            FaultParam::Bool(v) => write!(f, "{v}"),
+            FaultParam::Int(v) => write!(f, "{v}"),
+            // `{}` of an f64 is the shortest text that reads back to the same value
+            FaultParam::Float(v) => write!(f, "{v}"),
+            FaultParam::Text(v) => write!(f, "{v}"),
+        }
+    }
+}
+
+impl FaultParam {
+    /// Read CLI text: `true`/`false`, an integer, a number, else text.
+    pub(super) fn from_cli(text: &str) -> FaultParam {
+        match text {
+            "true" => FaultParam::Bool(true),
+            "false" => FaultParam::Bool(false),
+            _ => {
+                if let Ok(i) = text.parse::<i64>() {
+                    FaultParam::Int(i)
+                } else if let Ok(x) = text.parse::<f64>() {
+                    FaultParam::Float(x)
+                } else {
+                    FaultParam::Text(text.to_string())
+                }
+            }
+        }
+    }
+}
 
 /// What is wrong with one entry, before it is named.
 pub(super) enum Problem {

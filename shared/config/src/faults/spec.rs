@@ -1,52 +1,11 @@
 //! A fault entry as written — a `[[faults]]` table or a `--fault` option — and the CLI
 //! form's parser; [`FaultSpec::resolve`] gives the typed [`super::Fault`].
 
-use super::params::Label;
+use super::params::{FaultParam, Label};
 use super::{FAULT_KINDS, MAX_MISSION_TIME_S};
 use crate::ConfigError;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-
-/// One parameter value as written (TOML value or CLI text).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum FaultParam {
-    Bool(bool),
-    Int(i64),
-    Float(f64),
-    Text(String),
-}
-
-impl core::fmt::Display for FaultParam {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            FaultParam::Bool(v) => write!(f, "{v}"),
-            FaultParam::Int(v) => write!(f, "{v}"),
-            // `{}` of an f64 is the shortest text that reads back to the same value
-            FaultParam::Float(v) => write!(f, "{v}"),
-            FaultParam::Text(v) => write!(f, "{v}"),
-        }
-    }
-}
-
-impl FaultParam {
-    /// Read CLI text: `true`/`false`, an integer, a number, else text.
-    fn from_cli(text: &str) -> FaultParam {
-        match text {
-            "true" => FaultParam::Bool(true),
-            "false" => FaultParam::Bool(false),
-            _ => {
-                if let Ok(i) = text.parse::<i64>() {
-                    FaultParam::Int(i)
-                } else if let Ok(x) = text.parse::<f64>() {
-                    FaultParam::Float(x)
-                } else {
-                    FaultParam::Text(text.to_string())
-                }
-            }
-        }
-    }
-}
 
 /// One `[[faults]]` entry, as written. [`FaultSpec::resolve`] checks it and gives the typed
 /// [`Fault`].
@@ -163,25 +122,5 @@ impl FaultSpec {
         }
         spec.check(&Label::Cli(text), "--fault", MAX_MISSION_TIME_S)?;
         Ok(spec)
-    }
-
-    /// Check the entry and give the typed fault. `origin` names the scenario in errors,
-    /// `index` the entry (`faults[index]`).
-    pub fn resolve(&self, origin: &str, index: usize) -> Result<super::Fault, ConfigError> {
-        self.check(&Label::Entry(index), origin, MAX_MISSION_TIME_S)
-    }
-
-    pub(super) fn check(
-        &self,
-        label: &Label,
-        origin: &str,
-        run_end_s: f64,
-    ) -> Result<super::Fault, ConfigError> {
-        self.typed(run_end_s)
-            .map_err(|p| p.into_error(origin, label, &self.to_string()))
-    }
-
-    fn typed(&self, run_end_s: f64) -> Result<super::Fault, super::params::Problem> {
-        super::kinds::typed(self, run_end_s)
     }
 }

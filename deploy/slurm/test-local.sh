@@ -104,7 +104,9 @@ echo "slurm $(slurmctld -V | cut -d' ' -f2): slurmctld :$ctld_port and slurmd :$
 
 # the campaign: a short pad and flight, 24 runs in 4 shards
 scen=$work/short.toml
-printf '[run]\npad_duration_s = 60.0\nflight_duration_s = 20.0\n[pad.sway]\nkind = "translation"\n[imu]\ngyro_arw_deg_per_rthr = 0.005\naccel_vrw_mps_per_rthr = 0.01\n' > "$scen"
+# noisy sensors, and a datasheet that says so (the world may not be noisier than its datasheet)
+printf '[run]\npad_duration_s = 60.0\nflight_duration_s = 20.0\n[pad.sway]\nkind = "translation"\n[imu]\ngyro_arw_deg_per_rthr = 0.005\naccel_vrw_mps_per_rthr = 0.01\n[datasheet]\ngyro_arw_deg_per_rthr = 0.005\naccel_vrw_mps_per_rthr = 0.01\n' > "$scen"
+"$padnav" montecarlo --scenario "$scen" --runs 1 --pad-only --out "$work/check" >/dev/null || fail "padnav refuses the test's scenario $scen (above)"
 campaign=(montecarlo --scenario "$scen" --runs 24 --seed 19)
 out=$work/cluster
 sub=$("$root/deploy/slurm/submit.sh" -p "$padnav" -o "$out" -n 4 -c 1 -s --mem-per-cpu=300M -- "${campaign[@]}") || fail "submit.sh could not submit the jobs"
@@ -115,6 +117,11 @@ merge=$(sed -n 's/.*merge job \([0-9]*\) .*/\1/p' <<<"$sub")
 echo "merge job at submission: $(scontrol -o show job "$merge" | grep -o 'JobState=[^ ]*\|Reason=[^ ]*\|Dependency=[^ ]*' | tr '\n' ' ')"
 for _ in $(seq 600); do
     [ -z "$(squeue -h -j "$array,$merge" -o %i 2>/dev/null)" ] && break
+    # a failed shard leaves the merge pending for ever: say so at once
+    if scontrol -o show job "$merge" 2>/dev/null | grep -q 'Reason=DependencyNeverSatisfied'; then
+        scancel "$merge" 2>/dev/null
+        fail "a shard failed, so the merge job $merge can never run: $(for f in "$out"/slurm-"${array}"_*.out; do tail -n 1 "$f"; done)"
+    fi
     sleep 0.5
 done
 [ -z "$(squeue -h -j "$array,$merge" -o %i)" ] || fail "jobs still queued or running after 300 s: $(squeue -h -j "$array,$merge")"

@@ -82,27 +82,13 @@ pub fn runs_csv_line(r: &RunResult) -> String {
     }
     match &r.flight {
         Some(f) => {
-            let _ = write!(
-                line,
-                ",{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                f.t_since_liftoff_s,
-                f.pos_ned_m[0],
-                f.pos_ned_m[1],
-                f.pos_ned_m[2],
-                f.pos_m,
-                f.vel_ned_mps[0],
-                f.vel_ned_mps[1],
-                f.vel_ned_mps[2],
-                f.vel_mps,
-                f.att_total_arcsec,
-                f.incl_err_deg,
-                f.pos_sigma_ned_m[0],
-                f.pos_sigma_ned_m[1],
-                f.pos_sigma_ned_m[2],
-                f.vel_sigma_ned_mps[0],
-                f.vel_sigma_ned_mps[1],
-                f.vel_sigma_ned_mps[2]
-            );
+            // the separation time, the values the statistics describe (in their order), then
+            // the navigation's claimed 1σ
+            let _ = write!(line, ",{}", f.t_since_liftoff_s);
+            let claims = f.pos_sigma_ned_m.iter().chain(&f.vel_sigma_ned_mps);
+            for v in super::summary::flight_values(f).iter().chain(claims) {
+                let _ = write!(line, ",{v}");
+            }
         }
         None => line.push_str(&",".repeat(FLIGHT_COLS)),
     }

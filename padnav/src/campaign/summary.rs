@@ -240,7 +240,8 @@ fn axis_values(r: &RunResult) -> [f64; AXIS_Q] {
     ]
 }
 
-fn flight_values(f: &FlightResult) -> [f64; FLIGHT_Q] {
+/// A flight result's values in the order of `runs.csv` and of the statistics.
+pub(super) fn flight_values(f: &FlightResult) -> [f64; FLIGHT_Q] {
     [
         f.pos_ned_m[0],
         f.pos_ned_m[1],

@@ -31,7 +31,8 @@ pub fn recording_bytes(sc: &Scenario) -> u64 {
 pub fn free_bytes(dir: &Path) -> Option<u64> {
     use std::os::unix::ffi::OsStrExt;
     let mut d = dir;
-    while !d.exists() {
+    // a relative folder's last ancestor is "": the current folder
+    while !d.as_os_str().is_empty() && !d.exists() {
         d = d.parent()?;
     }
     let d = if d.as_os_str().is_empty() {
@@ -98,5 +99,7 @@ mod tests {
         let a = free_bytes(&here).expect("statvfs of the temp dir");
         let b = free_bytes(&here.join("not/made/yet")).expect("its ancestor");
         assert!(a > 0 && b > 0);
+        // `--out out` (the default) before it exists: the current folder's file system
+        assert!(free_bytes(Path::new("not-made-yet/out")).is_some());
     }
 }

@@ -312,6 +312,59 @@ fn a_lost_handoff_sample_costs_the_navigation_no_increment() {
     );
 }
 
+/// Issue 13, a race seen under load: in fast mode an alignment that runs behind may publish
+/// the handoff after the navigation has received every IMU sample; the navigation then ended
+/// without it ("no navigation state was recorded", FAILED) although nothing was lost. Made
+/// certain here with a delay that holds the handoff until the end of the stream
+/// (`delay:samples=1` on a topic with one message: released when the stream ends): the
+/// navigation waits for it — flightctl announces its end of stream only once the alignment has
+/// ended — and integrates the flight from its history ring (`navigation.history_depth` 1000 ≥
+/// the 500 flight samples of this mission), so its states equal the fault-free run's bit for
+/// bit and the run is NOMINAL (the fault injected once, with no effect to detect).
+#[test]
+fn a_handoff_that_comes_after_the_last_sample_is_flown_from_the_history() {
+    let scratch = Scratch::new("honest-late-handoff");
+    let scen = ten_second_mission(&scratch);
+    let s = scen.to_str().expect("utf-8 path");
+    let free = padnav_run(&scratch, "free", &["--scenario", s]);
+    assert_eq!(free.code, Some(EXIT_NOMINAL), "{}", free.text);
+    let fault = "align/handoff>navigation:delay:samples=1";
+    let o = padnav_run(&scratch, "late", &["--scenario", s, "--fault", fault]);
+    assert_eq!(o.code, Some(EXIT_NOMINAL), "{fault}: {}", o.text);
+    assert_eq!(o.summary["faults"][0]["injected"], 1, "{fault}: {}", o.text);
+    let h = num(&free.summary, &["alignment", "handoff_sample"]) as u64;
+    assert_eq!(
+        num(&o.summary, &["navigation", "first_sample"]) as u64,
+        h + 1,
+        "{}",
+        o.text
+    );
+    // 5 s of flight at 100 Hz
+    assert_eq!(
+        o.summary["service_counts"]["navigation"]["integrated"], 500,
+        "{}",
+        o.text
+    );
+    let last = |tag: &str| -> Value {
+        let d = run_folder(&scratch.join(tag)).expect("run folder");
+        let v: Value = serde_json::from_str(
+            &std::fs::read_to_string(d.join("navigation.json")).expect("navigation.json"),
+        )
+        .expect("navigation.json");
+        v["last_state"].clone()
+    };
+    let (a, b) = (last("free"), last("late"));
+    assert_eq!(a["sample_seq"], b["sample_seq"]);
+    assert_eq!(
+        a["r_e_m"], b["r_e_m"],
+        "position at separation, bit for bit"
+    );
+    assert_eq!(
+        a["v_e_mps"], b["v_e_mps"],
+        "velocity at separation, bit for bit"
+    );
+}
+
 /// Issue 13: a slow disk degrades the recording, never the flight software. The recorder
 /// writes through a bounded queue to a writer thread; with the test hook
 /// `PADNAV_TEST_RECORDER_DELAY_MS=2000` (each block of at most 64 KiB takes 2 s more: a

@@ -85,18 +85,38 @@ fn watched<T>(
                     return Err(format!("{} {how} before it attached ({what})", svc.name()));
                 }
             }
-            Err(e) => {
-                // a service that died while it created a port leaves the port half made
-                // (iceoryx2: HangsInCreation), and the others fail on it: the death is the
-                // cause, so it is named first
-                let dead = exits_within(children, DEATH_GRACE);
-                if dead.is_empty() {
-                    return Err(format!("{what}: {e}"));
-                }
-                return Err(format!("{dead} before it attached ({what}: {e})"));
-            }
+            Err(e) => return named_on_death(children, what, Err(e)),
         }
     }
+}
+
+/// A start-up step failed: after an operator's SIGINT/SIGTERM that is the reason (iceoryx2
+/// reports the signal as the step's error: `Interrupt`, `InterruptSignal`), else the step's.
+fn stopped_or(terminated: bool, reason: String) -> String {
+    if terminated {
+        tracing::debug!("start-up interrupted by the stop: {reason}");
+        "stopped by signal".into()
+    } else {
+        reason
+    }
+}
+
+/// A port's creation or handshake failed: a service that died while it created a port
+/// leaves the port half made (iceoryx2: HangsInCreation), and the others fail on it — the
+/// death is the cause, so it is named first.
+fn named_on_death<T>(
+    children: &mut dyn Children,
+    what: &str,
+    r: Result<T, BusError>,
+) -> Result<T, String> {
+    r.map_err(|e| {
+        let dead = exits_within(children, DEATH_GRACE);
+        if dead.is_empty() {
+            format!("{what}: {e}")
+        } else {
+            format!("{dead} before it attached ({what}: {e})")
+        }
+    })
 }
 
 /// How long a failed handshake waits for a dying child to be reaped, so that its death,
@@ -146,14 +166,31 @@ pub fn sequence<B: Bus>(
     };
     // delivery is checked by the handshake below; after telemetry stops first, a Stop
     // reaches one fewer
-    let mut cmd = bus.publisher::<ControlCommand>(&padnav_bus::PubConfig {
-        expected_subscribers: 0,
-        optional_subscribers: 0,
-        ..event_pub(mode, Topic::ControlCommand)
-    })?;
-    let mut ev = bus.publisher::<SequenceEvent>(&event_pub(mode, Topic::SequenceEvents))?;
-    // the ground segment: telecommand uplink, countdown holds, identity and time correlation
-    let mut ground = padnav_telemetry::ground::GroundLink::open(bus, sc, mode, sc.pad_samples())?;
+    let ports = (|| -> Result<_, String> {
+        let cmd = bus.publisher::<ControlCommand>(&padnav_bus::PubConfig {
+            expected_subscribers: 0,
+            optional_subscribers: 0,
+            ..event_pub(mode, Topic::ControlCommand)
+        });
+        let cmd = named_on_death(children, "the command publisher", cmd)?;
+        let ev = bus.publisher::<SequenceEvent>(&event_pub(mode, Topic::SequenceEvents));
+        let ev = named_on_death(children, "the event publisher", ev)?;
+        // the ground segment: telecommand uplink, countdown holds, identity and time
+        // correlation
+        let ground = padnav_telemetry::ground::GroundLink::open(bus, sc, mode, sc.pad_samples())
+            .map_err(|e| format!("the ground link: {e}"))?;
+        Ok((cmd, ev, ground))
+    })();
+    let (mut cmd, mut ev, mut ground) = match ports {
+        Ok(x) => x,
+        Err(reason) => {
+            children.kill_all();
+            return Ok(SequenceReport::failed_before_start(
+                stopped_or(terminate(), reason),
+                Some(&seq),
+            ));
+        }
+    };
     let attach = (|| -> Result<_, String> {
         let hbs = watched(children, "the services' heartbeat publishers", |t| {
             bus.subscriber::<Heartbeat>(&padnav_bus::SubConfig {
@@ -181,7 +218,10 @@ pub fn sequence<B: Bus>(
         Ok(x) => x,
         Err(reason) => {
             children.kill_all();
-            return Ok(SequenceReport::failed_before_start(reason, Some(&seq)));
+            return Ok(SequenceReport::failed_before_start(
+                stopped_or(terminate(), reason),
+                Some(&seq),
+            ));
         }
     };
     let t0 = Instant::now();
@@ -326,6 +366,29 @@ mod tests {
         assert!(e.starts_with("navigation was killed by signal 9"), "{e}");
         assert!(e.contains("sensor exited with code 1"), "{e}");
         assert!(e.contains("HangsInCreation"), "{e}");
+    }
+
+    /// flightctl's own port, created before any handshake (CI: the navigation SIGKILLed while
+    /// it created `sequence/events` left it half made, and flightctl's open failed on it).
+    #[test]
+    fn a_failed_port_creation_after_a_death_names_the_dead_service_first() {
+        let mut kids = Dead(vec![(
+            ServiceId::Navigation,
+            "was killed by signal 9 (SIGKILL)".into(),
+            false,
+        )]);
+        let r: Result<(), String> = named_on_death(
+            &mut kids,
+            "the event publisher",
+            Err(BusError::Iceoryx {
+                service: "sequence/events".into(),
+                what: "open publish-subscribe",
+                detail: "PublishSubscribeOpenError(HangsInCreation)".into(),
+            }),
+        );
+        let e = r.unwrap_err();
+        assert!(e.starts_with("navigation was killed by signal 9"), "{e}");
+        assert!(e.contains("the event publisher"), "{e}");
     }
 
     #[test]

@@ -240,7 +240,9 @@ pub struct Sequencer {
     det: SeenDetections,
     /// Corrupt heartbeats not yet matched to a gap of some service's beats.
     hb_unmatched: u64,
-    end_announced: bool,
+    /// The end of the IMU stream announced: [to the alignment and telemetry, to the
+    /// navigation].
+    end_announced: [bool; 2],
     live: LiveStatus,
     /// The clock master's last sample (its heartbeats).
     last_sample: u64,
@@ -329,7 +331,7 @@ impl Sequencer {
             budget: RestartBudget::default(),
             det: SeenDetections::new(),
             hb_unmatched: 0,
-            end_announced: false,
+            end_announced: [false; 2],
             live: LiveStatus::default(),
             last_sample: 0,
             progress_s: 0.0,
@@ -897,13 +899,29 @@ impl Sequencer {
             };
             return;
         }
-        if !self.end_announced && (self.svc[0].state >= hb::DONE || self.svc[0].down) {
+        let sensor_ended = self.svc[0].state >= hb::DONE || self.svc[0].down;
+        if !self.end_announced[0] && sensor_ended {
             // the sensor has published everything: consumers that lost the last samples
-            // finish on this instead of waiting for them
-            self.end_announced = true;
+            // finish on this instead of waiting for them — the alignment (and telemetry)
+            // now, the navigation once the alignment has ended (below)
+            self.end_announced[0] = true;
+            for to in [ServiceId::Alignment, ServiceId::Telemetry] {
+                self.actions
+                    .push(command(CommandKind::EndOfStream, to, self.last_sample));
+            }
+        }
+        // the navigation's stream is also the alignment's handoff: an alignment that ran
+        // behind (fast mode) may publish it after the navigation has every IMU sample, and
+        // the navigation then integrates the flight from its history ring — so its end comes
+        // when the alignment has ended (done, or down with no restart coming)
+        let alignment_ended = self.svc[1].state >= hb::DONE
+            || (self.svc[1].down
+                && !matches!(self.phase, Phase::Restarting { .. } | Phase::Holding { .. }));
+        if self.end_announced[0] && !self.end_announced[1] && alignment_ended {
+            self.end_announced[1] = true;
             self.actions.push(command(
                 CommandKind::EndOfStream,
-                ServiceId::All,
+                ServiceId::Navigation,
                 self.last_sample,
             ));
         }
@@ -1232,9 +1250,17 @@ mod tests {
         let a: Vec<_> = q.actions().collect();
         assert_eq!(
             commands(&a),
-            vec![cmd(CommandKind::EndOfStream, ServiceId::All, 5000)]
+            vec![
+                cmd(CommandKind::EndOfStream, ServiceId::Alignment, 5000),
+                cmd(CommandKind::EndOfStream, ServiceId::Telemetry, 5000)
+            ]
         );
         q.on_heartbeat(&b.hb(ServiceId::Alignment, hb::DONE, 5000), 1.1);
+        let a: Vec<_> = q.actions().collect();
+        assert_eq!(
+            commands(&a),
+            vec![cmd(CommandKind::EndOfStream, ServiceId::Navigation, 5000)]
+        );
         q.on_heartbeat(&b.hb(ServiceId::Navigation, hb::DONE, 5000), 1.2);
         let a: Vec<_> = q.actions().collect();
         assert_eq!(

@@ -108,6 +108,7 @@ pub fn run_with<B: Bus>(
     let mut imu_watch = resume.imu_watch();
     let mut handoff_watch = TopicWatch::new(Topic::AlignHandoff);
     let mut done = false;
+    let mut waiting_logged = false;
     let mut ending = false;
     let mut degraded = false;
     let mut seen_counters = svc.counters();
@@ -252,8 +253,21 @@ pub fn run_with<B: Bus>(
                 }
             }
             if s.header.seq >= last {
-                done = true;
-                break;
+                if svc.phase() != NavPhase::AwaitingHandoff {
+                    done = true;
+                    break;
+                }
+                // every sample is here before the handoff (an alignment running behind in
+                // fast mode, or a late handoff): they wait in the history ring, and the end
+                // comes with the handoff or with the end of the stream, which flightctl
+                // announces once the alignment has ended
+                if !waiting_logged {
+                    waiting_logged = true;
+                    tracing::info!(
+                        sample = s.header.seq,
+                        "navigation: every sample received before the handoff; waiting for it"
+                    );
+                }
             }
         }
         if let Some(e) = pub_err.take() {

@@ -181,7 +181,11 @@ pub fn run(service: &str, argv: &[String], body: fn(&Args) -> anyhow::Result<()>
             if matches!(
                 e.downcast_ref::<crate::NodeError>(),
                 Some(crate::NodeError::Stopped)
-            ) {
+            ) || terminate_requested()
+            {
+                // a SIGINT/SIGTERM during a wait or a port's creation comes back from
+                // iceoryx2 as that step's error (`Interrupt`, `InterruptSignal`): a stop
+                tracing::debug!("padnav-{service}: stopped: {e:#}");
                 eprintln!("padnav-{service}: stopped before the end of the run");
                 return EXIT_STOPPED;
             }

@@ -51,6 +51,7 @@ pub struct RunFacts {
     /// From Start to every producer DONE (s); absent when the mission did not finish.
     pub mission_wall_s: Option<f64>,
     pub realtime_factor: Option<f64>,
+    /// From the services' launch to the Start command: their ports made and attached (s).
     pub startup_s: Option<f64>,
     pub shutdown_s: Option<f64>,
     pub total_wall_s: f64,
@@ -779,7 +780,13 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
 }
 
 /// Write `summary.json` and `report.html` of a run into its folder.
-pub fn write(sc: &Scenario, s: &Summary, o: Option<&Outcome>, run: &ChainRun) -> Result<()> {
+pub fn write(
+    sc: &Scenario,
+    s: &Summary,
+    o: Option<&Outcome>,
+    run: &ChainRun,
+    ahead: Option<crate::report::filters::Ahead>,
+) -> Result<()> {
     let v = serde_json::to_value(s).context("encoding the summary")?;
     let p = run.dir.join(SUMMARY_FILE);
     std::fs::write(&p, serde_json::to_string_pretty(&v)?)
@@ -792,22 +799,33 @@ pub fn write(sc: &Scenario, s: &Summary, o: Option<&Outcome>, run: &ChainRun) ->
             &empty
         }
     };
-    let html = crate::report::render(sc, o, &v).context("rendering the report")?;
+    let html = crate::report::render_with(sc, o, &v, ahead).context("rendering the report")?;
     let p = run.dir.join(REPORT_FILE);
     std::fs::write(&p, html).with_context(|| format!("writing {}", p.display()))?;
     Ok(())
 }
 
 /// A run's products from what it left: its recording read once ([`Outcome::read`]), the
-/// summary with its verdict, `summary.json` and `report.html` written.
+/// summary with its verdict, `summary.json` and `report.html` written (`ahead`: the report's
+/// filter comparison, started while the run went on).
 pub fn conclude(
     sc: &Scenario,
     scenario_name: &str,
     run: &ChainRun,
+    ahead: Option<crate::report::filters::Ahead>,
 ) -> Result<(Summary, Option<Outcome>)> {
+    let t = std::time::Instant::now();
     let o = Outcome::read(&run.dir, sc)?;
+    tracing::debug!(
+        s = t.elapsed().as_secs_f64(),
+        "products: the recording read"
+    );
     let s = build(sc, scenario_name, o.as_ref(), run);
-    write(sc, &s, o.as_ref(), run)?;
+    write(sc, &s, o.as_ref(), run, ahead)?;
+    tracing::debug!(
+        s = t.elapsed().as_secs_f64(),
+        "products: summary and report written"
+    );
     // the state at separation and the ascent for flight dynamics (CCSDS OPM, OEM)
     if let (Some(a), Some(n)) = (o.as_ref().and_then(|o| o.ascent.as_ref()), &s.navigation) {
         if n.at_separation {

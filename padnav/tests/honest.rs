@@ -212,7 +212,24 @@ fn a_failure_is_said_once_without_colour_codes_when_stderr_is_a_pipe() {
     for line in err.lines() {
         if let Some((who, what)) = line.split_once(": ") {
             if who.starts_with("padnav-") {
-                assert_eq!(err.matches(what).count(), 1, "said twice: `{what}`:\n{err}");
+                // each service's line once; its text nowhere else (two services stopped by
+                // flightctl may say the same thing, each on its own line)
+                assert_eq!(
+                    err.lines().filter(|l| *l == line).count(),
+                    1,
+                    "said twice: `{line}`:\n{err}"
+                );
+                let own = err
+                    .lines()
+                    .filter(|l| {
+                        l.starts_with("padnav-") && l.split_once(": ").map(|x| x.1) == Some(what)
+                    })
+                    .count();
+                assert_eq!(
+                    err.matches(what).count(),
+                    own,
+                    "said twice: `{what}`:\n{err}"
+                );
             }
         }
     }

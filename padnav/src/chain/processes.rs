@@ -106,6 +106,7 @@ pub fn run_processes_with(
             ),
         });
     };
+    tracing::debug!(s = t0.elapsed().as_secs_f64(), "chain: services spawned");
     let res = sequence(
         &bus,
         sc,
@@ -120,6 +121,7 @@ pub fn run_processes_with(
     }
     children.kill_all();
     let _ = bus.remove_run_resources();
+    tracing::debug!(s = t0.elapsed().as_secs_f64(), "chain: sequence ended");
     let report = res?;
     Ok(ChainRun {
         dir,

@@ -52,6 +52,7 @@ pub fn run_threads(sc: &Scenario, mode: Mode) -> Result<Recording> {
                 .map_err(|e| e.to_string())
         }),
     ];
+    let launched = std::time::Instant::now();
     for (id, f) in nodes {
         let (s, b) = (sc.clone(), bus.clone());
         threads.push(ServiceThread {
@@ -60,7 +61,7 @@ pub fn run_threads(sc: &Scenario, mode: Mode) -> Result<Recording> {
             done: None,
         });
     }
-    let mut children = Threads { threads };
+    let mut children = Threads { threads, launched };
     let report = sequence(
         &bus,
         sc,

@@ -96,7 +96,7 @@ pub fn run(a: &LatencyArgs) -> Result<i32> {
     let run = chain?;
     let bare = bare.context("the bare iceoryx2 hop")?;
     let load_report = load_report.transpose()?;
-    let (s, o) = crate::summary::conclude(&sc, "padnav latency", &run)?;
+    let (s, o) = crate::summary::conclude(&sc, "padnav latency", &run, None)?;
     crate::summary::print(&s, o.as_ref(), &run);
     let Some(l) = crate::summary::read_latency(&run.dir) else {
         bail!("the telemetry service wrote no latency summary");

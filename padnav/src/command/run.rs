@@ -34,8 +34,11 @@ pub fn run(a: &RunArgs) -> Result<i32> {
     let root = a.out.clone().unwrap_or_else(|| PathBuf::from("out"));
     // a recording that cannot fit is refused now, not when the disk fills
     crate::chain::space::check(&sc, &root).map_err(Refused)?;
+    // the report's filter comparison needs only the scenario: in fast mode it is flown while
+    // the chain runs (in real time it waits: nothing competes with the measured loop)
+    let ahead = (mode == Mode::Fast).then(|| crate::report::filters::Ahead::start(&sc));
     let run = run_processes_with(&sc, mode, &root, std::io::stderr().is_terminal(), exe)?;
-    let (s, o) = crate::summary::conclude(&sc, &origin, &run)?;
+    let (s, o) = crate::summary::conclude(&sc, &origin, &run, ahead)?;
     crate::summary::print(&s, o.as_ref(), &run);
     if s.verdict != crate::verdict::Verdict::Nominal {
         // for scripts that read stderr: the one line that says what went wrong

@@ -19,6 +19,11 @@ pub trait Children {
     fn kill(&mut self, service: ServiceId) -> Result<()>;
     /// Start a killed service again, resuming from its checkpoint (or cold without one).
     fn restart(&mut self, service: ServiceId) -> Result<()>;
+    /// When the services were launched (the run's start-up counts from it); `None`: when
+    /// the sequence began.
+    fn launched_at(&self) -> Option<std::time::Instant> {
+        None
+    }
 }
 
 /// Where a service process's executable is: this `padnav` (the default: a run's five
@@ -207,11 +212,13 @@ struct Proc {
 pub struct Processes {
     procs: Vec<Proc>,
     launch: Launch,
+    launched: std::time::Instant,
 }
 
 impl Processes {
     /// Start every service of the plan, in start order.
     pub fn spawn(launch: Launch) -> Result<Processes> {
+        let launched = std::time::Instant::now();
         let mut procs: Vec<Proc> = Vec::new();
         for svc in padnav_runtime::plan::SERVICES {
             match launch.start(svc, false) {
@@ -222,13 +229,21 @@ impl Processes {
                     reported: false,
                 }),
                 Err(e) => {
-                    let mut p = Processes { procs, launch };
+                    let mut p = Processes {
+                        procs,
+                        launch,
+                        launched,
+                    };
                     p.kill_all();
                     return Err(e);
                 }
             }
         }
-        Ok(Processes { procs, launch })
+        Ok(Processes {
+            procs,
+            launch,
+            launched,
+        })
     }
 
     /// The process ids of the running services.
@@ -265,6 +280,10 @@ impl Children for Processes {
             }
         }
         Ok(())
+    }
+
+    fn launched_at(&self) -> Option<std::time::Instant> {
+        Some(self.launched)
     }
 
     fn restart(&mut self, service: ServiceId) -> Result<()> {
@@ -348,6 +367,8 @@ pub struct ServiceThread {
 /// The services as threads of this process (crossbeam transport).
 pub struct Threads {
     pub threads: Vec<ServiceThread>,
+    /// When the first thread was started.
+    pub launched: std::time::Instant,
 }
 
 impl Children for Threads {
@@ -377,5 +398,8 @@ impl Children for Threads {
     }
     fn restart(&mut self, service: ServiceId) -> Result<()> {
         self.kill(service)
+    }
+    fn launched_at(&self) -> Option<std::time::Instant> {
+        Some(self.launched)
     }
 }

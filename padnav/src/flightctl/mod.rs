@@ -40,7 +40,8 @@ pub struct SequenceReport {
     pub log: Vec<String>,
     /// flightctl's own detections and the services' reported counts.
     pub detections: SeenDetections,
-    /// From the sequencer's start to the Start command (s).
+    /// From the services' launch (processes spawned or threads started) to the Start command:
+    /// their ports made and attached, every READY (s).
     pub startup_s: Option<f64>,
     /// From Start to every producer DONE (s): the mission itself.
     pub mission_s: Option<f64>,
@@ -157,6 +158,7 @@ pub fn sequence<B: Bus>(
     terminate: &dyn Fn() -> bool,
     progress: Progress,
 ) -> Result<SequenceReport> {
+    let launched = children.launched_at().unwrap_or_else(Instant::now);
     let mut seq = match Sequencer::new(sc, mode, build) {
         Ok(s) => s,
         Err(e) => {
@@ -225,6 +227,9 @@ pub fn sequence<B: Bus>(
         }
     };
     let t0 = Instant::now();
+    // the sequencer's clock starts here: its start-up adds the launch and the attachment
+    let attach_s = t0.duration_since(launched).as_secs_f64();
+    tracing::debug!(attach_s, "flightctl: every service attached");
     let mut actions: Vec<Action> = Vec::with_capacity(16);
     loop {
         {
@@ -310,6 +315,7 @@ pub fn sequence<B: Bus>(
         seq.on_child_exit(svc, &how, ok, now);
     }
     let (startup_s, mission_s, shutdown_s) = seq.timings();
+    let startup_s = startup_s.map(|s| s + attach_s);
     Ok(SequenceReport {
         end: seq
             .end()

@@ -79,11 +79,10 @@ fn settled(v: Option<f64>) -> Td {
     }
 }
 
-/// Figs. 9–10 with the three filters, and their figures in a table.
-pub(super) fn compare(p: &mut Page, sc: &Scenario) -> Result<()> {
-    // the three pad phases at once (each is one thread of step logic; the run is over, so
-    // the cores are free): the report costs the slowest filter's pad, not the sum
-    let flown: Result<Vec<Flown>> = std::thread::scope(|s| {
+/// The three filters' pad phases, flown at once (each is one thread of step logic): the
+/// comparison costs the slowest filter's pad, not the sum.
+fn fly_all(sc: &Scenario) -> Result<Vec<Flown>> {
+    std::thread::scope(|s| {
         let hs: Vec<_> = FILTERS
             .iter()
             .map(|f| s.spawn(move || fly(sc, *f)))
@@ -94,7 +93,72 @@ pub(super) fn compare(p: &mut Page, sc: &Scenario) -> Result<()> {
                     .unwrap_or_else(|_| Err(anyhow::anyhow!("a filter's pad phase panicked")))
             })
             .collect()
-    });
+    })
+}
+
+/// The comparison flown while the run itself goes on: it needs only the scenario (its
+/// faults left out), and a fast-mode chain is bound by its hops, not by the cores (the
+/// default mission: 0.9 of a core in 0.4 s, measured), so the report does not wait for it
+/// after the run. Its threads run at nice [`AHEAD_NICE`]: the chain's processes go first.
+pub struct Ahead {
+    sc: Scenario,
+    handle: Option<std::thread::JoinHandle<Result<Vec<Flown>>>>,
+}
+
+/// The nice value of the comparison's threads when flown ahead (below normal, so a chain at
+/// normal priority is not slowed by it).
+const AHEAD_NICE: i32 = 10;
+
+impl Ahead {
+    /// Start flying the comparison for `sc` in the background.
+    pub fn start(sc: &Scenario) -> Ahead {
+        let owned = sc.clone();
+        let handle = std::thread::Builder::new()
+            .name("filters-ahead".into())
+            .spawn(move || {
+                // Linux: the nice value is the calling thread's (threads spawned from it
+                // inherit it); refused, the comparison runs at normal priority
+                // SAFETY: setpriority reads no memory of ours
+                let _ = unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, AHEAD_NICE) };
+                fly_all(&owned)
+            })
+            .ok();
+        Ahead {
+            sc: sc.clone(),
+            handle,
+        }
+    }
+
+    /// The comparison for `sc`: the one flown ahead if it was for the same scenario, else
+    /// flown now.
+    fn take(self, sc: &Scenario) -> Result<Vec<Flown>> {
+        match self.handle {
+            Some(h) if comparable(&self.sc, sc) => h
+                .join()
+                .unwrap_or_else(|_| Err(anyhow::anyhow!("a filter's pad phase panicked"))),
+            _ => fly_all(sc),
+        }
+    }
+}
+
+/// Two scenarios fly the same comparison: equal once their faults are left out (what
+/// [`fly`] does).
+fn comparable(a: &Scenario, b: &Scenario) -> bool {
+    let strip = |s: &Scenario| {
+        let mut s = s.clone();
+        s.faults.clear();
+        s
+    };
+    strip(a) == strip(b)
+}
+
+/// Figs. 9–10 with the three filters, and their figures in a table (`ahead`: the comparison
+/// started while the run went on, [`Ahead`]).
+pub(super) fn compare(p: &mut Page, sc: &Scenario, ahead: Option<Ahead>) -> Result<()> {
+    let flown = match ahead {
+        Some(a) => a.take(sc),
+        None => fly_all(sc),
+    };
     let cut = compare_pad_s(sc) < sc.run.pad_duration_s;
     let note = format!(
         "The run's pad phase flown again in-process once per filter (the run's scenario and \

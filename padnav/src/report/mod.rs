@@ -74,6 +74,16 @@ pub const FIGURE_IDS: &[&str] = &[
 /// Render the report page for a run: `sc` its scenario, `rec` its recording, `summary` the
 /// summary JSON (its `run.scenario` and `run.mode` name the run in the page's header).
 pub fn render(sc: &Scenario, outcome: &Outcome, summary: &Value) -> Result<String> {
+    render_with(sc, outcome, summary, None)
+}
+
+/// [`render`] with the filter comparison flown ahead ([`filters::Ahead`]).
+pub fn render_with(
+    sc: &Scenario,
+    outcome: &Outcome,
+    summary: &Value,
+    ahead: Option<filters::Ahead>,
+) -> Result<String> {
     let x = data::extract(sc, outcome);
     let mut p = Page::default();
     header(&mut p, sc, outcome, summary);
@@ -81,7 +91,12 @@ pub fn render(sc: &Scenario, outcome: &Outcome, summary: &Value) -> Result<Strin
     figures::imu(&mut p, sc, &x)?;
     figures::alignment(&mut p, sc, &x)?;
     p.section("Three fine-alignment filters");
-    filters::compare(&mut p, sc)?;
+    let t = std::time::Instant::now();
+    filters::compare(&mut p, sc, ahead)?;
+    tracing::debug!(
+        s = t.elapsed().as_secs_f64(),
+        "report: the three filters flown"
+    );
     p.section("Complementary filter");
     figures::complementary_filter(&mut p, sc)?;
     p.section("Flight");

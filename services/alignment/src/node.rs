@@ -171,7 +171,7 @@ pub fn run_with<B: Bus>(
                     pub_err.get_or_insert(err);
                 }
             };
-            if !imu_watch.observe(&s, &mut det, &mut emit) {
+            if imu_watch.observe(&s, &mut det, &mut emit).is_none() {
                 // corrupt, duplicate or late: counted; the logic below would ignore it too
                 continue;
             }

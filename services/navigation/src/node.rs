@@ -194,10 +194,11 @@ pub fn run_with<B: Bus>(
                     ));
                 }
             }
-            if !imu_watch.observe(&s, &mut det, &mut emit) {
+            // the sample's one CRC check: the service and the liftoff detector take it
+            let Some(ok) = imu_watch.observe(&s, &mut det, &mut emit) else {
                 continue;
-            }
-            svc.on_imu(&s, &mut |n| {
+            };
+            svc.on_intact_imu(ok, &mut |n| {
                 let mut m = *n;
                 m.header.t_in_ns = r.t_recv_ns;
                 if let Err(e) = nav_pub.publish(&mut m) {
@@ -230,7 +231,7 @@ pub fn run_with<B: Bus>(
             if let Some(e) = pub_err.take() {
                 return Err(e.into());
             }
-            if let Some(at) = detector.push(&s, dt) {
+            if let Some(at) = detector.push_intact(ok, dt) {
                 report.liftoff_detected_sample = Some(at);
                 let mut e = event(
                     EventKind::LiftoffDetected,

@@ -11,7 +11,7 @@ use padnav_config::FlightSoftware;
 use padnav_frames::earth::c_n_e;
 use padnav_frames::units::DEG;
 use padnav_messages::imu::{ImuDecoder, ImuIntake};
-use padnav_messages::{status, AlignHandoff, Header, ImuSample, Message, NavState};
+use padnav_messages::{status, AlignHandoff, Header, ImuSample, Intact, Message, NavState};
 
 /// Errors of the navigation service. None is fatal: the service keeps waiting for a good
 /// handoff (or keeps navigating from the first one).
@@ -224,10 +224,22 @@ impl NavigationService {
     /// One IMU sample. Before the handoff it is kept in the history ring; after it, it is
     /// integrated and one sealed `NavState` is passed to `out` (none for a rejected sample).
     pub fn on_imu(&mut self, s: &ImuSample, out: &mut impl FnMut(&NavState)) {
+        match Intact::check(s) {
+            Some(s) => self.on_intact_imu(s, out),
+            None => {
+                self.counters.received += 1;
+                self.counters.corrupt += 1;
+            }
+        }
+    }
+
+    /// [`NavigationService::on_imu`] of a sample whose CRC was checked already (by the
+    /// node's topic watch: one check per sample).
+    pub fn on_intact_imu(&mut self, s: Intact<'_, ImuSample>, out: &mut impl FnMut(&NavState)) {
         self.counters.received += 1;
         match self.phase {
-            NavPhase::AwaitingHandoff => self.buffer(s),
-            NavPhase::AwaitingSample => self.await_sample(s),
+            NavPhase::AwaitingHandoff => self.buffer(&s),
+            NavPhase::AwaitingSample => self.await_sample(&s),
             NavPhase::Running => self.integrate(s, out),
         }
     }
@@ -293,12 +305,7 @@ impl NavigationService {
                 self.counters.before_handoff += after as u64;
                 self.start(&s0);
                 report.start_seq = Some(sample_seq);
-                let before = self.counters.integrated;
-                for j in after..self.ring_len {
-                    let s = self.ring[(self.ring_start + j) % cap];
-                    self.integrate(&s, out);
-                }
-                report.caught_up = self.counters.integrated - before;
+                report.caught_up = self.catch_up(after, out);
             }
             (None, _) => {
                 self.counters.before_handoff += self.ring_len as u64;
@@ -310,12 +317,7 @@ impl NavigationService {
                 self.start(&s0);
                 report.start_seq = Some(s0.header.seq);
                 report.samples_lost = self.counters.lost_at_handoff;
-                let before = self.counters.integrated;
-                for j in (i + 1)..self.ring_len {
-                    let s = self.ring[(self.ring_start + j) % cap];
-                    self.integrate(&s, out);
-                }
-                report.caught_up = self.counters.integrated - before;
+                report.caught_up = self.catch_up(i + 1, out);
             }
         }
         self.ring_start = 0;
@@ -373,11 +375,22 @@ impl NavigationService {
         self.phase = NavPhase::Running;
     }
 
-    fn buffer(&mut self, s: &ImuSample) {
-        if !s.crc_ok() {
-            self.counters.corrupt += 1;
-            return;
+    /// Integrate the ring's samples from index `from` on (at the handoff); returns how many
+    /// were integrated. The ring holds only intact samples; the plain copies are checked
+    /// again here, once, at the handoff, not on the 100 Hz path.
+    fn catch_up(&mut self, from: usize, out: &mut impl FnMut(&NavState)) -> u64 {
+        let before = self.counters.integrated;
+        let cap = self.ring.len();
+        for j in from..self.ring_len {
+            let s = self.ring[(self.ring_start + j) % cap];
+            if let Some(s) = Intact::check(&s) {
+                self.integrate(s, out);
+            }
         }
+        self.counters.integrated - before
+    }
+
+    fn buffer(&mut self, s: &ImuSample) {
         let seq = s.header.seq;
         if let Some(newest) = self.ring_newest {
             if seq == newest {
@@ -403,10 +416,6 @@ impl NavigationService {
     }
 
     fn await_sample(&mut self, s: &ImuSample) {
-        if !s.crc_ok() {
-            self.counters.corrupt += 1;
-            return;
-        }
         let Some(h) = self.handoff_seq else { return };
         if s.header.seq < h {
             self.counters.before_handoff += 1;
@@ -433,11 +442,11 @@ impl NavigationService {
         self.phase = NavPhase::Running;
     }
 
-    fn integrate(&mut self, s: &ImuSample, out: &mut impl FnMut(&NavState)) {
+    fn integrate(&mut self, s: Intact<'_, ImuSample>, out: &mut impl FnMut(&NavState)) {
         if let (None, Some(h)) = (self.first_integrated_seq, self.handoff_seq) {
             // started from the counts the handoff carried, before its own sample came: that
             // sample is the reference itself, the ones before it are the pad's
-            if s.crc_ok() && s.header.seq <= h {
+            if s.header.seq <= h {
                 if s.header.seq < h {
                     self.counters.before_handoff += 1;
                 }
@@ -445,7 +454,8 @@ impl NavigationService {
             }
         }
         let prev = self.decoder.last().copied();
-        let (dtheta_s_rad, dv_s_mps, intervals) = match self.decoder.push(s) {
+        let (dtheta_s_rad, dv_s_mps, intervals) = match self.decoder.push_intact(s, |_, _, _| true)
+        {
             ImuIntake::Step {
                 dtheta_s_rad,
                 dv_s_mps,

@@ -7,7 +7,7 @@
 //! - a duplicate (same `seq` again) or an older sample is ignored and counted;
 //! - a sample whose CRC does not match is rejected and counted.
 
-use crate::{ImuSample, Message};
+use crate::{ImuSample, Intact};
 
 /// What one pushed sample yields.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,10 +128,22 @@ impl ImuDecoder {
         s: &ImuSample,
         plausible: impl FnOnce(&[f64; 3], &[f64; 3], u64) -> bool,
     ) -> ImuIntake {
-        if !s.crc_ok() {
-            self.counters.corrupt += 1;
-            return ImuIntake::Corrupt;
+        match Intact::check(s) {
+            Some(s) => self.push_intact(s, plausible),
+            None => {
+                self.counters.corrupt += 1;
+                ImuIntake::Corrupt
+            }
         }
+    }
+
+    /// [`ImuDecoder::push_checked`] of a sample whose CRC was checked already.
+    pub fn push_intact(
+        &mut self,
+        s: Intact<'_, ImuSample>,
+        plausible: impl FnOnce(&[f64; 3], &[f64; 3], u64) -> bool,
+    ) -> ImuIntake {
+        let s: &ImuSample = &s;
         if !pulse_weights_ok(s) {
             self.counters.nonfinite += 1;
             return ImuIntake::NonFinite;
@@ -245,6 +257,7 @@ impl FreezeMonitor {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Message;
 
     #[test]
     fn a_frozen_stream_is_found_at_the_limit_and_released_when_it_moves() {
@@ -374,11 +387,26 @@ impl LiftoffDetector {
         if self.detected.is_some() {
             return None;
         }
+        match Intact::check(s) {
+            Some(s) => self.push_intact(s, dt_s),
+            None => {
+                // counted by the decoder as corrupt
+                let _ = self.decoder.push(s);
+                None
+            }
+        }
+    }
+
+    /// [`LiftoffDetector::push`] of a sample whose CRC was checked already.
+    pub fn push_intact(&mut self, s: Intact<'_, ImuSample>, dt_s: f64) -> Option<u64> {
+        if self.detected.is_some() {
+            return None;
+        }
         if let ImuIntake::Step {
             dv_s_mps,
             intervals,
             ..
-        } = self.decoder.push(s)
+        } = self.decoder.push_intact(s, |_, _, _| true)
         {
             let t = dt_s * intervals as f64;
             let f =

@@ -69,6 +69,26 @@ pub trait Message: Pod + ZeroCopySend + core::fmt::Debug + Send + 'static {
     }
 }
 
+/// A message whose CRC was checked: [`Intact::check`] is the only way to make one, so a
+/// consumer handed one does not check it again (one CRC per sample on a node's path: the
+/// topic watch checks, the logic after it takes the `Intact`).
+#[derive(Debug, Clone, Copy)]
+pub struct Intact<'a, M>(&'a M);
+
+impl<'a, M: Message> Intact<'a, M> {
+    /// `Some` when `m`'s stored CRC matches its payload.
+    pub fn check(m: &'a M) -> Option<Self> {
+        m.crc_ok().then_some(Intact(m))
+    }
+}
+
+impl<M> core::ops::Deref for Intact<'_, M> {
+    type Target = M;
+    fn deref(&self) -> &M {
+        self.0
+    }
+}
+
 /// The CRC check of a payload known only as bytes (a recording, a packet): the header's
 /// `crc` field (CRC-32 over the payload with the field zeroed) against the bytes; `false`
 /// for a payload shorter than the header.

@@ -16,7 +16,7 @@ use padnav_faults::{BusInjector, FaultReport, FaultyPublisher, FaultyReceiver};
 use padnav_messages::imu::{FreezeMonitor, ImuCounters};
 use padnav_messages::seq::{SeqMonitor, SeqVerdict};
 use padnav_messages::status::{self, EventKind, ServiceId};
-use padnav_messages::{ImuSample, Message, SequenceEvent, Topic};
+use padnav_messages::{ImuSample, Intact, Message, SequenceEvent, Topic};
 
 const KINDS: usize = EventKind::DETECTIONS.len();
 /// Topic ids run 1..=9; slot 0 is "no topic" (a dead node, a restart).
@@ -166,12 +166,23 @@ impl TopicWatch {
         det: &mut Detections,
         emit: &mut impl FnMut(SequenceEvent),
     ) -> SeqVerdict {
-        let v = self.seq.push(m);
+        self.observe_intact(m, det, emit).0
+    }
+
+    /// [`TopicWatch::observe`], handing out the message's one CRC check: `Some` when intact.
+    pub fn observe_intact<'a, M: Message>(
+        &mut self,
+        m: &'a M,
+        det: &mut Detections,
+        emit: &mut impl FnMut(SequenceEvent),
+    ) -> (SeqVerdict, Option<Intact<'a, M>>) {
+        let intact = Intact::check(m);
         let h = m.header();
+        let v = self.seq.push_checked(intact.is_some(), h.seq);
         if let Some(e) = det.seq_verdict(self.topic, v, h.sample_seq, h.t_sample_ns) {
             emit(e);
         }
-        v
+        (v, intact)
     }
 
     /// The stream ended at `last_seq`: count the samples that never came at its tail.
@@ -212,17 +223,18 @@ impl Default for ImuWatch {
 }
 
 impl ImuWatch {
-    /// Watch one received sample (before the consumer's logic). Returns whether the
-    /// consumer may use it: new (in order, intact) with finite, positive pulse weights;
-    /// everything else is counted here and must be ignored.
-    pub fn observe(
+    /// Watch one received sample (before the consumer's logic). Returns it, its CRC checked
+    /// (the sample's one check: the consumer's logic takes the [`Intact`]), when the consumer
+    /// may use it: new (in order, intact) with finite, positive pulse weights; everything else
+    /// is counted here and must be ignored (`None`).
+    pub fn observe<'a>(
         &mut self,
-        s: &ImuSample,
+        s: &'a ImuSample,
         det: &mut Detections,
         emit: &mut impl FnMut(SequenceEvent),
-    ) -> bool {
-        let v = self.topic.observe(s, det, emit);
-        if let SeqVerdict::New { .. } = v {
+    ) -> Option<Intact<'a, ImuSample>> {
+        let (v, intact) = self.topic.observe_intact(s, det, emit);
+        if let (SeqVerdict::New { .. }, Some(intact)) = (v, intact) {
             let (k, t) = (s.header.seq, s.header.t_sample_ns);
             if !padnav_messages::imu::pulse_weights_ok(s) {
                 emit(det.note(
@@ -232,7 +244,7 @@ impl ImuWatch {
                     t,
                     k as f64,
                 ));
-                return false;
+                return None;
             }
             match self.freeze.push(s) {
                 Some(true) => {
@@ -258,9 +270,9 @@ impl ImuWatch {
                     k as f64,
                 ));
             }
-            return true;
+            return Some(intact);
         }
-        false
+        None
     }
 }
 

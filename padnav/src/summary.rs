@@ -811,11 +811,15 @@ pub fn write(
 pub fn conclude(
     sc: &Scenario,
     scenario_name: &str,
-    run: &ChainRun,
+    run: &mut ChainRun,
     ahead: Option<crate::report::filters::Ahead>,
 ) -> Result<(Summary, Option<Outcome>)> {
     let t = std::time::Instant::now();
-    let o = Outcome::read(&run.dir, sc)?;
+    let o = match run.followed.take() {
+        Some(o) => o?,
+        None => Outcome::read(&run.dir, sc)?,
+    };
+    let run: &ChainRun = run;
     tracing::debug!(
         s = t.elapsed().as_secs_f64(),
         "products: the recording read"

@@ -798,3 +798,24 @@ fn a_child_of_another_build_is_refused_by_name() {
         assert!(!all.contains(s), "{s} is this build, yet named: {all}");
     }
 }
+
+/// Issue 14: a fast run's products read the recording while it is written
+/// (`Outcome::follow`); what they read is what a reading after the run gives, from the same
+/// bytes (the whole `Outcome`, every float to its last bit through `{:?}`).
+#[test]
+fn the_recording_read_while_written_equals_the_recording_read_after() {
+    let scratch = Scratch::new("chain");
+    let sc = short_mission(7);
+    let mut run = run_processes(&sc, Mode::Fast, &scratch.join("follow"), false).unwrap();
+    let followed = run
+        .followed
+        .take()
+        .expect("a fast run reads its recording while it is written")
+        .unwrap()
+        .expect("a recording");
+    let after = padnav::chain::Outcome::read(&run.dir, &sc)
+        .unwrap()
+        .expect("a recording");
+    assert!(followed.segments >= 1);
+    assert_eq!(format!("{followed:?}"), format!("{after:?}"));
+}

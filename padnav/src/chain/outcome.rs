@@ -29,6 +29,8 @@ use padnav_telemetry::reader::RecordReader;
 use padnav_telemetry::record::Recording;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 /// Points per plotted series at most: 1,000 min/max buckets keep every excursion visible
 /// on a ~900 px wide plot and keep the full 97,000-sample mission's page near 1 MB.
@@ -49,6 +51,9 @@ pub struct ChainRun {
     pub wall_s: f64,
     /// What flightctl saw: how the run ended, each service's fate, the detections.
     pub report: SequenceReport,
+    /// The recording read while it was written ([`Outcome::follow`], fast mode), for the
+    /// products to take; `None`: they read it after the run.
+    pub followed: Option<Result<Option<Outcome>>>,
 }
 
 impl ChainRun {
@@ -720,20 +725,59 @@ impl Outcome {
     /// Read every segment of the recording in `dir` once and keep what the run's products
     /// need. `None` when there is no recording at all (the recorder never wrote one).
     pub fn read(dir: &Path, sc: &Scenario) -> Result<Option<Outcome>> {
-        let n = padnav_telemetry::next_segment(dir);
-        if n == 0 {
-            return Ok(None);
-        }
+        Self::read_following(dir, sc, &|| true)
+    }
+
+    /// [`Outcome::read`] while the recording is still being written, in a thread: a fast
+    /// run's products are then read during the mission, not after it (the default mission's
+    /// 70 MB took 0.15 s after the run). It waits at the recording's end for more until
+    /// `ended` is set (every service has exited: nothing more will be written); the result
+    /// is the one [`Outcome::read`] gives after the run, from the same bytes.
+    pub fn follow(
+        dir: PathBuf,
+        sc: Scenario,
+        ended: Arc<AtomicBool>,
+    ) -> std::io::Result<std::thread::JoinHandle<Result<Option<Outcome>>>> {
+        std::thread::Builder::new()
+            .name("outcome-follow".into())
+            .spawn(move || Self::read_following(&dir, &sc, &|| ended.load(Ordering::Acquire)))
+    }
+
+    /// Every segment, each read up to its end once `ended()` holds or the next segment
+    /// exists (its recorder died and a new one took over).
+    fn read_following(
+        dir: &Path,
+        sc: &Scenario,
+        ended: &(dyn Fn() -> bool + Sync),
+    ) -> Result<Option<Outcome>> {
         let mut b = Builder::new(sc);
         let mut notes = Vec::new();
-        for seg in 0..n {
+        // (segment, its truncation) — whether another segment follows is known at the end
+        let mut truncations: Vec<(usize, String)> = Vec::new();
+        let mut seg = 0;
+        loop {
             let path = dir.join(padnav_telemetry::segment_file(seg));
+            // the segment exists, or the run is over without it
+            while !path.exists() {
+                if ended() {
+                    break;
+                }
+                std::thread::sleep(FOLLOW_POLL);
+            }
+            if !path.exists() {
+                break;
+            }
+            let next = dir.join(padnav_telemetry::segment_file(seg + 1));
             let f = std::fs::File::open(&path)
                 .with_context(|| format!("opening {}", path.display()))?;
-            let mut rd = match RecordReader::new(std::io::BufReader::with_capacity(1 << 16, f)) {
+            let finished = || ended() || next.exists();
+            let follow = Follow { f, finished };
+            let mut rd = match RecordReader::new(std::io::BufReader::with_capacity(1 << 16, follow))
+            {
                 Ok(r) => r,
                 Err(e) => {
                     notes.push(format!("segment {seg} unreadable: {e}"));
+                    seg += 1;
                     continue;
                 }
             };
@@ -757,18 +801,53 @@ impl Outcome {
                 ));
             }
             if let Some(t) = &st.truncation {
-                if seg + 1 < n {
-                    notes.push(format!(
-                        "segment {seg} ends early (its recorder was killed; segment {} follows): {t}",
-                        seg + 1
-                    ));
-                } else {
-                    notes.push(format!("segment {seg}: {t}"));
-                }
+                truncations.push((seg, t.clone()));
+            }
+            seg += 1;
+        }
+        let n = seg;
+        if n == 0 {
+            return Ok(None);
+        }
+        for (seg, t) in truncations {
+            if seg + 1 < n {
+                notes.push(format!(
+                    "segment {seg} ends early (its recorder was killed; segment {} follows): {t}",
+                    seg + 1
+                ));
+            } else {
+                notes.push(format!("segment {seg}: {t}"));
             }
         }
         b.o.truncation = (!notes.is_empty()).then(|| notes.join("; "));
         Ok(Some(b.finish()))
+    }
+}
+
+/// How often a followed recording is looked at again at its end (a fast run writes it in
+/// 64 KiB blocks, ~0.5 ms apart).
+const FOLLOW_POLL: std::time::Duration = std::time::Duration::from_millis(2);
+
+/// A file still being written: a read at its end waits for more, every [`FOLLOW_POLL`],
+/// until `finished()` says nothing more will come (then one last read takes what came
+/// before it said so).
+struct Follow<F> {
+    f: std::fs::File,
+    finished: F,
+}
+
+impl<F: Fn() -> bool> std::io::Read for Follow<F> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        loop {
+            let n = self.f.read(buf)?;
+            if n > 0 || buf.is_empty() {
+                return Ok(n);
+            }
+            if (self.finished)() {
+                return self.f.read(buf);
+            }
+            std::thread::sleep(FOLLOW_POLL);
+        }
     }
 }
 

@@ -35,6 +35,8 @@ pub fn run_processes_with(
     crate::flightctl::sequencer::check_plan(&plan, mode).map_err(crate::Refused)?;
     // mission time 0 is now in UTC unless `[time] utc_start` says otherwise; every process
     // of the run reads it from the resolved scenario below
+    // the products read the recording with the scenario as given (the caller's)
+    let given = sc.clone();
     let mut sc = sc.clone();
     sc.time
         .resolve_utc_start(padnav_telemetry::timecode::wall_clock_unix_ns());
@@ -66,6 +68,17 @@ pub fn run_processes_with(
             dir.display()
         );
     }
+    // fast mode: the products' reading of the recording goes on while it is written
+    let ended = Arc::new(AtomicBool::new(false));
+    let follower = match mode {
+        Mode::Fast => Some(
+            crate::chain::Outcome::follow(dir.clone(), given.clone(), Arc::clone(&ended))
+                .context("starting the recording's reader")?,
+        ),
+        Mode::Realtime => None,
+    };
+    // whatever way this returns, the reader stops waiting
+    let _end = SetOnDrop(Arc::clone(&ended));
     let t0 = std::time::Instant::now();
     let mut children = Processes::spawn(Launch {
         run_id: run_id.as_str().to_string(),
@@ -120,6 +133,12 @@ pub fn run_processes_with(
         b.finish_and_clear();
     }
     children.kill_all();
+    // every service has exited: nothing more will be written
+    ended.store(true, Ordering::Release);
+    let followed = follower.map(|h| {
+        h.join()
+            .unwrap_or_else(|_| Err(anyhow::anyhow!("the recording's reader panicked")))
+    });
     let _ = bus.remove_run_resources();
     tracing::debug!(s = t0.elapsed().as_secs_f64(), "chain: sequence ended");
     let report = res?;
@@ -128,6 +147,7 @@ pub fn run_processes_with(
         mode,
         wall_s: t0.elapsed().as_secs_f64(),
         report,
+        followed,
     })
 }
 
@@ -143,5 +163,14 @@ fn live_text(live: &crate::flightctl::LiveStatus) -> String {
             vz_mps * 1e3
         ),
         (None, None) => String::new(),
+    }
+}
+
+/// Sets its flag when dropped.
+struct SetOnDrop(Arc<AtomicBool>);
+
+impl Drop for SetOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Release);
     }
 }

@@ -93,10 +93,10 @@ pub fn run(a: &LatencyArgs) -> Result<i32> {
     // measurement's, not the report's
     let load_report = load.as_mut().map(|l| l.report());
     drop(load);
-    let run = chain?;
+    let mut run = chain?;
     let bare = bare.context("the bare iceoryx2 hop")?;
     let load_report = load_report.transpose()?;
-    let (s, o) = crate::summary::conclude(&sc, "padnav latency", &run, None)?;
+    let (s, o) = crate::summary::conclude(&sc, "padnav latency", &mut run, None)?;
     crate::summary::print(&s, o.as_ref(), &run);
     let Some(l) = crate::summary::read_latency(&run.dir) else {
         bail!("the telemetry service wrote no latency summary");

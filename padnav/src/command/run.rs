@@ -37,8 +37,8 @@ pub fn run(a: &RunArgs) -> Result<i32> {
     // the report's filter comparison needs only the scenario: in fast mode it is flown while
     // the chain runs (in real time it waits: nothing competes with the measured loop)
     let ahead = (mode == Mode::Fast).then(|| crate::report::filters::Ahead::start(&sc));
-    let run = run_processes_with(&sc, mode, &root, std::io::stderr().is_terminal(), exe)?;
-    let (s, o) = crate::summary::conclude(&sc, &origin, &run, ahead)?;
+    let mut run = run_processes_with(&sc, mode, &root, std::io::stderr().is_terminal(), exe)?;
+    let (s, o) = crate::summary::conclude(&sc, &origin, &mut run, ahead)?;
     crate::summary::print(&s, o.as_ref(), &run);
     if s.verdict != crate::verdict::Verdict::Nominal {
         // for scripts that read stderr: the one line that says what went wrong

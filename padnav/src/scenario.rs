@@ -86,3 +86,13 @@ pub fn load_with_text(
     };
     Ok((sc, text))
 }
+
+/// What the alignment process is started with, made of the scenario: the flight software's
+/// configuration and the simulated world's coarse-result test perturbation (the paper's
+/// case); the navigation takes `sc.flight_software()` alone.
+pub fn align_setup(sc: &Scenario) -> padnav_align::node::AlignSetup {
+    padnav_align::node::AlignSetup {
+        flight: sc.flight_software(),
+        coarse_perturbation_rad: sc.coarse_perturbation_rad(),
+    }
+}

@@ -56,7 +56,7 @@ pub fn run_processes_with(
     let bus = IpcBus::with_qos(
         run_id.clone(),
         "flightctl",
-        padnav_runtime::plan::qos(sc, mode),
+        padnav_runtime::plan::qos(&sc.run_plan(), mode),
     )
     .context("creating the flightctl iceoryx2 node")?;
     if show_progress && !sc.faults.is_empty() {

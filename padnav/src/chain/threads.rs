@@ -37,12 +37,12 @@ pub fn run_threads(sc: &Scenario, mode: Mode) -> Result<Recording> {
     type NodeFn = fn(&LocalBus, &Scenario, Mode) -> Result<(), String>;
     let nodes: [(ServiceId, NodeFn); 3] = [
         (ServiceId::Navigation, |b, s, m| {
-            padnav_nav::node::run(b, s, m)
+            padnav_nav::node::run(b, &s.flight_software(), &s.run_plan(), m)
                 .map(|_| ())
                 .map_err(|e| e.to_string())
         }),
         (ServiceId::Alignment, |b, s, m| {
-            padnav_align::node::run(b, s, m)
+            padnav_align::node::run(b, &crate::scenario::align_setup(s), &s.run_plan(), m)
                 .map(|_| ())
                 .map_err(|e| e.to_string())
         }),

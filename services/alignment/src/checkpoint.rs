@@ -4,7 +4,7 @@
 
 use crate::{AlignSnapshot, Phase, KF_STATES};
 use nalgebra::{Matrix3, Vector3};
-use padnav_config::FilterKind;
+use padnav_flight::FilterKind;
 use padnav_messages::ImuSample;
 
 /// Why a checkpoint cannot be used.

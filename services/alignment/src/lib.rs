@@ -46,7 +46,7 @@ pub use params::{AlignParams, FilterKind, KfParams};
 pub use stuck::{StuckAxis, StuckAxisMonitor, StuckBudget, StuckThreshold};
 
 use nalgebra::{Matrix3, Vector3};
-use padnav_config::FlightSoftware;
+use padnav_flight::FlightSoftware;
 use padnav_messages::imu::{ImuCounters, ImuDecoder, ImuIntake};
 use padnav_messages::status::{self, AlignPhase};
 use padnav_messages::{AlignHandoff, AlignState, ImuSample, Message, OpticalAzimuth};

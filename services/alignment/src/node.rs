@@ -9,13 +9,14 @@
 use crate::checkpoint::AlignCheckpoint;
 use crate::AlignmentService;
 use padnav_bus::{wait_any, Bus, PubConfig, Publish, Receive, WakeSource};
-use padnav_config::Scenario;
+use padnav_flight::FlightSoftware;
 use padnav_messages::imu::LiftoffDetector;
 use padnav_messages::seq::SeqVerdict;
 use padnav_messages::status::{CommandKind, EventKind, ServiceId};
 use padnav_messages::{
     AlignHandoff, AlignState, ImuSample, Message, OpticalAzimuth, SequenceEvent, Topic,
 };
+use padnav_plan::RunPlan;
 use padnav_runtime::detect::{
     decoder_detections, faulty_pub, faulty_sub, Detections, FaultAccount, TopicWatch,
 };
@@ -37,24 +38,51 @@ pub struct AlignReport {
     pub faults: FaultAccount,
 }
 
-/// Run the alignment node to the end of the scenario.
-pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<AlignReport, NodeError> {
-    run_with(bus, sc, mode, &Checkpoints::off())
+/// What the alignment process is started with: the flight software's configuration and,
+/// in a simulated chain, the world's test perturbation of the coarse result (the paper's
+/// case: `[alignment] initial_error_arcsec`, applied through the service's named test
+/// hook). Zero on a flight computer: [`AlignSetup::flight`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct AlignSetup {
+    pub flight: FlightSoftware,
+    /// Roll, pitch, yaw added to what coarse alignment hands fine alignment (rad).
+    pub coarse_perturbation_rad: [f64; 3],
 }
 
-/// [`run`] with checkpoints (a scenario that restarts the alignment), or resuming from one
-/// (the restarted process).
+impl AlignSetup {
+    /// The flight software's configuration alone, no test perturbation.
+    pub fn flight(flight: FlightSoftware) -> Self {
+        AlignSetup {
+            flight,
+            coarse_perturbation_rad: [0.0; 3],
+        }
+    }
+}
+
+/// Run the alignment node to the end of the mission.
+pub fn run<B: Bus>(
+    bus: &B,
+    setup: &AlignSetup,
+    plan: &RunPlan,
+    mode: Mode,
+) -> Result<AlignReport, NodeError> {
+    run_with(bus, setup, plan, mode, &Checkpoints::off())
+}
+
+/// [`run`] with checkpoints (a run that restarts the alignment), or resuming from one (the
+/// restarted process).
 pub fn run_with<B: Bus>(
     bus: &B,
-    sc: &Scenario,
+    setup: &AlignSetup,
+    plan: &RunPlan,
     mode: Mode,
     ckpts: &Checkpoints,
 ) -> Result<AlignReport, NodeError> {
     // the flight software's configuration alone; the simulated world's coarse-result
     // perturbation (the paper's case) enters through the service's named test hook
-    let fs = sc.flight_software();
+    let fs = &setup.flight;
     let mut svc =
-        AlignmentService::new(&fs).with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
+        AlignmentService::new(fs).with_coarse_perturbation_for_test(setup.coarse_perturbation_rad);
     let resumed: Option<AlignCheckpoint> = ckpts.load()?;
     // a replacement without a checkpoint is cold; one with it resumes (below)
     let mut resume = if ckpts.resume {
@@ -73,7 +101,7 @@ pub fn run_with<B: Bus>(
             "alignment: resuming from its checkpoint"
         );
     }
-    let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc, ServiceId::Alignment)?;
+    let hbp = NodeCtx::<B>::publishers_with_faults(bus, plan, ServiceId::Alignment)?;
     let n_state = Topic::AlignState.subscribers().len();
     let n_handoff = Topic::AlignHandoff.subscribers().len();
     let n_ev = Topic::SequenceEvents.subscribers().len();
@@ -82,16 +110,17 @@ pub fn run_with<B: Bus>(
         first_seq: svc.next_state_seq(),
         ..data_pub(mode, Topic::AlignState)
     };
-    let mut state_pub = faulty_pub::<B, AlignState>(bus, &state_cfg, sc)?;
+    let mut state_pub = faulty_pub::<B, AlignState>(bus, &state_cfg, plan)?;
     let mut handoff_pub =
-        faulty_pub::<B, AlignHandoff>(bus, &event_pub(mode, Topic::AlignHandoff), sc)?;
-    let mut ev = faulty_pub::<B, SequenceEvent>(bus, &event_pub(mode, Topic::SequenceEvents), sc)?;
+        faulty_pub::<B, AlignHandoff>(bus, &event_pub(mode, Topic::AlignHandoff), plan)?;
+    let mut ev =
+        faulty_pub::<B, SequenceEvent>(bus, &event_pub(mode, Topic::SequenceEvents), plan)?;
     // a replacement catches up from the sensor's history
-    let mut imu = faulty_sub::<B, ImuSample>(bus, &resume.imu_sub(), sc, me)?;
+    let mut imu = faulty_sub::<B, ImuSample>(bus, &resume.imu_sub(), plan, me)?;
     let mut opt = faulty_sub::<B, OpticalAzimuth>(
         bus,
         &sub(Topic::OpticalAzimuth.publishers().len()),
-        sc,
+        plan,
         me,
     )?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Alignment, mode, hbp)?;

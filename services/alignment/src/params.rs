@@ -4,8 +4,8 @@
 
 use crate::schedule::{AxisModel, Gains, ScheduleDesign};
 use nalgebra::{Matrix3, Vector3};
-pub use padnav_config::FilterKind;
-use padnav_config::FlightSoftware;
+pub use padnav_flight::FilterKind;
+use padnav_flight::FlightSoftware;
 use padnav_frames::earth::{gravity_n, w_ie_n, Geodetic};
 use padnav_frames::units::{ARCSEC, DEG, DEGPH, UG};
 

@@ -1,14 +1,15 @@
 //! `padnav service alignment` — the alignment process: a thin shell over [`crate::node`].
 
+use crate::node::AlignSetup;
 use anyhow::{Context, Result};
 use padnav_runtime::shell;
 
 /// The service process's body: `padnav service <name> …` runs it under the common shell
-/// (`padnav_runtime::shell::run`).
-pub fn run(args: &shell::Args) -> Result<()> {
+/// (`padnav_runtime::shell::run`); the caller's loader made its [`AlignSetup`] of the scenario.
+pub fn run(args: &shell::Args<AlignSetup>) -> Result<()> {
     let bus = args.bus("align").context("creating the iceoryx2 node")?;
     let ckpts = args.checkpoints(padnav_messages::status::ServiceId::Alignment);
-    let r = crate::node::run_with(&bus, &args.scenario, args.mode, &ckpts)?;
+    let r = crate::node::run_with(&bus, &args.config, &args.plan, args.mode, &ckpts)?;
     tracing::info!(last = r.last_sample, detected = ?r.liftoff_detected_sample, "alignment done");
     if let Some(dir) = &args.out {
         r.faults

@@ -63,7 +63,7 @@
 //!
 //! Pure and allocation-free: a fixed ring of [`MAX_WINDOW_SAMPLES`] entries inline.
 
-use padnav_config::{FlightSoftware, PadEnvelope, DATASHEET_SIGMAS, PRIOR_SIGMAS};
+use padnav_flight::{FlightSoftware, PadEnvelope, DATASHEET_SIGMAS, PRIOR_SIGMAS};
 use padnav_frames::earth::W_IE_RADPS;
 use padnav_frames::units::{ARCSEC, DEG, DEGPH};
 

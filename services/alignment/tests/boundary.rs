@@ -1,9 +1,10 @@
 //! The alignment is flight software: it is built from the flight configuration
-//! (`padnav_config::FlightSoftware`: datasheet, surveyed site, gains, envelope) and never
-//! names the simulated world. Its only contact with the whole scenario is the node's
-//! transport plumbing (fault injection and restarts, which padnav-runtime takes from the
-//! scenario) and two calls: `sc.flight_software()` and the simulated chain's named test
-//! perturbation `sc.coarse_perturbation_rad()`.
+//! (`padnav_flight::FlightSoftware`: datasheet, surveyed site, gains, envelope) and the
+//! run's plan (`padnav_plan::RunPlan`: the faults its ports inject, restarts), and never
+//! names the simulated world. Its one contact with the world is the simulated chain's named
+//! test perturbation of the coarse result, handed to it as a number (`AlignSetup`). The crate
+//! graph shows the boundary: the alignment depends on neither the scenario (padnav-config)
+//! nor the simulator (padnav-sensor), so its code cannot name a truth field.
 
 use std::path::Path;
 
@@ -11,6 +12,13 @@ use std::path::Path;
 fn no_source_file_names_the_simulated_world() {
     padnav_testkit::boundary::assert_flight_only(
         &Path::new(env!("CARGO_MANIFEST_DIR")).join("src"),
-        &["flight_software()", "coarse_perturbation_rad()"],
+    );
+}
+
+#[test]
+fn the_crate_depends_on_neither_the_scenario_nor_the_simulator() {
+    padnav_testkit::graph::assert_no_normal_dependency(
+        env!("CARGO_PKG_NAME"),
+        &["padnav-config", "padnav-sensor"],
     );
 }

@@ -8,10 +8,11 @@
 use crate::checkpoint::NavCheckpoint;
 use crate::{NavPhase, NavigationService};
 use padnav_bus::{wait_any, Bus, BusError, PubConfig, Publish, Receive, WakeSource};
-use padnav_config::Scenario;
+use padnav_flight::FlightSoftware;
 use padnav_messages::imu::LiftoffDetector;
 use padnav_messages::status::{EventKind, ServiceId};
 use padnav_messages::{AlignHandoff, ImuSample, NavState, SequenceEvent, Topic};
+use padnav_plan::RunPlan;
 use padnav_runtime::detect::{faulty_pub, faulty_sub, Detections, FaultAccount, TopicWatch};
 use padnav_runtime::restart::{Checkpoints, Resume};
 use padnav_runtime::{
@@ -34,9 +35,15 @@ pub struct NavReport {
 /// liftoff, well over the 19 ms its creation took at worst (measured).
 const LISTEN_LEAD_SAMPLES: u64 = 100;
 
-/// Run the navigation node to the end of the scenario.
-pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, NodeError> {
-    run_with(bus, sc, mode, &Checkpoints::off())
+/// Run the navigation node to the end of the mission: built from the flight software's
+/// configuration, its ports from the run's plan (faults, restarts).
+pub fn run<B: Bus>(
+    bus: &B,
+    fs: &FlightSoftware,
+    plan: &RunPlan,
+    mode: Mode,
+) -> Result<NavReport, NodeError> {
+    run_with(bus, fs, plan, mode, &Checkpoints::off())
 }
 
 /// [`run`] with checkpoints (a scenario that restarts the navigation), or resuming from one
@@ -45,12 +52,12 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<NavReport, Node
 /// DEGRADED with its length.
 pub fn run_with<B: Bus>(
     bus: &B,
-    sc: &Scenario,
+    fs: &FlightSoftware,
+    plan: &RunPlan,
     mode: Mode,
     ckpts: &Checkpoints,
 ) -> Result<NavReport, NodeError> {
-    let fs = sc.flight_software();
-    let mut svc = NavigationService::new(&fs);
+    let mut svc = NavigationService::new(fs);
     let resumed: Option<NavCheckpoint> = ckpts.load()?;
     // a replacement without a checkpoint is cold; one with it resumes (below)
     let mut resume = if ckpts.resume {
@@ -69,7 +76,7 @@ pub fn run_with<B: Bus>(
             "navigation: resuming from its checkpoint"
         );
     }
-    let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc, ServiceId::Navigation)?;
+    let hbp = NodeCtx::<B>::publishers_with_faults(bus, plan, ServiceId::Navigation)?;
     let n_nav = Topic::NavState.subscribers().len();
     let n_ev = Topic::SequenceEvents.subscribers().len();
     let me = ServiceId::Navigation;
@@ -77,12 +84,13 @@ pub fn run_with<B: Bus>(
         first_seq: resumed.as_ref().map_or(0, |c| c.next_out_seq),
         ..data_pub(mode, Topic::NavState)
     };
-    let mut nav_pub = faulty_pub::<B, NavState>(bus, &nav_cfg, sc)?;
-    let mut ev = faulty_pub::<B, SequenceEvent>(bus, &event_pub(mode, Topic::SequenceEvents), sc)?;
+    let mut nav_pub = faulty_pub::<B, NavState>(bus, &nav_cfg, plan)?;
+    let mut ev =
+        faulty_pub::<B, SequenceEvent>(bus, &event_pub(mode, Topic::SequenceEvents), plan)?;
     // a replacement catches up from the sensor's history
-    let mut imu = faulty_sub::<B, ImuSample>(bus, &resume.imu_sub(), sc, me)?;
+    let mut imu = faulty_sub::<B, ImuSample>(bus, &resume.imu_sub(), plan, me)?;
     let mut handoff =
-        faulty_sub::<B, AlignHandoff>(bus, &sub(Topic::AlignHandoff.publishers().len()), sc, me)?;
+        faulty_sub::<B, AlignHandoff>(bus, &sub(Topic::AlignHandoff.publishers().len()), plan, me)?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Navigation, mode, hbp)?;
     let t = handshake_timeout();
     if !resume.is_replacement() {

@@ -2,7 +2,7 @@
 //! named limits of the service.
 
 use nalgebra::{Matrix3, Vector3};
-use padnav_config::FlightSoftware;
+use padnav_flight::FlightSoftware;
 use padnav_frames::earth::{c_n_e, geodetic_to_ecef, Geodetic};
 use padnav_messages::AlignHandoff;
 

@@ -7,7 +7,7 @@ use crate::params::{
     MAX_BODY_RATE_RADPS, MAX_CONSECUTIVE_IMPLAUSIBLE, MAX_SPECIFIC_FORCE_MPS2,
 };
 use nalgebra::{Matrix3, Vector3};
-use padnav_config::FlightSoftware;
+use padnav_flight::FlightSoftware;
 use padnav_frames::earth::c_n_e;
 use padnav_frames::units::DEG;
 use padnav_messages::imu::{ImuDecoder, ImuIntake};
@@ -602,7 +602,7 @@ fn check_handoff(h: &AlignHandoff) -> Result<(), &'static str> {
 }
 
 /// The datasheet's ARW (deg/√h) and VRW (m/s/√h) in SI (rad/√s, m/s/√s): / 60 for √h.
-pub fn noise_from_datasheet(d: &padnav_config::Datasheet) -> NoiseDensities {
+pub fn noise_from_datasheet(d: &padnav_flight::Datasheet) -> NoiseDensities {
     NoiseDensities {
         arw_rad_per_rts: d.gyro_arw_deg_per_rthr * DEG / 60.0,
         vrw_mps_per_rts: d.accel_vrw_mps_per_rthr / 60.0,

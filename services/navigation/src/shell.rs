@@ -1,14 +1,16 @@
 //! `padnav service navigation` — the navigation process: a thin shell over [`crate::node`].
 
 use anyhow::{Context, Result};
+use padnav_flight::FlightSoftware;
 use padnav_runtime::shell;
 
 /// The service process's body: `padnav service <name> …` runs it under the common shell
-/// (`padnav_runtime::shell::run`).
-pub fn run(args: &shell::Args) -> Result<()> {
+/// (`padnav_runtime::shell::run`); the caller's loader made its flight configuration of the
+/// scenario.
+pub fn run(args: &shell::Args<FlightSoftware>) -> Result<()> {
     let bus = args.bus("nav").context("creating the iceoryx2 node")?;
     let ckpts = args.checkpoints(padnav_messages::status::ServiceId::Navigation);
-    let r = crate::node::run_with(&bus, &args.scenario, args.mode, &ckpts)?;
+    let r = crate::node::run_with(&bus, &args.config, &args.plan, args.mode, &ckpts)?;
     tracing::info!(first = ?r.first_integrated, last = r.last_integrated, "navigation done");
     if let (Some(dir), Some(f)) = (&args.out, &r.faults) {
         f.write(dir)

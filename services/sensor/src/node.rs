@@ -137,22 +137,24 @@ impl Source {
 /// Run the source (the simulator or a recording) to its end.
 pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, NodeError> {
     let mut sim = Source::new(sc)?;
+    let plan = &sc.run_plan();
     // publishers first (padnav-runtime start-up rule)
-    let hbp = NodeCtx::<B>::publishers_with_faults(bus, sc, ServiceId::Sensor)?;
+    let hbp = NodeCtx::<B>::publishers_with_faults(bus, plan, ServiceId::Sensor)?;
     let n_imu = Topic::ImuSamples.subscribers().len();
     let n_opt = Topic::OpticalAzimuth.subscribers().len();
     let n_truth = Topic::SimTruth.subscribers().len();
     let n_ev = Topic::SequenceEvents.subscribers().len();
     let mut imu =
-        faulty_pub::<B, ImuSample>(bus, &batched(data_pub(mode, Topic::ImuSamples), mode), sc)?;
+        faulty_pub::<B, ImuSample>(bus, &batched(data_pub(mode, Topic::ImuSamples), mode), plan)?;
     let mut opt = faulty_pub::<B, OpticalAzimuth>(
         bus,
         &batched(data_pub(mode, Topic::OpticalAzimuth), mode),
-        sc,
+        plan,
     )?;
     let mut truth =
-        faulty_pub::<B, Truth>(bus, &batched(data_pub(mode, Topic::SimTruth), mode), sc)?;
-    let mut ev = faulty_pub::<B, SequenceEvent>(bus, &event_pub(mode, Topic::SequenceEvents), sc)?;
+        faulty_pub::<B, Truth>(bus, &batched(data_pub(mode, Topic::SimTruth), mode), plan)?;
+    let mut ev =
+        faulty_pub::<B, SequenceEvent>(bus, &event_pub(mode, Topic::SequenceEvents), plan)?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Sensor, mode, hbp)?;
     let t = handshake_timeout();
     imu.wait_for_subscribers(n_imu, t)?;

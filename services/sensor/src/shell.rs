@@ -1,15 +1,16 @@
 //! `padnav service sensor` — the sensor process: a thin shell over [`crate::node`].
 
 use anyhow::{Context, Result};
+use padnav_config::Scenario;
 use padnav_messages::status::ServiceId;
 use padnav_runtime::detect::{Detections, FaultAccount};
 use padnav_runtime::shell;
 
 /// The service process's body: `padnav service <name> …` runs it under the common shell
 /// (`padnav_runtime::shell::run`).
-pub fn run(args: &shell::Args) -> Result<()> {
+pub fn run(args: &shell::Args<Scenario>) -> Result<()> {
     let bus = args.bus("sensor").context("creating the iceoryx2 node")?;
-    let report = crate::node::run(&bus, &args.scenario, args.mode)?;
+    let report = crate::node::run(&bus, &args.config, args.mode)?;
     tracing::info!(
         samples = report.samples,
         misses = report.deadline_misses,

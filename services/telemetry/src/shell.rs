@@ -1,11 +1,12 @@
 //! `padnav service telemetry` — the telemetry process: records every topic to `<out>/recording.pnr`.
 
 use anyhow::{Context, Result};
+use padnav_config::Scenario;
 use padnav_runtime::shell;
 
 /// The service process's body: `padnav service <name> …` runs it under the common shell
 /// (`padnav_runtime::shell::run`).
-pub fn run(args: &shell::Args) -> Result<()> {
+pub fn run(args: &shell::Args<Scenario>) -> Result<()> {
     let t0 = std::time::Instant::now();
     let dir = args
         .out
@@ -23,9 +24,9 @@ pub fn run(args: &shell::Args) -> Result<()> {
         std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
     std::fs::write(dir.join(crate::XTCE_FILE), crate::xtce::xtce_document())
         .context("writing the XTCE definition")?;
-    let t = &args.scenario.telemetry;
-    let period_ns = (args.scenario.dt_s() * 1e9).round() as u64;
-    let mut time = args.scenario.time.clone();
+    let t = &args.config.telemetry;
+    let period_ns = (args.config.dt_s() * 1e9).round() as u64;
+    let mut time = args.config.time.clone();
     if time.utc_start.is_none() {
         // `padnav run` resolves it for every process of the run; a telemetry started by hand
         // takes its own start

@@ -4,48 +4,40 @@
 //! the Naro-1-like flight. Unknown keys are errors naming the key; every numeric value is
 //! checked against a named range by [`Scenario::validate`]. Units are in the key names;
 //! the conversion to SI happens once, in the services' constructors.
+//!
+//! A [`Scenario`] is the simulated world (the unit's true errors, the sway, the truth's
+//! physics, the optical error draw, the coarse-result test perturbation) composed with two
+//! configurations that know nothing of it, each in a crate of its own: the flight software's
+//! (padnav-flight: datasheet, surveyed site, gains, envelope; [`Scenario::flight_software`])
+//! and the run's plan every process shares (padnav-plan: wait strategy, restarts, real-time
+//! settings, faults; [`Scenario::run_plan`]). Their types are re-exported here, so a
+//! scenario's reader names them all from this crate; the alignment and navigation crates
+//! depend on those two crates alone, never on this one.
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-pub mod faults;
 pub mod flight_sw;
 pub mod ground;
 mod montecarlo;
-pub mod realtime;
 pub mod source;
-pub use faults::{CampaignCase, Fault, FaultKind, FaultParam, FaultSpec, FaultTarget};
-pub use flight_sw::{AlignmentConfig, FlightSoftware, PadEnvelope};
 pub use ground::{Time, Uplink};
 pub use montecarlo::{MonteCarlo, Spread};
-pub use realtime::{Realtime, SchedPolicy};
+pub use padnav_flight::{
+    AlignmentConfig, Datasheet, FilterKind, FlightSoftware, KalmanTuning, Navigation, PadEnvelope,
+    Site, DATASHEET_SIGMAS, PRIOR_SIGMAS,
+};
+use padnav_plan::check_range as range;
+pub use padnav_plan::{
+    faults, realtime, topic_list, CampaignCase, ConfigError, Fault, FaultKind, FaultParam,
+    FaultSpec, FaultTarget, Realtime, RunPlan, SchedPolicy, WaitStrategy,
+};
 pub use source::{Sensor, SourceKind};
 
-/// A configuration error: names the file, the key and what is allowed.
-#[derive(Debug, thiserror::Error)]
-pub enum ConfigError {
-    #[error("cannot read scenario {path}: {source}")]
-    Io {
-        path: String,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("scenario {origin}: {message}")]
-    Parse { origin: String, message: String },
-    #[error("scenario {origin}: key `{key}` = {value} is out of range: {allowed}")]
-    Range {
-        origin: String,
-        key: String,
-        value: String,
-        allowed: String,
-    },
-    #[error("scenario {origin}: key `{key}`: {message}")]
-    Invalid {
-        origin: String,
-        key: String,
-        message: String,
-    },
-}
+#[cfg(test)]
+mod faults_tests;
+#[cfg(test)]
+mod realtime_tests;
 
 /// Largest scenario file read: 1 MiB (the shipped ones are under 4 kB; a thousand
 /// `[[faults]]` entries fit).
@@ -57,20 +49,6 @@ pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;
 /// `PAD_MIN_SPECIFIC_FORCE_MPS2`, 0.5 g) — the vehicle would be falling, not swaying. The
 /// paper's 1 cm at 1 Hz is 0.39 m/s²; 1 m at 25 Hz would be 24,674 m/s² (2,516 g).
 pub const MAX_SWAY_ACCEL_MPS2: f64 = 0.5 * 9.806_65;
-
-/// The simulated unit's true errors must lie within this many datasheet σ (P(|N(0,1)| > 6)
-/// = 2e-9: a unit beyond is out of its specification); the flight software's detectors take
-/// the same multiple of the datasheet as their bounds (padnav-align `stuck`).
-pub const DATASHEET_SIGMAS: f64 = 6.0;
-
-/// Multiple of the flight software's a-priori attitude 1σ (`[alignment.kf]
-/// init_attitude_arcsec`) the simulated coarse-result perturbation (`[alignment]
-/// initial_error_arcsec`) may reach, and the bound the stuck-gyro budget takes for the
-/// attitude error: 6σ (a `[montecarlo]` draw about the paper's 25/50/40″ with 1σ of the same
-/// size stays inside 600″ but for a 2e-9 tail; at 600″ the PI loop's bias transient,
-/// ≈ 0.46 ω_n x0 = 8.7″/s at its peak, has decayed to 0.17″/s when the stuck monitor starts
-/// using the bias estimate, `8/K1` = 182 s into fine alignment).
-pub const PRIOR_SIGMAS: f64 = 6.0;
 
 /// The whole scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -101,14 +79,6 @@ pub struct Scenario {
     /// standard fault matrix's set), each crossed with the campaign's seeds and fault times.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub campaign: Vec<CampaignCase>,
-}
-
-/// The names of every topic (`[telemetry.decimation]` keys, fault targets), joined for an
-/// error message; the topics themselves are declared in `padnav_messages::topics`.
-pub fn topic_list() -> String {
-    padnav_messages::topic_names()
-        .collect::<Vec<_>>()
-        .join(", ")
 }
 
 /// `[telemetry]`: the CCSDS space-packet downlink over UDP.
@@ -170,25 +140,6 @@ pub struct Run {
     pub realtime: Realtime,
 }
 
-/// `[run] wait`: how a service waits for its next sample.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum WaitStrategy {
-    /// Sleep on the subscriptions' event listeners (`poll(2)`); the publisher wakes them.
-    #[default]
-    Event,
-    /// Check the subscriptions in a loop, yielding the CPU between checks (`sched_yield`).
-    Poll,
-}
-impl WaitStrategy {
-    /// The name as written in scenarios and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            WaitStrategy::Event => "event",
-            WaitStrategy::Poll => "poll",
-        }
-    }
-}
 impl Default for Run {
     fn default() -> Self {
         Run {
@@ -199,25 +150,6 @@ impl Default for Run {
             wait: WaitStrategy::Event,
             restart_crashed: false,
             realtime: Realtime::default(),
-        }
-    }
-}
-
-/// `[site]`: pad survey position (WGS-84).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Site {
-    pub lat_deg: f64,
-    pub lon_deg: f64,
-    pub height_m: f64,
-}
-impl Default for Site {
-    fn default() -> Self {
-        // Naro Space Center, Goheung (ALGORITHMS.md)
-        Site {
-            lat_deg: 34.43,
-            lon_deg: 127.53,
-            height_m: 0.0,
         }
     }
 }
@@ -263,52 +195,6 @@ impl Default for Imu {
             gyro_scale_factor_ppm: [0.0; 3],
             accel_scale_factor_ppm: [0.0; 3],
             misalignment_arcsec: [0.0; 3],
-        }
-    }
-}
-
-/// `[datasheet]`: what the flight software knows of its IMU — the manufacturer's 1σ
-/// figures and ranges, not this unit's true errors (those are `[imu]`, the simulated
-/// world). Estimators take their a-priori uncertainties and detectors their thresholds from
-/// here. Per S axis where the figure is per axis.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Datasheet {
-    /// 1σ turn-on gyro bias per S axis (deg/h).
-    pub gyro_bias_sigma_degph: [f64; 3],
-    /// 1σ turn-on accelerometer bias per S axis (µg).
-    pub accel_bias_sigma_ug: [f64; 3],
-    /// Gyro angle random walk (deg/√h).
-    pub gyro_arw_deg_per_rthr: f64,
-    /// Accelerometer velocity random walk (m/s/√h).
-    pub accel_vrw_mps_per_rthr: f64,
-    /// 1σ gyro scale-factor error (ppm).
-    pub gyro_scale_factor_sigma_ppm: f64,
-    /// 1σ accelerometer scale-factor error (ppm).
-    pub accel_scale_factor_sigma_ppm: f64,
-    /// 1σ misalignment of the sensor triad per axis (arcsec).
-    pub misalignment_sigma_arcsec: f64,
-    /// Gyro input range (deg/s).
-    pub max_rate_dps: f64,
-    /// Accelerometer input range (m/s²).
-    pub max_accel_mps2: f64,
-}
-impl Default for Datasheet {
-    fn default() -> Self {
-        // The paper's error magnitudes taken as the 1σ figures (the `[montecarlo]` campaign
-        // draws with the same σ's, so its population is the datasheet's); noise, scale
-        // factor and misalignment as the default `[imu]` (none); ranges: the flight
-        // plausibility limits, 400 deg/s and 50 g (a launcher's IMU ranges).
-        Datasheet {
-            gyro_bias_sigma_degph: [0.2, 0.4, 0.5],
-            accel_bias_sigma_ug: [50.0, 50.0, 40.0],
-            gyro_arw_deg_per_rthr: 0.0,
-            accel_vrw_mps_per_rthr: 0.0,
-            gyro_scale_factor_sigma_ppm: 0.0,
-            accel_scale_factor_sigma_ppm: 0.0,
-            misalignment_sigma_arcsec: 0.0,
-            max_rate_dps: 400.0,
-            max_accel_mps2: 50.0 * 9.806_65,
         }
     }
 }
@@ -386,17 +272,6 @@ impl Default for Optical {
     }
 }
 
-/// Fine alignment filter.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum FilterKind {
-    Pi,
-    /// The PI loop with its gains scheduled from wide to the paper's (`padnav_align::schedule`).
-    #[serde(rename = "pi-scheduled")]
-    PiScheduled,
-    Kf,
-}
-
 /// `[alignment]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -435,41 +310,6 @@ impl Default for Alignment {
             bias_integrator: true,
             earth_rate_compensation: true,
             kf: KalmanTuning::default(),
-        }
-    }
-}
-
-/// `[alignment.kf]`: Kalman filter baseline tuning (1σ values).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct KalmanTuning {
-    /// Initial attitude uncertainty per axis (arcsec).
-    pub init_attitude_arcsec: f64,
-    /// Initial gyro bias uncertainty (deg/h).
-    pub init_gyro_bias_degph: f64,
-    /// Initial accel bias uncertainty (µg).
-    pub init_accel_bias_ug: f64,
-    /// Reference tilt measurement noise (arcsec).
-    pub meas_tilt_arcsec: f64,
-    /// Reference azimuth measurement noise (arcsec).
-    pub meas_yaw_arcsec: f64,
-    /// Vertical velocity measurement noise (m/s).
-    pub meas_vz_mps: f64,
-    /// Process noise: angle random walk (deg/√h) and velocity random walk (m/s/√h) floors.
-    pub q_arw_deg_per_rthr: f64,
-    pub q_vrw_mps_per_rthr: f64,
-}
-impl Default for KalmanTuning {
-    fn default() -> Self {
-        KalmanTuning {
-            init_attitude_arcsec: 100.0,
-            init_gyro_bias_degph: 1.0,
-            init_accel_bias_ug: 100.0,
-            meas_tilt_arcsec: 10.0,
-            meas_yaw_arcsec: 2.0,
-            meas_vz_mps: 0.002,
-            q_arw_deg_per_rthr: 0.002,
-            q_vrw_mps_per_rthr: 0.001,
         }
     }
 }
@@ -514,25 +354,6 @@ pub enum TruthGravity {
     /// error, the paper's world).
     #[serde(rename = "wgs84-j2")]
     Wgs84J2,
-}
-
-/// `[navigation]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Navigation {
-    /// Two-sample coning and sculling compensation.
-    pub coning_sculling: bool,
-    /// IMU samples navigation keeps before the handoff arrives (and to catch up after a
-    /// restart): 1000 = 10 s at 100 Hz.
-    pub history_depth: u32,
-}
-impl Default for Navigation {
-    fn default() -> Self {
-        Navigation {
-            coning_sculling: true,
-            history_depth: 1000,
-        }
-    }
 }
 
 impl Scenario {
@@ -1131,19 +952,6 @@ impl Scenario {
             ));
         }
         Ok(())
-    }
-}
-
-fn range(origin: &str, key: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), ConfigError> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(ConfigError::Range {
-            origin: origin.into(),
-            key: key.into(),
-            value: v.to_string(),
-            allowed: format!("must be in [{lo}, {hi}] {unit}"),
-        })
     }
 }
 

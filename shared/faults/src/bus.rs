@@ -9,15 +9,15 @@ use std::collections::VecDeque;
 
 use crate::payload::{add_to_field, flip_bits, pick, value_fields, write_f64};
 
-use padnav_config::faults::{DelayBy, SpikeSize};
-use padnav_config::{ConfigError, Fault, FaultKind, FaultSpec, FaultTarget};
 use padnav_messages::schema::{schema, FieldType};
 use padnav_messages::{Message, Topic};
+use padnav_plan::faults::{DelayBy, SpikeSize};
+use padnav_plan::{ConfigError, Fault, FaultKind, FaultSpec, FaultTarget};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-/// Most messages a `delay` in ms holds at once: [`padnav_config::faults::MAX_DELAY_MS`] (1 s) at the
+/// Most messages a `delay` in ms holds at once: [`padnav_plan::faults::MAX_DELAY_MS`] (1 s) at the
 /// highest IMU rate (1 kHz, `imu.rate_hz` limit) is 1000; a full ring sends its oldest early.
 pub const MAX_HELD: usize = 1024;
 /// Seed-stream separation of the fault draws from the sensor's (first 64 bits of the

@@ -17,10 +17,10 @@
 //! `saturation` (the physical chain: scale and bias errors are inside the sensor, a stuck
 //! output replaces them, and the converter's range clips last).
 
-use padnav_config::faults::{BiasStep, ImuAxis, ImuSensor, StuckAt};
-use padnav_config::{ConfigError, Fault, FaultKind, FaultSpec, FaultTarget};
 use padnav_frames::units::{DEG, DEGPH, UG};
 use padnav_messages::status;
+use padnav_plan::faults::{BiasStep, ImuAxis, ImuSensor, StuckAt};
+use padnav_plan::{ConfigError, Fault, FaultKind, FaultSpec, FaultTarget};
 
 use crate::bus::FaultCounters;
 use crate::FaultReport;

@@ -1,6 +1,6 @@
 //! padnav-faults — seeded fault injection (ARCHITECTURE.md "Faults between services").
 //!
-//! The faults are declared in the scenario (`[[faults]]`, `--fault`; padnav-config
+//! The faults are declared in the scenario (`[[faults]]`, `--fault`; padnav-plan
 //! [`FaultSpec`]). This crate is their pure logic: no I/O, no clock reads (except the
 //! publish stamp in [`FaultyPublisher`], as the bus itself does), allocation-free per message
 //! after construction, every random draw from a ChaCha stream of (scenario seed, fault
@@ -33,14 +33,14 @@ pub use bus::{
     fault_rng, mission_time_s, BusInjector, FaultCounters, FaultReport, Side, MAX_HELD, STAGE_ORDER,
 };
 pub use imu::ImuFaults;
-pub use padnav_config::{ConfigError, FaultSpec};
+pub use padnav_plan::{ConfigError, FaultSpec};
 pub use process::{ProcessAction, ProcessFaults};
 pub use wire::{FaultyPublisher, FaultyReceiver};
 
-use padnav_config::faults::SpikeSize;
-use padnav_config::{FaultKind, FaultTarget};
 use padnav_messages::schema::FieldType;
 use padnav_messages::Topic;
+use padnav_plan::faults::SpikeSize;
+use padnav_plan::{FaultKind, FaultTarget};
 
 /// Check every fault of a scenario (`origin` names it in errors) beyond what the config
 /// crate can see: the fields a `nan`/`spike` names exist in the topic's payload with a

@@ -2,9 +2,9 @@
 //! its CRC, a field overwritten or shifted, the fields a value fault may touch (from the
 //! topic's schema). Nothing allocates but [`value_fields`], which runs at construction.
 
-use padnav_config::faults::MAX_CORRUPT_BITS;
 use padnav_messages::schema::{schema, Field, FieldType};
 use padnav_messages::{Message, Topic};
+use padnav_plan::faults::MAX_CORRUPT_BITS;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 

@@ -2,7 +2,7 @@
 //! carries out. Pure: it says what is due at a mission time; flightctl sends the SIGKILL
 //! and spawns the restart.
 
-use padnav_config::{ConfigError, FaultKind, FaultSpec, FaultTarget};
+use padnav_plan::{ConfigError, FaultKind, FaultSpec, FaultTarget};
 
 /// One thing flightctl must do.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

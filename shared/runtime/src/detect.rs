@@ -11,12 +11,12 @@
 
 use crate::NodeError;
 use padnav_bus::{Bus, PubConfig, SubConfig};
-use padnav_config::Scenario;
 use padnav_faults::{BusInjector, FaultReport, FaultyPublisher, FaultyReceiver};
 use padnav_messages::imu::{FreezeMonitor, ImuCounters};
 use padnav_messages::seq::{SeqMonitor, SeqVerdict};
 use padnav_messages::status::{self, EventKind, ServiceId};
 use padnav_messages::{ImuSample, Message, SequenceEvent, Topic};
+use padnav_plan::RunPlan;
 
 const KINDS: usize = EventKind::DETECTIONS.len();
 /// Topic ids run 1..=9; slot 0 is "no topic" (a dead node, a restart).
@@ -294,15 +294,15 @@ pub type FaultySub<B, M> = FaultyReceiver<<B as Bus>::Sub<M>, M>;
 pub fn faulty_pub<B: Bus, M: Message>(
     bus: &B,
     cfg: &PubConfig,
-    sc: &Scenario,
+    plan: &RunPlan,
 ) -> Result<FaultyPub<B, M>, NodeError> {
-    let inj = BusInjector::<M>::for_publisher(&sc.faults, sc.run.seed)
+    let inj = BusInjector::<M>::for_publisher(&plan.faults, plan.seed)
         .map_err(|e| NodeError::Logic(e.to_string()))?;
     // a subscriber that a kill fault takes away must not fail the publisher
     let cfg = PubConfig {
         optional_subscribers: cfg
             .optional_subscribers
-            .max(crate::plan::survivable_subscribers(sc, M::TOPIC))
+            .max(crate::plan::survivable_subscribers(plan, M::TOPIC))
             .min(cfg.expected_subscribers),
         ..*cfg
     };
@@ -313,10 +313,10 @@ pub fn faulty_pub<B: Bus, M: Message>(
 pub fn faulty_sub<B: Bus, M: Message>(
     bus: &B,
     cfg: &SubConfig,
-    sc: &Scenario,
+    plan: &RunPlan,
     me: ServiceId,
 ) -> Result<FaultySub<B, M>, NodeError> {
-    let inj = BusInjector::<M>::for_subscriber(&sc.faults, sc.run.seed, me.name())
+    let inj = BusInjector::<M>::for_subscriber(&plan.faults, plan.seed, me.name())
         .map_err(|e| NodeError::Logic(e.to_string()))?;
     Ok(FaultyReceiver::new(bus.subscriber::<M>(cfg)?, inj))
 }

@@ -178,14 +178,14 @@ impl<B: Bus> NodeCtx<B> {
     /// carry mission time 0: a fault window on them starts at 0).
     pub fn publishers_with_faults(
         bus: &B,
-        sc: &padnav_config::Scenario,
+        plan: &padnav_plan::RunPlan,
         service: ServiceId,
     ) -> Result<detect::FaultyPub<B, Heartbeat>, NodeError> {
         // each service's heartbeats draw their own faults: one seed in the four publishers
         // of the topic would hit the same beats of all four (the golden-ratio constant
         // spreads the service ids over the seed's bits)
-        let seed = sc.run.seed ^ (service as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        let inj = padnav_faults::BusInjector::<Heartbeat>::for_publisher(&sc.faults, seed)
+        let seed = plan.seed ^ (service as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        let inj = padnav_faults::BusInjector::<Heartbeat>::for_publisher(&plan.faults, seed)
             .map_err(|e| NodeError::Logic(e.to_string()))?;
         Ok(padnav_faults::FaultyPublisher::new(
             bus.publisher::<Heartbeat>(&heartbeat_pub())?,

@@ -12,8 +12,8 @@
 //! runs that restart that service: a run without process faults does no extra I/O.
 
 use crate::NodeError;
-use padnav_config::Scenario;
 use padnav_messages::status::ServiceId;
+use padnav_plan::RunPlan;
 use std::path::{Path, PathBuf};
 
 /// Checkpoint period: one second of samples at 100 Hz. The replacement re-integrates at most
@@ -38,13 +38,13 @@ impl Checkpoints {
     /// Checkpoints of `service` in `out` when the scenario restarts it; `resume` from the
     /// command line (`--resume`).
     pub fn for_service(
-        sc: &Scenario,
+        plan: &RunPlan,
         service: ServiceId,
         out: Option<&Path>,
         resume: bool,
     ) -> Self {
         let path = out
-            .filter(|_| crate::plan::restarted_services(sc).contains(&service))
+            .filter(|_| crate::plan::restarted_services(plan).contains(&service))
             .map(|d| d.join(format!("checkpoint-{}.json", service.name())));
         Checkpoints { path, resume }
     }

@@ -6,10 +6,15 @@
 //! Exit codes are distinct so flightctl can tell outcomes apart (STYLE.md):
 //! 0 done, 1 failed (the reason is on stderr), 2 bad arguments or scenario, 3 stopped
 //! (SIGTERM/SIGINT or a Stop command) before the run finished.
+//!
+//! The shell knows no scenario: the caller (the `padnav service` command) reads the
+//! scenario file with its [`Loader`] and hands each service only what it may know — the
+//! run's [`RunPlan`] always, and the service's own configuration `C` (the simulator and the
+//! recorder the whole scenario; the alignment and the navigation their flight configuration).
 
 use crate::Mode;
-use padnav_config::Scenario;
-use std::path::PathBuf;
+use padnav_plan::RunPlan;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 
@@ -29,11 +34,18 @@ pub fn terminate_requested() -> bool {
     TERMINATE.get().is_some_and(|f| f.load(Ordering::Relaxed))
 }
 
-/// Parsed arguments of a service process.
+/// Reads the scenario file into a service's configuration and the run's plan; the error is
+/// one line naming the file and the key.
+pub type Loader<C> = fn(&Path) -> Result<(C, RunPlan), String>;
+
+/// Parsed arguments of a service process: `config` is what its [`Loader`] made of the
+/// scenario file for it.
 #[derive(Debug, Clone)]
-pub struct Args {
+pub struct Args<C> {
     pub run_id: String,
-    pub scenario: Scenario,
+    pub config: C,
+    /// The run's plan (faults, restarts, wait strategy, real-time settings).
+    pub plan: RunPlan,
     pub scenario_path: PathBuf,
     pub mode: Mode,
     pub out: Option<PathBuf>,
@@ -41,14 +53,14 @@ pub struct Args {
     pub resume: bool,
 }
 
-impl Args {
+impl<C> Args<C> {
     /// The process's iceoryx2 node for its run, with the run's bus limits (every process of
     /// a run derives them from the same scenario: [`crate::plan::qos`]).
     pub fn bus(&self, role: &str) -> Result<padnav_bus::ipc::IpcBus, padnav_bus::BusError> {
         padnav_bus::ipc::IpcBus::with_qos(
             padnav_bus::RunId::new(&self.run_id)?,
             role,
-            crate::plan::qos(&self.scenario, self.mode),
+            crate::plan::qos(&self.plan, self.mode),
         )
     }
 
@@ -58,7 +70,7 @@ impl Args {
         service: padnav_messages::status::ServiceId,
     ) -> crate::restart::Checkpoints {
         crate::restart::Checkpoints::for_service(
-            &self.scenario,
+            &self.plan,
             service,
             self.out.as_deref(),
             self.resume,
@@ -66,7 +78,7 @@ impl Args {
     }
 }
 
-fn parse(service: &str, argv: &[String]) -> Result<Args, String> {
+fn parse<C>(service: &str, argv: &[String], load: Loader<C>) -> Result<Args<C>, String> {
     let mut run_id = None;
     let mut scenario = None;
     let mut mode = Mode::Fast;
@@ -93,10 +105,11 @@ fn parse(service: &str, argv: &[String]) -> Result<Args, String> {
     }
     let run_id = run_id.ok_or("--run-id is required")?;
     let path = scenario.ok_or("--scenario is required")?;
-    let sc = Scenario::load(&path).map_err(|e| e.to_string())?;
+    let (config, plan) = load(&path)?;
     Ok(Args {
         run_id,
-        scenario: sc,
+        config,
+        plan,
         scenario_path: path,
         mode,
         out,
@@ -108,7 +121,7 @@ fn parse(service: &str, argv: &[String]) -> Result<Args, String> {
 /// what the kernel granted (a warning for each refusal: the service goes on with what it
 /// has) and write the record into the run folder. Fast mode applies nothing: a fast run is
 /// CPU-bound, and at a real-time priority it would hold its cores for the whole run.
-fn apply_realtime(role: &str, args: &Args) -> anyhow::Result<()> {
+fn apply_realtime<C>(role: &str, args: &Args<C>) -> anyhow::Result<()> {
     if args.mode != Mode::Realtime {
         return Ok(());
     }
@@ -116,7 +129,7 @@ fn apply_realtime(role: &str, args: &Args) -> anyhow::Result<()> {
     let Some(service) = ServiceId::named(role).map(ServiceId::name) else {
         anyhow::bail!("no [run.realtime] settings for a service named {role}");
     };
-    let req = crate::realtime::Request::for_service(&args.scenario.run.realtime, service);
+    let req = crate::realtime::Request::for_service(&args.plan.realtime, service);
     let granted = crate::realtime::apply(service, &req);
     granted.log();
     if let Some(dir) = &args.out {
@@ -140,9 +153,15 @@ fn name_process(service: &str) {
 }
 
 /// Run a service with its arguments (`argv`, without the program and service names): set
-/// up logging and signals, call `body`, return the exit code (0 done, 1 failed, 2 bad
-/// arguments or scenario, 3 stopped). Errors are printed once, on stderr.
-pub fn run(service: &str, argv: &[String], body: fn(&Args) -> anyhow::Result<()>) -> i32 {
+/// up logging and signals, read the scenario with `load`, call `body`, return the exit code
+/// (0 done, 1 failed, 2 bad arguments or scenario, 3 stopped). Errors are printed once, on
+/// stderr.
+pub fn run<C>(
+    service: &str,
+    argv: &[String],
+    load: Loader<C>,
+    body: fn(&Args<C>) -> anyhow::Result<()>,
+) -> i32 {
     use std::io::IsTerminal;
     name_process(service);
     let filter = std::env::var("PADNAV_LOG").unwrap_or_else(|_| "warn".into());
@@ -160,16 +179,16 @@ pub fn run(service: &str, argv: &[String], body: fn(&Args) -> anyhow::Result<()>
             tracing::warn!("padnav-{service}: cannot handle signal {sig}: {e}");
         }
     }
-    let args = match parse(service, argv) {
+    let args = match parse(service, argv, load) {
         Ok(a) => a,
         Err(e) => {
             eprintln!("padnav-{service}: {e}");
             return EXIT_USAGE;
         }
     };
-    padnav_bus::set_wait_mode(match args.scenario.run.wait {
-        padnav_config::WaitStrategy::Event => padnav_bus::WaitMode::Event,
-        padnav_config::WaitStrategy::Poll => padnav_bus::WaitMode::Poll,
+    padnav_bus::set_wait_mode(match args.plan.wait {
+        padnav_plan::WaitStrategy::Event => padnav_bus::WaitMode::Event,
+        padnav_plan::WaitStrategy::Poll => padnav_bus::WaitMode::Poll,
     });
     if let Err(e) = apply_realtime(service, &args) {
         eprintln!("padnav-{service}: {e:#}");

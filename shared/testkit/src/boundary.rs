@@ -1,11 +1,13 @@
-//! The flight-software boundary (issue 15): a flight crate's sources — its `src/` — never
-//! name the simulated world, and only its node takes the whole scenario, to call the
-//! flight part of it (and the test hooks it is allowed). Shared by the alignment's and the
-//! navigation's `tests/boundary.rs`.
+//! The flight-software boundary in the sources (issue 15): a flight crate's `src/` never
+//! names the simulated world nor takes the whole scenario — its node is started from the
+//! flight configuration (padnav-flight) and the run's plan (padnav-plan). Shared by the
+//! alignment's and the navigation's `tests/boundary.rs`, beside the crate-graph check
+//! ([`crate::graph`]: the crate cannot even reach padnav-config).
 
 use std::path::Path;
 
-/// Names of the simulated world in padnav-config (true IMU errors, sway, truth, trajectory).
+/// Names of the simulated world in padnav-config (true IMU errors, sway, truth, trajectory),
+/// the scenario crate itself and the simulator.
 pub const WORLD: &[&str] = &[
     "Sway",
     "SwayKind",
@@ -25,6 +27,7 @@ pub const WORLD: &[&str] = &[
     "pad.sway",
     "sc.imu",
     "padnav_sensor",
+    "padnav_config",
 ];
 
 fn sources(dir: &Path) -> Vec<(String, String)> {
@@ -73,35 +76,18 @@ fn names(c: &str, w: &str) -> bool {
     })
 }
 
-/// Assert the boundary for the crate whose sources are in `src`: no file names a
-/// [`WORLD`] name, only `node.rs` names `Scenario`, and there every `sc.` is one of `calls`
-/// (e.g. `"flight_software()"`).
-pub fn assert_flight_only(src: &Path, calls: &[&str]) {
+/// Assert the boundary for the crate whose sources are in `src`: no file names a [`WORLD`]
+/// name or the whole `Scenario`.
+pub fn assert_flight_only(src: &Path) {
     for (name, text) in sources(src) {
         let c = code(&text);
         for w in WORLD {
             assert!(!names(&c, w), "{name} names the simulated world: `{w}`");
         }
-        let uses_scenario = names(&c, "Scenario");
         assert!(
-            !uses_scenario || name == "node.rs",
-            "{name} takes the whole scenario; flight code takes FlightSoftware"
+            !names(&c, "Scenario"),
+            "{name} takes the whole scenario; flight code takes FlightSoftware and the RunPlan"
         );
-        if name == "node.rs" {
-            for (i, _) in c.match_indices("sc.").filter(|(i, _)| {
-                !c[..*i]
-                    .chars()
-                    .next_back()
-                    .is_some_and(|ch| ch.is_alphanumeric() || ch == '_')
-            }) {
-                let rest = &c[i + 3..];
-                assert!(
-                    calls.iter().any(|k| rest.starts_with(k)),
-                    "node.rs reads `sc.{}`",
-                    &rest[..rest.len().min(30)]
-                );
-            }
-        }
     }
 }
 
@@ -123,23 +109,23 @@ mod tests {
     #[test]
     #[should_panic(expected = "names the simulated world: `SwayKind`")]
     fn a_world_name_in_flight_code_is_caught() {
-        assert_flight_only(&crate_with("lib.rs", "use padnav_config::SwayKind;\n"), &[]);
+        assert_flight_only(&crate_with("lib.rs", "use padnav_config::SwayKind;\n"));
     }
 
     #[test]
-    #[should_panic(expected = "node.rs reads `sc.run")]
-    fn a_node_reading_the_world_is_caught() {
-        assert_flight_only(
-            &crate_with("node.rs", "fn n(sc: &Scenario) { let _ = sc.run.seed; }\n"),
-            &["flight_software()"],
-        );
+    #[should_panic(expected = "node.rs takes the whole scenario")]
+    fn a_node_taking_the_whole_scenario_is_caught() {
+        assert_flight_only(&crate_with(
+            "node.rs",
+            "fn n(sc: &Scenario) { let _ = sc.run.seed; }\n",
+        ));
     }
 
     #[test]
     fn a_comment_about_the_world_is_not_code() {
-        assert_flight_only(
-            &crate_with("lib.rs", "// the sway (SwayKind) is the world's\n"),
-            &[],
-        );
+        assert_flight_only(&crate_with(
+            "lib.rs",
+            "// the sway (SwayKind) is the world's\n",
+        ));
     }
 }

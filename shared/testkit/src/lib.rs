@@ -1,6 +1,7 @@
 //! padnav-testkit — what the workspace's tests share (a dev-dependency only, never in a
 //! product): the counting global allocator of the "the 100 Hz step allocates nothing" tests,
-//! and the flight-software boundary check ([`boundary`]).
+//! and the flight-software boundary checks: in the sources ([`boundary`]) and in the crate
+//! graph ([`graph`]).
 //!
 //! ```ignore
 //! #[global_allocator]
@@ -15,6 +16,7 @@
 //! loaded machine.
 
 pub mod boundary;
+pub mod graph;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

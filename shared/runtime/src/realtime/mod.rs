@@ -24,7 +24,7 @@
 //! Nothing waits by spinning at real-time priority: the node loops sleep in `ppoll` or
 //! `clock_nanosleep`; a blocked publisher retries without sleeping for at most 20 µs
 //! (`padnav_bus::ipc`), then sleeps between retries; `[run] wait = "poll"`, a `sched_yield`
-//! spin, is refused with a real-time policy (`padnav_config::realtime`).
+//! spin, is refused with a real-time policy (`padnav_plan::realtime`).
 
 mod granted;
 mod summary;
@@ -33,7 +33,7 @@ pub mod sys;
 pub use granted::{file_name, Granted, Refusal};
 pub use summary::{RunScheduling, ServiceScheduling};
 
-use padnav_config::{Realtime, SchedPolicy};
+use padnav_plan::{Realtime, SchedPolicy};
 use serde::{Deserialize, Serialize};
 
 /// Stack prefaulted at start (bytes): a service's stack mapping measured 284–376 KiB in a

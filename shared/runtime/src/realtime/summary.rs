@@ -77,7 +77,7 @@ impl RunScheduling {
         }
         let mut services = BTreeMap::new();
         let mut missing = Vec::new();
-        for s in padnav_config::realtime::SERVICES {
+        for s in padnav_plan::realtime::SERVICES {
             match Granted::read(dir, s) {
                 Ok(Some(g)) => {
                     services.insert(s.to_string(), ServiceScheduling::from(&g));
@@ -115,7 +115,7 @@ impl RunScheduling {
     /// The printed lines: one of what each service got, then a warning for each refusal and
     /// each missing record.
     pub fn lines(&self) -> Vec<String> {
-        let got: Vec<String> = padnav_config::realtime::SERVICES
+        let got: Vec<String> = padnav_plan::realtime::SERVICES
             .iter()
             .filter_map(|s| {
                 let x = self.services.get(*s)?;
@@ -133,7 +133,7 @@ impl RunScheduling {
             self.services.len(),
             self.flightctl
         )];
-        for s in padnav_config::realtime::SERVICES {
+        for s in padnav_plan::realtime::SERVICES {
             let Some(x) = self.services.get(s) else {
                 continue;
             };
@@ -161,7 +161,7 @@ impl RunScheduling {
 mod tests {
     use super::*;
     use crate::realtime::{Refusal, Request};
-    use padnav_config::Realtime;
+    use padnav_plan::Realtime;
 
     fn granted(service: &str, policy: &str, priority: i32, refused: Vec<Refusal>) -> Granted {
         Granted {

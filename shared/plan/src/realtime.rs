@@ -30,7 +30,7 @@
 //! would hold its cores for the whole run). `policy = "other"` (or `padnav latency --no-rt`)
 //! runs every service at normal scheduling, as before this table existed.
 
-use crate::{range, ConfigError, WaitStrategy};
+use crate::{check_range as range, ConfigError, WaitStrategy};
 use serde::{Deserialize, Serialize};
 
 /// Highest `SCHED_FIFO`/`SCHED_RR` priority on Linux (`sched_get_priority_max`).
@@ -149,8 +149,9 @@ impl Realtime {
         self.policy != SchedPolicy::Other && SERVICES.iter().any(|s| self.priority_of(s) > 0)
     }
 
-    /// Check every value against its range, and refuse a spin at real-time priority.
-    pub(crate) fn validate(&self, origin: &str, wait: WaitStrategy) -> Result<(), ConfigError> {
+    /// Check every value against its range, and refuse a spin at real-time priority (the
+    /// scenario's `[run] wait`); `origin` names the file in errors.
+    pub fn validate(&self, origin: &str, wait: WaitStrategy) -> Result<(), ConfigError> {
         for s in SERVICES {
             range(
                 origin,
@@ -182,88 +183,5 @@ impl Realtime {
             });
         }
         Ok(())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use crate::Scenario;
-
-    #[test]
-    fn defaults_order_the_services_and_lock_memory() {
-        let s = Scenario::from_toml("", "x").unwrap();
-        let r = s.run.realtime;
-        assert_eq!(r.policy.name(), "fifo");
-        let p = r.priority;
-        assert!(
-            p.sensor > p.alignment && p.alignment == p.navigation && p.navigation > p.telemetry
-        );
-        assert!(p.telemetry > 0 && r.lock_memory && r.cpu_of("sensor").is_none());
-    }
-
-    #[test]
-    fn the_shipped_mission_documents_the_defaults() {
-        for (name, text) in [
-            (
-                "config/default.toml",
-                include_str!("../../../config/default.toml"),
-            ),
-            (
-                "config/scenarios/naro1.toml",
-                include_str!("../../../config/scenarios/naro1.toml"),
-            ),
-        ] {
-            let s = Scenario::from_toml(text, name).unwrap();
-            assert_eq!(s.run.realtime, super::Realtime::default(), "{name}");
-        }
-    }
-
-    #[test]
-    fn dotted_keys_parse_and_round_trip() {
-        let text = "[run.realtime]\npolicy = \"rr\"\npriority.sensor = 70\ncpu.navigation = 1\nlock_memory = false\n";
-        let s = Scenario::from_toml(text, "x").unwrap();
-        let r = s.run.realtime;
-        assert_eq!((r.policy.name(), r.priority.sensor), ("rr", 70));
-        assert_eq!(
-            (r.cpu_of("navigation"), r.cpu_of("sensor")),
-            (Some(1), None)
-        );
-        assert!(!r.lock_memory);
-        let back = Scenario::from_toml(&toml::to_string(&s).unwrap(), "y").unwrap();
-        assert_eq!(back, s);
-    }
-
-    #[test]
-    fn bad_values_name_the_key_and_the_range() {
-        let e = |t: &str| Scenario::from_toml(t, "x.toml").unwrap_err().to_string();
-        let m = e("[run.realtime]\npriority.sensor = 100\n");
-        assert!(
-            m.contains("run.realtime.priority.sensor") && m.contains("[0, 99]"),
-            "{m}"
-        );
-        let m = e("[run.realtime]\ncpu.telemetry = -1\n");
-        assert!(
-            m.contains("run.realtime.cpu.telemetry") && m.contains("[0, 1023]"),
-            "{m}"
-        );
-        let m = e("[run.realtime]\npriority.nav = 3\n");
-        assert!(m.contains("nav"), "{m}");
-        let m = e("[run.realtime]\npolicy = \"deadline\"\n");
-        assert!(m.contains("deadline"), "{m}");
-    }
-
-    #[test]
-    fn poll_at_real_time_priority_is_refused() {
-        let m = Scenario::from_toml("[run]\nwait = \"poll\"\n", "x.toml")
-            .unwrap_err()
-            .to_string();
-        assert!(m.contains("run.wait") && m.contains("other"), "{m}");
-        // normal scheduling, or every priority 0: the spin is at normal priority
-        for ok in [
-            "[run]\nwait = \"poll\"\n[run.realtime]\npolicy = \"other\"\n",
-            "[run]\nwait = \"poll\"\n[run.realtime.priority]\nsensor = 0\nalignment = 0\nnavigation = 0\ntelemetry = 0\n",
-        ] {
-            Scenario::from_toml(ok, "x.toml").unwrap();
-        }
     }
 }

@@ -51,8 +51,8 @@ pub fn load(path: Option<&Path>, fallback: &str, fallback_name: &str) -> Result<
         if !t.gaps.is_empty() {
             crate::say!(
                 "file source: {} gaps, {} samples missing (first before line {} of {})",
-                t.gaps.len(),
-                t.gaps.iter().map(|g| g.missing).sum::<u64>(),
+                t.gap_count,
+                t.missing_samples,
                 t.gaps[0].line,
                 sc.sensor.imu_csv.as_deref().unwrap_or("?")
             );

@@ -21,11 +21,16 @@
 //!   as `sim/truth` at its sample (specific force: the recorded accelerometers'). Without
 //!   it nothing is published on `sim/truth` and the errors against truth are unavailable.
 //!
-//! The files are read whole at start (the default mission's 97,000 rows are 8 MB as
-//! samples); the 100 Hz step then only indexes them.
+//! The files are streamed, never held: at start one pass reads every file through, checks
+//! every row (the errors above, before anything is published) and finds the liftoff; the
+//! 100 Hz step then reads the next row of each file again, through one reused line buffer
+//! per file (at most [`MAX_LINE_BYTES`] a line). Memory does not grow with the recording's
+//! length: the default mission's 97,000 IMU rows (about 40 MB of IMU and truth CSV) are
+//! never in memory at once. A file that changes between the check and the replay is an
+//! error naming it, not a different run.
 
 use crate::imu_model::{IDEAL_ACCEL_QUANTUM_MPS, IDEAL_GYRO_QUANTUM_RAD};
-use crate::replay::{parse_imu, ReplayError};
+use crate::replay::{check_header, finish, parse_row, ImuRow, ReplayError};
 use crate::SensorError;
 use nalgebra::{Matrix3, Vector3};
 use padnav_config::Scenario;
@@ -34,7 +39,7 @@ use padnav_frames::rot::dcm_from_euler321;
 use padnav_frames::units::{ARCSEC, DEG};
 use padnav_messages::imu::LiftoffDetector;
 use padnav_messages::{status, Header, ImuSample, Message, OpticalAzimuth, Truth};
-use std::io::BufRead;
+use std::io::{BufRead, Read};
 
 /// Header of the optical file (the fourth column is optional).
 pub const OPTICAL_HEADER: &str = "t_s,azimuth_deg,sigma_arcsec";
@@ -45,6 +50,16 @@ pub const TRUTH_HEADER: &str =
     "t_s,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,roll_deg,pitch_deg,yaw_deg";
 /// A row time must be within this fraction of an interval of the sample grid.
 pub const GRID_TOLERANCE: f64 = 1e-6;
+/// Longest line of a file source's CSV (bytes): a row of ten numbers at full precision is
+/// under 300 bytes; a longer line is refused naming it, so a file without line breaks is
+/// never read whole.
+pub const MAX_LINE_BYTES: usize = 4096;
+/// Gaps the summary lists by line (all of them are counted, [`FileSummary::gap_count`]):
+/// the first hundred locate a recording's trouble; a file of gaps would otherwise list one
+/// per row.
+pub const MAX_LISTED_GAPS: usize = 100;
+/// Most columns of a table file (the truth file's ten).
+const MAX_COLS: usize = 10;
 
 /// A gap in the IMU file: samples missing before the row at `line`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -60,33 +75,15 @@ pub struct FileSummary {
     pub imu_rows: u64,
     pub optical_rows: u64,
     pub truth_rows: u64,
+    /// The first [`MAX_LISTED_GAPS`] gaps, in file order.
     pub gaps: Vec<FileGap>,
+    /// Every gap, and the samples they miss.
+    pub gap_count: u64,
+    pub missing_samples: u64,
     /// The liftoff sample and whether it was given (`liftoff_s`) or detected.
     pub liftoff_sample: u64,
     pub liftoff_detected: bool,
     pub last_sample: u64,
-}
-
-/// One sample of the file source.
-#[derive(Debug, Clone, Copy)]
-pub struct FileOutput {
-    pub imu: ImuSample,
-    pub optical: Option<OpticalAzimuth>,
-    pub truth: Option<Truth>,
-}
-
-/// The file source, read and checked at start.
-pub struct FileSource {
-    /// One entry per published sample (sample 0 first), in order.
-    samples: Vec<ImuSample>,
-    optical: Vec<(u64, f64, f64)>,
-    truth: Vec<Truth>,
-    next: usize,
-    next_optical: usize,
-    next_truth: usize,
-    optical_seq: u64,
-    dt_s: f64,
-    summary: FileSummary,
 }
 
 fn malformed(file: &str, line: usize, message: String) -> SensorError {
@@ -122,86 +119,198 @@ fn sample_of(t_s: f64, dt_s: f64, file: &str, line: usize) -> Result<u64, Sensor
     Ok(k as u64)
 }
 
-/// Numeric rows of a small CSV with one of the given headers: `(line, values)`.
-fn parse_table<R: BufRead>(
-    reader: R,
-    file: &str,
-    headers: &[&str],
-) -> Result<Vec<(usize, Vec<f64>)>, SensorError> {
-    let mut cols = 0;
-    let mut rows = Vec::new();
-    for (i, line) in reader.lines().enumerate() {
-        let n = i + 1;
-        let line = line.map_err(|source| {
-            SensorError::Replay(ReplayError::Io {
-                file: file.into(),
-                source,
-            })
-        })?;
-        let l = line.trim();
-        if l.is_empty() || l.starts_with('#') {
-            continue;
-        }
-        if cols == 0 {
-            let h = l.replace(' ', "");
-            match headers.iter().find(|x| **x == h) {
-                Some(x) => cols = x.split(',').count(),
-                None => {
-                    return Err(malformed(
-                        file,
-                        n,
-                        format!("expected the header `{}`, found `{l}`", headers[0]),
-                    ))
-                }
+/// The data lines of a CSV file, one at a time through one reused buffer: blank lines and
+/// `#` comments are skipped, every physical line counts in the numbering.
+struct Lines {
+    reader: std::io::BufReader<std::fs::File>,
+    buf: Vec<u8>,
+    /// Lines read so far (the number of the last one).
+    n: usize,
+    file: String,
+}
+
+impl Lines {
+    fn open(path: &str) -> Result<Lines, SensorError> {
+        Ok(Lines {
+            reader: open(path)?,
+            buf: Vec::with_capacity(256),
+            n: 0,
+            file: path.into(),
+        })
+    }
+
+    /// The next data line: its 1-based number and its text, trimmed; `None` at the end.
+    fn next(&mut self) -> Result<Option<(usize, &str)>, SensorError> {
+        loop {
+            self.buf.clear();
+            let got = (&mut self.reader)
+                .take(MAX_LINE_BYTES as u64 + 1)
+                .read_until(b'\n', &mut self.buf)
+                .map_err(|source| {
+                    SensorError::Replay(ReplayError::Io {
+                        file: self.file.clone(),
+                        source,
+                    })
+                })?;
+            if got == 0 {
+                return Ok(None);
             }
-            continue;
-        }
-        let v: Vec<&str> = l.split(',').collect();
-        if v.len() != cols {
-            return Err(malformed(
-                file,
-                n,
-                format!("expected {cols} columns, found {}", v.len()),
-            ));
-        }
-        let mut row = Vec::with_capacity(cols);
-        for (j, f) in v.iter().enumerate() {
-            let f = f.trim();
-            match f.parse::<f64>() {
-                Ok(x) if x.is_finite() => row.push(x),
-                _ => {
-                    return Err(malformed(
-                        file,
-                        n,
-                        format!("column {}: `{f}` is not a finite number", j + 1),
-                    ))
-                }
+            self.n += 1;
+            if self.buf.len() > MAX_LINE_BYTES && self.buf.last() != Some(&b'\n') {
+                return Err(malformed(
+                    &self.file,
+                    self.n,
+                    format!("line longer than {MAX_LINE_BYTES} bytes (MAX_LINE_BYTES)"),
+                ));
+            }
+            match std::str::from_utf8(&self.buf) {
+                Ok(text) if is_blank_or_comment(text) => continue,
+                Ok(_) => break,
+                Err(_) => return Err(malformed(&self.file, self.n, "not UTF-8 text".into())),
             }
         }
-        if let Some((_, prev)) = rows.last() {
-            let prev: &Vec<f64> = prev;
-            if row[0] <= prev[0] {
+        // checked above; the borrow is taken after the loop, which reuses the buffer
+        let text = std::str::from_utf8(&self.buf).unwrap_or_default();
+        Ok(Some((self.n, text.trim())))
+    }
+}
+
+fn is_blank_or_comment(text: &str) -> bool {
+    let l = text.trim();
+    l.is_empty() || l.starts_with('#')
+}
+
+/// The rows of an IMU file (the replay format, [`crate::replay`]) one at a time, checked as
+/// [`crate::replay::parse_imu`] checks them: the header, seven finite numbers, increasing
+/// time; the end without a header or without a row is an error.
+struct ImuRows {
+    lines: Lines,
+    file: String,
+    saw_header: bool,
+    prev_t_s: Option<f64>,
+    rows: u64,
+}
+
+impl ImuRows {
+    fn open(path: &str) -> Result<ImuRows, SensorError> {
+        Ok(ImuRows {
+            lines: Lines::open(path)?,
+            file: path.into(),
+            saw_header: false,
+            prev_t_s: None,
+            rows: 0,
+        })
+    }
+
+    /// The next row and its line; `None` at the end.
+    fn next(&mut self) -> Result<Option<(usize, ImuRow)>, SensorError> {
+        while let Some((n, l)) = self.lines.next()? {
+            if !self.saw_header {
+                check_header(l, n, &self.file)?;
+                self.saw_header = true;
+                continue;
+            }
+            let row = parse_row(l, n, &self.file, self.prev_t_s)?;
+            self.prev_t_s = Some(row.t_s);
+            self.rows += 1;
+            return Ok(Some((n, row)));
+        }
+        finish(self.saw_header, self.rows > 0, &self.file)?;
+        Ok(None)
+    }
+}
+
+/// The numeric rows of a small CSV with one of the given headers, one at a time: its
+/// columns (up to [`MAX_COLS`]), the first a time that increases row by row.
+struct TableRows {
+    lines: Lines,
+    file: String,
+    headers: &'static [&'static str],
+    /// Columns of the header found; 0 before it.
+    cols: usize,
+    prev_t_s: Option<f64>,
+}
+
+impl TableRows {
+    fn open(path: &str, headers: &'static [&'static str]) -> Result<TableRows, SensorError> {
+        Ok(TableRows {
+            lines: Lines::open(path)?,
+            file: path.into(),
+            headers,
+            cols: 0,
+            prev_t_s: None,
+        })
+    }
+
+    /// The next row: its line, its values and how many there are; `None` at the end.
+    fn next(&mut self) -> Result<Option<(usize, [f64; MAX_COLS], usize)>, SensorError> {
+        let file = &self.file;
+        while let Some((n, l)) = self.lines.next()? {
+            if self.cols == 0 {
+                let h = l.replace(' ', "");
+                match self.headers.iter().find(|x| **x == h) {
+                    Some(x) => self.cols = x.split(',').count(),
+                    None => {
+                        return Err(malformed(
+                            file,
+                            n,
+                            format!("expected the header `{}`, found `{l}`", self.headers[0]),
+                        ))
+                    }
+                }
+                continue;
+            }
+            let cols = self.cols;
+            let found = l.split(',').count();
+            if found != cols {
                 return Err(malformed(
                     file,
                     n,
-                    format!(
-                        "time {} s is not after the previous row's {} s (non-monotonic)",
-                        row[0], prev[0]
-                    ),
+                    format!("expected {cols} columns, found {found}"),
                 ));
             }
+            let mut row = [0.0; MAX_COLS];
+            for (j, f) in l.split(',').enumerate() {
+                let f = f.trim();
+                match f.parse::<f64>() {
+                    Ok(x) if x.is_finite() => row[j] = x,
+                    _ => {
+                        return Err(malformed(
+                            file,
+                            n,
+                            format!("column {}: `{f}` is not a finite number", j + 1),
+                        ))
+                    }
+                }
+            }
+            if let Some(prev) = self.prev_t_s {
+                if row[0] <= prev {
+                    return Err(malformed(
+                        file,
+                        n,
+                        format!(
+                            "time {} s is not after the previous row's {} s (non-monotonic)",
+                            row[0], prev
+                        ),
+                    ));
+                }
+            }
+            self.prev_t_s = Some(row[0]);
+            return Ok(Some((n, row, cols)));
         }
-        rows.push((n, row));
+        if self.cols == 0 {
+            return Err(malformed(
+                file,
+                1,
+                format!("missing header `{}`", self.headers[0]),
+            ));
+        }
+        Ok(None)
     }
-    if cols == 0 {
-        return Err(malformed(
-            file,
-            1,
-            format!("missing header `{}`", headers[0]),
-        ));
-    }
-    Ok(rows)
 }
+
+const OPTICAL_HEADERS: &[&str] = &[OPTICAL_HEADER, OPTICAL_HEADER_RAD];
+const TRUTH_HEADERS: &[&str] = &[TRUTH_HEADER];
 
 /// Cumulative counts of increments at pulse weight `q`, the remainder carried on: an
 /// increment that is a whole number of pulses (to 1e-9 of one) gives exactly that number.
@@ -221,8 +330,107 @@ impl Counter {
     }
 }
 
+/// One sample of the file source.
+#[derive(Debug, Clone, Copy)]
+pub struct FileOutput {
+    pub imu: ImuSample,
+    pub optical: Option<OpticalAzimuth>,
+    pub truth: Option<Truth>,
+}
+
+/// The file source: checked at start, then streamed sample by sample.
+pub struct FileSource {
+    imu: ImuRows,
+    optical: Option<TableRows>,
+    truth: Option<TableRows>,
+    /// The next optical reading (its sample, azimuth, σ), read ahead of its sample.
+    pending_optical: Option<(u64, f64, f64)>,
+    /// The next truth row (its sample, its values), read ahead of its sample.
+    pending_truth: Option<(u64, [f64; MAX_COLS])>,
+    gyro: [Counter; 3],
+    accel: [Counter; 3],
+    gyro_quantum_rad: f64,
+    accel_quantum_mps: f64,
+    c_s_b: Matrix3<f64>,
+    /// The last sample published (0 once power-on was), `None` before.
+    prev_k: Option<u64>,
+    optical_seq: u64,
+    dt_s: f64,
+    dt_ns: i64,
+    summary: FileSummary,
+}
+
+/// The AF converter's pulse weights of the scenario's datasheet (rad, m/s); 0 = ideal.
+fn quanta(sc: &Scenario) -> (f64, f64) {
+    let qg = if sc.imu.gyro_quantum_arcsec > 0.0 {
+        sc.imu.gyro_quantum_arcsec * ARCSEC
+    } else {
+        IDEAL_GYRO_QUANTUM_RAD
+    };
+    let qa = if sc.imu.accel_quantum_mps > 0.0 {
+        sc.imu.accel_quantum_mps
+    } else {
+        IDEAL_ACCEL_QUANTUM_MPS
+    };
+    (qg, qa)
+}
+
+fn counters(q: f64) -> [Counter; 3] {
+    [Counter {
+        q,
+        counts: 0,
+        residual_pulses: 0.0,
+    }; 3]
+}
+
+/// Sample `k` with the counts so far (status VALID, not sealed).
+fn sample(
+    k: u64,
+    dt_ns: i64,
+    q: (f64, f64),
+    gyro: &[Counter; 3],
+    accel: &[Counter; 3],
+) -> ImuSample {
+    ImuSample {
+        header: Header {
+            seq: k,
+            sample_seq: k,
+            t_sample_ns: k as i64 * dt_ns,
+            status: status::VALID,
+            ..Default::default()
+        },
+        gyro_quantum_rad: q.0,
+        accel_quantum_mps: q.1,
+        gyro_counts: gyro.map(|c| c.counts),
+        accel_counts: accel.map(|c| c.counts),
+    }
+}
+
+/// The sample of row `r` (at `line`) after sample `prev_k`, or the error naming the line.
+fn row_sample(
+    r: &ImuRow,
+    line: usize,
+    prev_k: u64,
+    dt_s: f64,
+    file: &str,
+) -> Result<u64, SensorError> {
+    let k = sample_of(r.t_s, dt_s, file, line)?;
+    if k <= prev_k {
+        return Err(malformed(
+            file,
+            line,
+            format!(
+                "time {} s is sample {k}, not after the previous row's sample {prev_k} (power-on is sample 0)",
+                r.t_s
+            ),
+        ));
+    }
+    Ok(k)
+}
+
 impl FileSource {
-    /// Read and check the files of `sc.sensor` (validated scenario, `source = "file"`).
+    /// Read and check the files of `sc.sensor` (validated scenario, `source = "file"`):
+    /// every row of every file once, and the liftoff; nothing is kept but the summary.
     pub fn open(sc: &Scenario) -> Result<FileSource, SensorError> {
         let cfg = &sc.sensor;
         let dt_s = sc.dt_s();
@@ -231,86 +439,41 @@ impl FileSource {
             .imu_csv
             .as_deref()
             .ok_or_else(|| SensorError::Scenario("sensor.imu_csv is required".into()))?;
-        let log = parse_imu(open(imu_path)?, imu_path)?;
-        let qg = if sc.imu.gyro_quantum_arcsec > 0.0 {
-            sc.imu.gyro_quantum_arcsec * ARCSEC
-        } else {
-            IDEAL_GYRO_QUANTUM_RAD
-        };
-        let qa = if sc.imu.accel_quantum_mps > 0.0 {
-            sc.imu.accel_quantum_mps
-        } else {
-            IDEAL_ACCEL_QUANTUM_MPS
-        };
-        let header = |k: u64| Header {
-            seq: k,
-            sample_seq: k,
-            t_sample_ns: k as i64 * dt_ns,
-            status: status::VALID,
-            ..Default::default()
-        };
-        let mut gyro = [Counter {
-            q: qg,
-            counts: 0,
-            residual_pulses: 0.0,
-        }; 3];
-        let mut accel = [Counter {
-            q: qa,
-            counts: 0,
-            residual_pulses: 0.0,
-        }; 3];
-        let mut samples = Vec::with_capacity(log.rows.len() + 1);
-        let mut s0 = ImuSample {
-            header: header(0),
-            gyro_quantum_rad: qg,
-            accel_quantum_mps: qa,
-            ..Default::default()
-        };
-        s0.seal();
-        samples.push(s0);
+        let q = quanta(sc);
+        let mut rows = ImuRows::open(imu_path)?;
+        let (mut gyro, mut accel) = (counters(q.0), counters(q.1));
         let mut summary = FileSummary::default();
+        // liftoff: given, or the sample before sustained thrust (the detector decodes the
+        // sealed samples, power-on's first, until it finds it)
+        let mut detector = cfg.liftoff_s.is_none().then(LiftoffDetector::new);
+        let mut detected = None;
+        let mut detect = |mut s: ImuSample, detected: &mut Option<u64>| {
+            if let (Some(d), None) = (detector.as_mut(), *detected) {
+                s.seal();
+                *detected = d.push(&s, dt_s);
+            }
+        };
+        detect(sample(0, dt_ns, q, &gyro, &accel), &mut detected);
         let mut prev_k = 0u64;
-        let mut f_b = Vec::with_capacity(log.rows.len() + 1);
-        f_b.push((0u64, Vector3::zeros()));
-        let c_s_b = Matrix3::from_fn(|i, j| sc.imu.mounting[i][j]);
-        for (r, &line) in log.rows.iter().zip(&log.lines) {
-            let k = sample_of(r.t_s, dt_s, imu_path, line)?;
-            if k <= prev_k {
-                return Err(malformed(
-                    imu_path,
-                    line,
-                    format!(
-                        "time {} s is sample {k}, not after the previous row's sample {prev_k} (power-on is sample 0)",
-                        r.t_s
-                    ),
-                ));
-            }
+        while let Some((line, r)) = rows.next()? {
+            let k = row_sample(&r, line, prev_k, dt_s, imu_path)?;
             if k > prev_k + 1 {
-                summary.gaps.push(FileGap {
-                    line,
-                    missing: k - prev_k - 1,
-                });
+                let missing = k - prev_k - 1;
+                if summary.gaps.len() < MAX_LISTED_GAPS {
+                    summary.gaps.push(FileGap { line, missing });
+                }
+                summary.gap_count += 1;
+                summary.missing_samples += missing;
             }
-            let mut s = ImuSample {
-                header: header(k),
-                gyro_quantum_rad: qg,
-                accel_quantum_mps: qa,
-                ..Default::default()
-            };
             for i in 0..3 {
-                s.gyro_counts[i] = gyro[i].push(r.dtheta_rad[i]);
-                s.accel_counts[i] = accel[i].push(r.dv_mps[i]);
+                gyro[i].push(r.dtheta_rad[i]);
+                accel[i].push(r.dv_mps[i]);
             }
-            f_b.push((
-                k,
-                c_s_b * Vector3::from(r.dv_mps) / (dt_s * (k - prev_k) as f64),
-            ));
-            samples.push(s);
+            detect(sample(k, dt_ns, q, &gyro, &accel), &mut detected);
             prev_k = k;
         }
-        summary.imu_rows = log.rows.len() as u64;
+        summary.imu_rows = rows.rows;
         summary.last_sample = prev_k;
-        // liftoff: given, or the sample before sustained thrust
         let liftoff = match cfg.liftoff_s {
             Some(t) => {
                 let k = (t / dt_s).round() as u64;
@@ -324,14 +487,8 @@ impl FileSource {
                 k
             }
             None => {
-                // the detector decodes sealed samples
-                for s in samples.iter_mut() {
-                    s.seal();
-                }
-                let mut det = LiftoffDetector::new();
-                let found = samples.iter().find_map(|s| det.push(s, dt_s));
                 summary.liftoff_detected = true;
-                match found {
+                match detected {
                     Some(k) if k >= 2 => k - 1,
                     _ => {
                         return Err(SensorError::Scenario(format!(
@@ -343,47 +500,43 @@ impl FileSource {
             }
         };
         summary.liftoff_sample = liftoff;
-        for s in samples.iter_mut() {
-            if s.header.seq > liftoff {
-                s.header.status |= status::IN_FLIGHT;
-            }
-            s.seal();
-        }
-        let mut optical = Vec::new();
-        if let Some(p) = cfg.optical_csv.as_deref() {
-            for (line, v) in parse_table(open(p)?, p, &[OPTICAL_HEADER, OPTICAL_HEADER_RAD])? {
-                let k = sample_of(v[0], dt_s, p, line)?;
-                let yaw_rad = if v.len() == 4 { v[3] } else { v[1] * DEG };
-                optical.push((k, yaw_rad, v[2] * ARCSEC));
-            }
-            summary.optical_rows = optical.len() as u64;
-        }
-        let mut truth = Vec::new();
-        if let Some(p) = cfg.truth_csv.as_deref() {
-            let mut j = 0;
-            for (line, v) in parse_table(open(p)?, p, &[TRUTH_HEADER])? {
-                let k = sample_of(v[0], dt_s, p, line)?;
-                while j + 1 < f_b.len() && f_b[j].0 < k {
-                    j += 1;
+        // the other files: every row checked and counted; the replay reads them again
+        for (path, headers, count) in [
+            (
+                cfg.optical_csv.as_deref(),
+                OPTICAL_HEADERS,
+                &mut summary.optical_rows,
+            ),
+            (
+                cfg.truth_csv.as_deref(),
+                TRUTH_HEADERS,
+                &mut summary.truth_rows,
+            ),
+        ] {
+            if let Some(p) = path {
+                let mut t = TableRows::open(p, headers)?;
+                while let Some((line, v, _)) = t.next()? {
+                    sample_of(v[0], dt_s, p, line)?;
+                    *count += 1;
                 }
-                let f = if f_b[j].0 == k {
-                    f_b[j].1
-                } else {
-                    Vector3::zeros()
-                };
-                truth.push(truth_of(&v, k, k as i64 * dt_ns, &f));
             }
-            summary.truth_rows = truth.len() as u64;
         }
+        let reopen = |p: Option<&str>, h| p.map(|p| TableRows::open(p, h)).transpose();
         Ok(FileSource {
-            samples,
-            optical,
-            truth,
-            next: 0,
-            next_optical: 0,
-            next_truth: 0,
+            imu: ImuRows::open(imu_path)?,
+            optical: reopen(cfg.optical_csv.as_deref(), OPTICAL_HEADERS)?,
+            truth: reopen(cfg.truth_csv.as_deref(), TRUTH_HEADERS)?,
+            pending_optical: None,
+            pending_truth: None,
+            gyro: counters(q.0),
+            accel: counters(q.1),
+            gyro_quantum_rad: q.0,
+            accel_quantum_mps: q.1,
+            c_s_b: Matrix3::from_fn(|i, j| sc.imu.mounting[i][j]),
+            prev_k: None,
             optical_seq: 0,
             dt_s,
+            dt_ns,
             summary,
         })
     }
@@ -401,18 +554,74 @@ impl FileSource {
         self.summary.last_sample
     }
 
-    /// The next sample (with the optical reading and truth at it), `None` after the last.
-    pub fn next_sample(&mut self) -> Option<FileOutput> {
-        let imu = *self.samples.get(self.next)?;
-        self.next += 1;
-        let k = imu.header.seq;
+    /// The next sample (with the optical reading and truth at it), `None` after the last;
+    /// an error naming the file if it no longer reads as it did when it was checked.
+    pub fn next_sample(&mut self) -> Result<Option<FileOutput>, SensorError> {
+        let changed = |file: &str, what: String| {
+            SensorError::Scenario(format!(
+                "{file} changed since the file source checked it at start: {what}"
+            ))
+        };
+        let (k, f_b) = match self.prev_k {
+            None => (0, Vector3::zeros()),
+            Some(prev_k) => {
+                let Some((line, r)) = self.imu.next()? else {
+                    let s = &self.summary;
+                    if prev_k != s.last_sample || self.imu.rows != s.imu_rows {
+                        return Err(changed(
+                            &self.imu.file,
+                            format!(
+                                "it ends at sample {prev_k} after {} rows, not at {} after {}",
+                                self.imu.rows, s.last_sample, s.imu_rows
+                            ),
+                        ));
+                    }
+                    return Ok(None);
+                };
+                let k = row_sample(&r, line, prev_k, self.dt_s, &self.imu.file)?;
+                if k > self.summary.last_sample {
+                    return Err(changed(
+                        &self.imu.file,
+                        format!(
+                            "line {line} is sample {k}, after its last, {}",
+                            self.summary.last_sample
+                        ),
+                    ));
+                }
+                for i in 0..3 {
+                    self.gyro[i].push(r.dtheta_rad[i]);
+                    self.accel[i].push(r.dv_mps[i]);
+                }
+                let f = self.c_s_b * Vector3::from(r.dv_mps) / (self.dt_s * (k - prev_k) as f64);
+                (k, f)
+            }
+        };
+        self.prev_k = Some(k);
+        let q = (self.gyro_quantum_rad, self.accel_quantum_mps);
+        let mut imu = sample(k, self.dt_ns, q, &self.gyro, &self.accel);
+        if k > self.summary.liftoff_sample {
+            imu.header.status |= status::IN_FLIGHT;
+        }
+        imu.seal();
         let mut optical = None;
         // readings between published samples (a gap) go out with the next sample
-        while let Some(&(ko, yaw_rad, sigma_rad)) = self.optical.get(self.next_optical) {
+        loop {
+            if self.pending_optical.is_none() {
+                if let Some(t) = self.optical.as_mut() {
+                    if let Some((line, v, cols)) = t.next()? {
+                        let ko = sample_of(v[0], self.dt_s, &t.file, line)?;
+                        let yaw_rad = if cols == 4 { v[3] } else { v[1] * DEG };
+                        self.pending_optical = Some((ko, yaw_rad, v[2] * ARCSEC));
+                    }
+                }
+            }
+            let Some((ko, yaw_rad, sigma_rad)) = self.pending_optical else {
+                break;
+            };
             if ko > k {
                 break;
             }
-            self.next_optical += 1;
+            self.pending_optical = None;
             let mut m = OpticalAzimuth {
                 header: Header {
                     seq: self.optical_seq,
@@ -429,20 +638,32 @@ impl FileSource {
             optical = Some(m);
         }
         let mut truth = None;
-        while let Some(t) = self.truth.get(self.next_truth) {
-            if t.header.sample_seq > k {
+        // truth at a sample the IMU file lacks (a gap) is never published
+        loop {
+            if self.pending_truth.is_none() {
+                if let Some(t) = self.truth.as_mut() {
+                    if let Some((line, v, _)) = t.next()? {
+                        let kt = sample_of(v[0], self.dt_s, &t.file, line)?;
+                        self.pending_truth = Some((kt, v));
+                    }
+                }
+            }
+            let Some((kt, v)) = self.pending_truth else {
+                break;
+            };
+            if kt > k {
                 break;
             }
-            self.next_truth += 1;
-            if t.header.sample_seq == k {
-                truth = Some(*t);
+            self.pending_truth = None;
+            if kt == k {
+                truth = Some(truth_of(&v, k, k as i64 * self.dt_ns, &f_b));
             }
         }
-        Some(FileOutput {
+        Ok(Some(FileOutput {
             imu,
             optical,
             truth,
-        })
+        }))
     }
 }
 
@@ -526,7 +747,7 @@ mod tests {
             }]
         );
         assert_eq!(f.summary().liftoff_sample, 2);
-        let seqs: Vec<(u64, i64, i64, bool)> = std::iter::from_fn(|| f.next_sample())
+        let seqs: Vec<(u64, i64, i64, bool)> = std::iter::from_fn(|| f.next_sample().unwrap())
             .map(|o| {
                 (
                     o.imu.header.seq,
@@ -566,6 +787,59 @@ mod tests {
                 "{e}"
             );
         }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_file_that_changes_after_its_check_is_an_error_not_a_shorter_run() {
+        let dir = std::env::temp_dir().join(format!("padnav-file-ch-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // 2,000 rows (~70 kB, more than the reader's buffer), liftoff given
+        let mut text = format!("{}\n", crate::replay::IMU_HEADER);
+        for k in 1..=2000u32 {
+            text += &format!("{},0,0,0,-0.0980665,0,0\n", k as f64 * 0.01);
+        }
+        let imu = write(&dir, "ch.csv", &text);
+        let mut sc = scenario(imu.clone());
+        sc.sensor.liftoff_s = Some(10.0);
+        let mut f = FileSource::open(&sc).unwrap();
+        assert_eq!(f.summary().last_sample, 2000);
+        // the recording is cut to its first half while it is replayed
+        let half: String = text.lines().take(1001).map(|l| format!("{l}\n")).collect();
+        std::fs::write(&imu, half).unwrap();
+        let mut published = 0;
+        let e = loop {
+            match f.next_sample() {
+                Ok(Some(_)) => published += 1,
+                Ok(None) => panic!("ended after {published} samples without an error"),
+                Err(e) => break e.to_string(),
+            }
+        };
+        assert!(
+            e.contains("ch.csv changed since the file source checked it")
+                && e.contains("not at 2000"),
+            "{e}"
+        );
+        // power-on and at most the first half's 1,000 rows went out
+        assert!(published <= 1001, "{published}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_line_without_end_is_refused_naming_it_not_read_whole() {
+        let dir = std::env::temp_dir().join(format!("padnav-file-ll-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = format!(
+            "{}\n0.01,0,0,0,0,0,0\n{}",
+            crate::replay::IMU_HEADER,
+            "1".repeat(MAX_LINE_BYTES + 1)
+        );
+        let sc = scenario(write(&dir, "long.csv", &text));
+        let e = FileSource::open(&sc).err().expect("refused").to_string();
+        assert!(
+            e.contains("long.csv:3:") && e.contains("longer than 4096"),
+            "{e}"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 

@@ -73,8 +73,8 @@ impl Source {
                 );
                 if let Some(g) = s.gaps.first() {
                     tracing::warn!(
-                        gaps = s.gaps.len(),
-                        missing = s.gaps.iter().map(|g| g.missing).sum::<u64>(),
+                        gaps = s.gap_count,
+                        missing = s.missing_samples,
                         first_line = g.line,
                         "sensor: the IMU file has gaps (their samples are not published)"
                     );
@@ -95,8 +95,10 @@ impl Source {
             Source::File(f) => f.last_sample(),
         }
     }
-    fn next_sample(&mut self) -> Option<SourceOutput> {
-        match self {
+    /// The next sample, `None` after the last; an error when a recording no longer reads as
+    /// it did at start.
+    fn next_sample(&mut self) -> Result<Option<SourceOutput>, NodeError> {
+        Ok(match self {
             Source::Sim(s) => s.next_sample().map(|o| SourceOutput {
                 truth: Some(truth_message(
                     &o.truth,
@@ -106,12 +108,15 @@ impl Source {
                 imu: o.imu,
                 optical: o.optical,
             }),
-            Source::File(f) => f.next_sample().map(|o| SourceOutput {
-                imu: o.imu,
-                optical: o.optical,
-                truth: o.truth,
-            }),
-        }
+            Source::File(f) => f
+                .next_sample()
+                .map_err(|e| NodeError::Logic(e.to_string()))?
+                .map(|o| SourceOutput {
+                    imu: o.imu,
+                    optical: o.optical,
+                    truth: o.truth,
+                }),
+        })
     }
     /// A countdown hold or resume: a recording cannot be held (refused).
     fn set_liftoff(&mut self, at: Option<u64>) -> bool {
@@ -193,7 +198,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
             let wake = (t0 + next_k * dt_ns).saturating_sub(pacing::SENSOR_COMPUTE_LEAD_NS);
             pacing::sleep_until_ns(wake)?;
         }
-        let Some(out) = sim.next_sample() else {
+        let Some(out) = sim.next_sample()? else {
             break;
         };
         let k = out.imu.header.seq;

@@ -76,78 +76,15 @@ pub fn parse_imu<R: BufRead>(reader: R, file: &str) -> Result<ImuLog, ReplayErro
             continue;
         }
         if !saw_header {
-            if l.replace(' ', "") != IMU_HEADER {
-                return Err(ReplayError::Malformed {
-                    file: file.into(),
-                    line: n,
-                    message: format!("expected the header `{IMU_HEADER}`, found `{l}`"),
-                });
-            }
+            check_header(l, n, file)?;
             saw_header = true;
             continue;
         }
-        let mut v = [0.0f64; 7];
-        let mut count = 0;
-        for (j, field) in l.split(',').enumerate() {
-            if j >= 7 {
-                count = j + 1;
-                break;
-            }
-            let f = field.trim();
-            v[j] = f.parse::<f64>().map_err(|_| ReplayError::Malformed {
-                file: file.into(),
-                line: n,
-                message: format!(
-                    "column {} (`{}`): `{f}` is not a number",
-                    j + 1,
-                    IMU_HEADER.split(',').nth(j).unwrap_or("?")
-                ),
-            })?;
-            if !v[j].is_finite() {
-                return Err(ReplayError::Malformed {
-                    file: file.into(),
-                    line: n,
-                    message: format!("column {}: `{f}` is not finite", j + 1),
-                });
-            }
-            count = j + 1;
-        }
-        if count != 7 {
-            return Err(ReplayError::Malformed {
-                file: file.into(),
-                line: n,
-                message: format!("expected 7 columns, found {count}"),
-            });
-        }
-        if let Some(prev) = rows.last().map(|r: &ImuRow| r.t_s) {
-            if v[0] <= prev {
-                return Err(ReplayError::Malformed {
-                    file: file.into(),
-                    line: n,
-                    message: format!(
-                        "time {} s is not after the previous row's {} s (non-monotonic)",
-                        v[0], prev
-                    ),
-                });
-            }
-        }
-        rows.push(ImuRow {
-            t_s: v[0],
-            dtheta_rad: [v[1], v[2], v[3]],
-            dv_mps: [v[4], v[5], v[6]],
-        });
+        let row = parse_row(l, n, file, rows.last().map(|r: &ImuRow| r.t_s))?;
+        rows.push(row);
         lines.push(n);
     }
-    if !saw_header {
-        return Err(ReplayError::Malformed {
-            file: file.into(),
-            line: 1,
-            message: format!("missing header `{IMU_HEADER}`"),
-        });
-    }
-    if rows.is_empty() {
-        return Err(ReplayError::Empty { file: file.into() });
-    }
+    finish(saw_header, !rows.is_empty(), file)?;
     let mut steps: Vec<f64> = rows.windows(2).map(|w| w[1].t_s - w[0].t_s).collect();
     steps.sort_by(|a, b| a.total_cmp(b));
     let dt_s = if steps.is_empty() {
@@ -171,6 +108,93 @@ pub fn parse_imu<R: BufRead>(reader: R, file: &str) -> Result<ImuLog, ReplayErro
         dt_s,
         gaps,
     })
+}
+
+/// The header line `l` (line `n`), or the error naming it.
+pub(crate) fn check_header(l: &str, n: usize, file: &str) -> Result<(), ReplayError> {
+    if l.replace(' ', "") != IMU_HEADER {
+        return Err(ReplayError::Malformed {
+            file: file.into(),
+            line: n,
+            message: format!("expected the header `{IMU_HEADER}`, found `{l}`"),
+        });
+    }
+    Ok(())
+}
+
+/// One data line `l` (line `n`, trimmed) after the row at `prev_t_s`, or the error naming
+/// the line: 7 finite numbers, the time after the previous row's.
+pub(crate) fn parse_row(
+    l: &str,
+    n: usize,
+    file: &str,
+    prev_t_s: Option<f64>,
+) -> Result<ImuRow, ReplayError> {
+    let mut v = [0.0f64; 7];
+    let mut count = 0;
+    for (j, field) in l.split(',').enumerate() {
+        if j >= 7 {
+            count = j + 1;
+            break;
+        }
+        let f = field.trim();
+        v[j] = f.parse::<f64>().map_err(|_| ReplayError::Malformed {
+            file: file.into(),
+            line: n,
+            message: format!(
+                "column {} (`{}`): `{f}` is not a number",
+                j + 1,
+                IMU_HEADER.split(',').nth(j).unwrap_or("?")
+            ),
+        })?;
+        if !v[j].is_finite() {
+            return Err(ReplayError::Malformed {
+                file: file.into(),
+                line: n,
+                message: format!("column {}: `{f}` is not finite", j + 1),
+            });
+        }
+        count = j + 1;
+    }
+    if count != 7 {
+        return Err(ReplayError::Malformed {
+            file: file.into(),
+            line: n,
+            message: format!("expected 7 columns, found {count}"),
+        });
+    }
+    if let Some(prev) = prev_t_s {
+        if v[0] <= prev {
+            return Err(ReplayError::Malformed {
+                file: file.into(),
+                line: n,
+                message: format!(
+                    "time {} s is not after the previous row's {} s (non-monotonic)",
+                    v[0], prev
+                ),
+            });
+        }
+    }
+    Ok(ImuRow {
+        t_s: v[0],
+        dtheta_rad: [v[1], v[2], v[3]],
+        dv_mps: [v[4], v[5], v[6]],
+    })
+}
+
+/// At the end of the file: the header was there and at least one row, or the error.
+pub(crate) fn finish(saw_header: bool, any_row: bool, file: &str) -> Result<(), ReplayError> {
+    if !saw_header {
+        return Err(ReplayError::Malformed {
+            file: file.into(),
+            line: 1,
+            message: format!("missing header `{IMU_HEADER}`"),
+        });
+    }
+    if !any_row {
+        return Err(ReplayError::Empty { file: file.into() });
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -37,3 +37,85 @@ fn sensor_steps_allocate_nothing_on_the_pad_or_in_flight() {
         sc.flight_samples() - 1
     );
 }
+
+/// A recording of `n` samples at 100 Hz in `dir`: IMU increments (1 g on −x_S, an Earth-rate
+/// sized gyro increment), a 1 Hz optical file and a truth row per sample, at full precision
+/// (the longest rows `padnav fly --imu-csv` writes).
+fn recording(dir: &std::path::Path, n: u64) -> Scenario {
+    use std::fmt::Write;
+    let (mut imu, mut opt, mut truth) = (
+        format!("{}\n", padnav_sensor::replay::IMU_HEADER),
+        format!("{}\n", padnav_sensor::file::OPTICAL_HEADER),
+        format!("{}\n", padnav_sensor::file::TRUTH_HEADER),
+    );
+    for k in 1..=n {
+        let t = k as f64 * 0.01;
+        writeln!(
+            imu,
+            "{t},7.292115e-7,1.5e-8,-2.25e-9,-0.0980665,1.2e-6,-3.4e-7"
+        )
+        .unwrap();
+        if k % 100 == 0 {
+            writeln!(opt, "{t},170.00055555555556,2").unwrap();
+        }
+        writeln!(
+            truth,
+            "{t},34.430000000000007,127.53000000000001,0.012345678901234,0.00012345678901234,-0.00023456789012345,0.000345678901234,0.0012345678901234,89.999876543210987,170.00012345678901"
+        )
+        .unwrap();
+    }
+    let mut sc = Scenario::default();
+    sc.sensor.source = padnav_config::SourceKind::File;
+    for (name, text, slot) in [
+        ("imu.csv", imu, &mut sc.sensor.imu_csv),
+        ("optical.csv", opt, &mut sc.sensor.optical_csv),
+        ("truth.csv", truth, &mut sc.sensor.truth_csv),
+    ] {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        *slot = Some(p.display().to_string());
+    }
+    sc.sensor.liftoff_s = Some(10.0);
+    sc
+}
+
+#[test]
+fn the_file_source_streams_allocation_free_and_holds_no_rows() {
+    use padnav_sensor::file::FileSource;
+    let dir = std::env::temp_dir().join(format!("padnav-file-alloc-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // opening (the check of every row) costs the same allocations for 10× the rows: its
+    // memory does not grow with the recording (60 s and 600 s of samples)
+    let mut opened = Vec::new();
+    for n in [6_000u64, 60_000] {
+        let sc = recording(&dir, n);
+        let before = allocs();
+        let f = FileSource::open(&sc).unwrap();
+        opened.push(allocs() - before);
+        assert_eq!(f.summary().imu_rows, n);
+        assert_eq!(f.summary().truth_rows, n);
+        assert_eq!(f.summary().optical_rows, n / 100);
+    }
+    assert_eq!(
+        opened[0], opened[1],
+        "allocations opening 6,000 and 60,000 rows"
+    );
+    // the 100 Hz step: after the first samples (the line buffers' first growth), nothing
+    let mut f = FileSource::open(&recording(&dir, 6_000)).unwrap();
+    for _ in 0..10 {
+        f.next_sample().unwrap().unwrap();
+    }
+    let before = allocs();
+    let mut steps = 0u64;
+    let mut truths = 0u64;
+    while let Some(o) = f.next_sample().unwrap() {
+        truths += u64::from(o.truth.is_some());
+        steps += 1;
+        std::hint::black_box(o);
+    }
+    let n = allocs() - before;
+    // samples 10..=6000 published, each with its truth row
+    assert_eq!((steps, truths), (5_991, 5_991));
+    assert_eq!(n, 0, "{n} allocations in {steps} file-source steps");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -34,11 +34,6 @@ pub use padnav_plan::{
 };
 pub use source::{Sensor, SourceKind};
 
-#[cfg(test)]
-mod faults_tests;
-#[cfg(test)]
-mod realtime_tests;
-
 /// Largest scenario file read: 1 MiB (the shipped ones are under 4 kB; a thousand
 /// `[[faults]]` entries fit).
 pub const MAX_SCENARIO_BYTES: u64 = 1 << 20;

@@ -1,6 +1,6 @@
 //! `[run.realtime]` (padnav-plan's `realtime`) as a scenario file carries it.
 
-use crate::Scenario;
+use padnav_config::Scenario;
 
 #[test]
 fn defaults_order_the_services_and_lock_memory() {
@@ -25,7 +25,7 @@ fn the_shipped_mission_documents_the_defaults() {
         ),
     ] {
         let s = Scenario::from_toml(text, name).unwrap();
-        assert_eq!(s.run.realtime, crate::Realtime::default(), "{name}");
+        assert_eq!(s.run.realtime, padnav_config::Realtime::default(), "{name}");
     }
 }
 

@@ -1,8 +1,8 @@
 //! The `[[faults]]` entries (padnav-plan's `faults`) as a scenario file carries them: the
 //! readers' errors name the file, the entry and the key.
 
-use crate::faults::*;
-use crate::Scenario;
+use padnav_config::faults::*;
+use padnav_config::Scenario;
 
 fn scenario_err(toml_text: &str) -> String {
     match Scenario::from_toml(toml_text, "x.toml") {

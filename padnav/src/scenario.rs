@@ -51,8 +51,8 @@ pub fn load(path: Option<&Path>, fallback: &str, fallback_name: &str) -> Result<
         if !t.gaps.is_empty() {
             crate::say!(
                 "file source: {} gaps, {} samples missing (first before line {} of {})",
-                t.gaps.len(),
-                t.gaps.iter().map(|g| g.missing).sum::<u64>(),
+                t.gap_count,
+                t.missing_samples,
                 t.gaps[0].line,
                 sc.sensor.imu_csv.as_deref().unwrap_or("?")
             );
@@ -85,4 +85,14 @@ pub fn load_with_text(
         None => fallback.to_string(),
     };
     Ok((sc, text))
+}
+
+/// What the alignment process is started with, made of the scenario: the flight software's
+/// configuration and the simulated world's coarse-result test perturbation (the paper's
+/// case); the navigation takes `sc.flight_software()` alone.
+pub fn align_setup(sc: &Scenario) -> padnav_align::node::AlignSetup {
+    padnav_align::node::AlignSetup {
+        flight: sc.flight_software(),
+        coarse_perturbation_rad: sc.coarse_perturbation_rad(),
+    }
 }

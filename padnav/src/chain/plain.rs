@@ -81,6 +81,8 @@ pub struct ReplayRecord {
     pub optical: Vec<(u64, f64, f64)>,
     /// `(sample, truth)` for samples 0..=last.
     pub truth: Vec<(u64, TruthState)>,
+    /// Every GPS fix the sensor published, in order.
+    pub gps: Vec<padnav_messages::GpsFix>,
 }
 
 fn facts(sim: &SensorSim) -> PadTruthFacts {
@@ -223,6 +225,7 @@ pub fn run_mission_recorded(
                 r.imu.push((k, dth, dv));
             }
             r.truth.push((k, out.truth));
+            r.gps.extend(out.gps);
         }
         if out.phase == SimPhase::Flight {
             truth.push(out.truth);

@@ -91,11 +91,12 @@ fn write_files(a: &FlyArgs, sc: &Scenario, out: &MissionOutcome) -> Result<()> {
 }
 
 /// The file source's inputs for the whole mission from power-on: the IMU file `p`, and
-/// beside it `<stem>-optical.csv`, `<stem>-truth.csv` and `<stem>-scenario.toml` (this
-/// scenario with `[sensor] source = "file"` naming the three files), so that
+/// beside it `<stem>-optical.csv`, `<stem>-truth.csv`, `<stem>-gps.csv` and
+/// `<stem>-scenario.toml` (this scenario with `[sensor] source = "file"` naming the four
+/// files), so that
 /// `padnav run --scenario <stem>-scenario.toml` replays the mission through the chain.
 fn write_replay_files(p: &std::path::Path, sc: &Scenario, out: &MissionOutcome) -> Result<()> {
-    use padnav_sensor::file::{OPTICAL_HEADER_RAD, TRUTH_HEADER};
+    use padnav_sensor::file::{GPS_HEADER, OPTICAL_HEADER_RAD, TRUTH_HEADER};
     let r = out
         .replay
         .as_ref()
@@ -144,6 +145,34 @@ fn write_replay_files(p: &std::path::Path, sc: &Scenario, out: &MissionOutcome) 
     }
     csv.finish()?;
     crate::say!("truth (from power-on, sample 0 on): {}", tru.display());
+    let gps = name("gps.csv");
+    let mut csv = Csv::create(&gps, GPS_HEADER)?;
+    for m in &r.gps {
+        let fix = m.quality == padnav_messages::status::GpsFixQuality::Fix3d as u32;
+        // a no-fix row's position, velocity and 1σ are ignored by the reader: 0
+        let z = |x: f64| if fix { x } else { 0.0 };
+        let (s, v) = (m.pos_sigma_ned_m.map(z), m.vel_sigma_ned_mps.map(z));
+        csv.row(format_args!(
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            m.t_fix_ns as f64 * 1e-9,
+            m.quality,
+            m.satellites,
+            z(m.lat_rad.to_degrees()),
+            z(m.lon_rad.to_degrees()),
+            z(m.h_m),
+            z(m.v_ned_mps[0]),
+            z(m.v_ned_mps[1]),
+            z(m.v_ned_mps[2]),
+            s[0],
+            s[1],
+            s[2],
+            v[0],
+            v[1],
+            v[2]
+        ))?;
+    }
+    csv.finish()?;
+    crate::say!("gps fixes (from power-on): {}", gps.display());
     let mut replay = sc.clone();
     let file_name = |q: &std::path::Path| {
         q.file_name()
@@ -155,6 +184,7 @@ fn write_replay_files(p: &std::path::Path, sc: &Scenario, out: &MissionOutcome) 
         imu_csv: Some(file_name(p)),
         optical_csv: Some(file_name(&opt)),
         truth_csv: Some(file_name(&tru)),
+        gps_csv: Some(file_name(&gps)),
         liftoff_s: Some(out.liftoff_sample as f64 * dt),
     };
     let scen = name("scenario.toml");

@@ -20,6 +20,13 @@
 //!   `t_s,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,roll_deg,pitch_deg,yaw_deg`, published
 //!   as `sim/truth` at its sample (specific force: the recorded accelerometers'). Without
 //!   it nothing is published on `sim/truth` and the errors against truth are unavailable.
+//! - **GPS** (`gps_csv`, optional): [`GPS_HEADER`], one fix per row at its fix time
+//!   `t_fix_s` (any time, not only the IMU grid), published on `gps/fix` with the first
+//!   IMU sample at or after it (one per sample; a later one waits for the next sample),
+//!   `header.sample_seq` the sample at or before it. ECEF position and velocity follow from
+//!   the geodetic and NED columns. A row of quality 0 (no fix) has its position, velocity
+//!   and 1σ columns ignored (written 0): it is published with position and velocity 0 and
+//!   an infinite 1σ, as the simulated receiver's outages are.
 //!
 //! The files are read whole at start (the default mission's 97,000 rows are 8 MB as
 //! samples); the 100 Hz step then only indexes them.
@@ -33,7 +40,8 @@ use padnav_frames::earth::{c_n_e, geodetic_to_ecef, Geodetic};
 use padnav_frames::rot::dcm_from_euler321;
 use padnav_frames::units::{ARCSEC, DEG};
 use padnav_messages::imu::LiftoffDetector;
-use padnav_messages::{status, Header, ImuSample, Message, OpticalAzimuth, Truth};
+use padnav_messages::status::GpsFixQuality;
+use padnav_messages::{status, GpsFix, Header, ImuSample, Message, OpticalAzimuth, Truth};
 use std::io::BufRead;
 
 /// Header of the optical file (the fourth column is optional).
@@ -43,6 +51,8 @@ pub const OPTICAL_HEADER_RAD: &str = "t_s,azimuth_deg,sigma_arcsec,azimuth_rad";
 /// Header of the truth file (INTERFACES.md navigation/truth columns).
 pub const TRUTH_HEADER: &str =
     "t_s,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,roll_deg,pitch_deg,yaw_deg";
+/// Header of the GPS file (the `gps/fix` fields in edge units; INTERFACES.md "GPS file").
+pub const GPS_HEADER: &str = "t_fix_s,quality,satellites,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,sigma_n_m,sigma_e_m,sigma_d_m,sigma_vn_mps,sigma_ve_mps,sigma_vd_mps";
 /// A row time must be within this fraction of an interval of the sample grid.
 pub const GRID_TOLERANCE: f64 = 1e-6;
 
@@ -60,6 +70,7 @@ pub struct FileSummary {
     pub imu_rows: u64,
     pub optical_rows: u64,
     pub truth_rows: u64,
+    pub gps_rows: u64,
     pub gaps: Vec<FileGap>,
     /// The liftoff sample and whether it was given (`liftoff_s`) or detected.
     pub liftoff_sample: u64,
@@ -73,6 +84,7 @@ pub struct FileOutput {
     pub imu: ImuSample,
     pub optical: Option<OpticalAzimuth>,
     pub truth: Option<Truth>,
+    pub gps: Option<GpsFix>,
 }
 
 /// The file source, read and checked at start.
@@ -81,6 +93,10 @@ pub struct FileSource {
     samples: Vec<ImuSample>,
     optical: Vec<(u64, f64, f64)>,
     truth: Vec<Truth>,
+    /// GPS fixes and the sample each is due at (the first at or after its fix time).
+    gps: Vec<(u64, GpsFix)>,
+    next_gps: usize,
+    gps_seq: u64,
     next: usize,
     next_optical: usize,
     next_truth: usize,
@@ -375,10 +391,20 @@ impl FileSource {
             }
             summary.truth_rows = truth.len() as u64;
         }
+        let mut gps = Vec::new();
+        if let Some(p) = cfg.gps_csv.as_deref() {
+            for (line, v) in parse_table(open(p)?, p, &[GPS_HEADER])? {
+                gps.push(gps_of(&v, dt_s, p, line)?);
+            }
+            summary.gps_rows = gps.len() as u64;
+        }
         Ok(FileSource {
             samples,
             optical,
             truth,
+            gps,
+            next_gps: 0,
+            gps_seq: 0,
             next: 0,
             next_optical: 0,
             next_truth: 0,
@@ -438,10 +464,22 @@ impl FileSource {
                 truth = Some(*t);
             }
         }
+        let mut gps = None;
+        if let Some(&(due, m)) = self.gps.get(self.next_gps) {
+            if due <= k {
+                self.next_gps += 1;
+                let mut m = m;
+                m.header.seq = self.gps_seq;
+                self.gps_seq += 1;
+                m.seal();
+                gps = Some(m);
+            }
+        }
         Some(FileOutput {
             imu,
             optical,
             truth,
+            gps,
         })
     }
 }
@@ -477,6 +515,82 @@ fn truth_of(v: &[f64], k: u64, t_sample_ns: i64, f_b: &Vector3<f64>) -> Truth {
     };
     m.seal();
     m
+}
+
+/// A GPS row ([`GPS_HEADER`]) as the fix it records and the sample it is due at.
+fn gps_of(v: &[f64], dt_s: f64, file: &str, line: usize) -> Result<(u64, GpsFix), SensorError> {
+    let t = v[0];
+    if !(0.0..1e7).contains(&t) {
+        return Err(malformed(
+            file,
+            line,
+            format!("fix time {t} s is not a mission time (s since power-on)"),
+        ));
+    }
+    let x = t / dt_s;
+    // at or before / at or after, to 1e-6 of an interval (a time on the grid is its sample)
+    let k_at = (x + GRID_TOLERANCE).floor() as u64;
+    let due = (x - GRID_TOLERANCE).ceil() as u64;
+    let t_fix_ns = (t * 1e9).round() as i64;
+    let quality = match v[1] {
+        q if q == 0.0 => GpsFixQuality::NoFix,
+        q if q == 1.0 => GpsFixQuality::Fix3d,
+        q => {
+            return Err(malformed(
+                file,
+                line,
+                format!("quality {q} is not 0 (no fix) or 1 (3-D fix)"),
+            ))
+        }
+    };
+    let sats = v[2];
+    if !(sats >= 0.0 && sats <= 64.0 && sats.fract() == 0.0) {
+        return Err(malformed(
+            file,
+            line,
+            format!("satellites {sats} is not a count in 0..=64"),
+        ));
+    }
+    let mut m = GpsFix {
+        header: Header {
+            sample_seq: k_at,
+            t_sample_ns: (k_at as f64 * dt_s * 1e9).round() as i64,
+            status: status::VALID,
+            ..Default::default()
+        },
+        t_fix_ns,
+        quality: quality as u32,
+        satellites: sats as u32,
+        ..Default::default()
+    };
+    if quality == GpsFixQuality::NoFix {
+        m.satellites = 0;
+        m.pos_sigma_ned_m = [f64::INFINITY; 3];
+        m.vel_sigma_ned_mps = [f64::INFINITY; 3];
+        return Ok((due, m));
+    }
+    if !(v[3].abs() <= 90.0 && v[9..].iter().all(|s| *s >= 0.0)) {
+        return Err(malformed(
+            file,
+            line,
+            "latitude beyond ±90° or a negative 1σ".into(),
+        ));
+    }
+    let g = Geodetic {
+        lat_rad: v[3] * DEG,
+        lon_rad: v[4] * DEG,
+        h_m: v[5],
+    };
+    let v_ned = Vector3::new(v[6], v[7], v[8]);
+    m.r_e_m = geodetic_to_ecef(&g).into();
+    m.lat_rad = g.lat_rad;
+    m.lon_rad = g.lon_rad;
+    m.h_m = g.h_m;
+    m.v_e_mps = (c_n_e(g.lat_rad, g.lon_rad) * v_ned).into();
+    m.v_ned_mps = v_ned.into();
+    m.pos_sigma_ned_m = [v[9], v[10], v[11]];
+    m.vel_sigma_ned_mps = [v[12], v[13], v[14]];
+    Ok((due, m))
 }
 
 /// The timeline of a file source, for the scenario every process reads: the liftoff

@@ -2,7 +2,9 @@
 //!
 //! Face of the service (what the process shell wires to the bus):
 //! - publishes `imu/samples` ([`ImuSample`], cumulative AF-converter counts, 100 Hz),
-//!   `optical/azimuth` ([`OpticalAzimuth`], on the pad), `sim/truth` ([`Truth`], sim only);
+//!   `optical/azimuth` ([`OpticalAzimuth`], on the pad), `sim/truth` ([`Truth`], sim only),
+//!   `gps/fix` ([`GpsFix`], the simulated receiver of `[gps]`, [`gps`]; not used by the
+//!   navigation);
 //! - `sim` source: pad truth with sway ([`pad`]), then the Naro-1-like ascent ([`ascent`]),
 //!   both in the truth's own gravity field ([`gravity`]: `[truth] gravity`, EGM2008 zonal by
 //!   default, richer than the navigation's J2), through the IMU error model and quantization
@@ -16,6 +18,7 @@
 
 pub mod ascent;
 pub mod file;
+pub mod gps;
 pub mod gravity;
 pub mod imu_model;
 pub mod node;
@@ -32,7 +35,7 @@ use padnav_config::Scenario;
 use padnav_frames::earth::{c_n_e, ecef_to_geodetic, Geodetic};
 use padnav_frames::rot::euler321_from_dcm;
 use padnav_frames::units::{ARCSEC, DEG};
-use padnav_messages::{status, Header, ImuSample, Message, OpticalAzimuth, Truth};
+use padnav_messages::{status, GpsFix, Header, ImuSample, Message, OpticalAzimuth, Truth};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -60,6 +63,8 @@ pub enum SimPhase {
 pub struct SimOutput {
     pub imu: ImuSample,
     pub optical: Option<OpticalAzimuth>,
+    /// The GPS fix published at this sample (`[gps]`), if one is due.
+    pub gps: Option<GpsFix>,
     pub truth: TruthState,
     pub true_sample: TrueSample,
     pub phase: SimPhase,
@@ -94,6 +99,8 @@ pub struct SensorSim {
     /// Sensor-level faults of the scenario (`imu` targets), applied to the measured
     /// increments before quantization.
     imu_faults: padnav_faults::ImuFaults,
+    /// The simulated GPS receiver (`[gps] enabled`).
+    gps: Option<gps::GpsSim>,
 }
 
 impl SensorSim {
@@ -125,6 +132,10 @@ impl SensorSim {
         let imu_faults = padnav_faults::ImuFaults::new(&sc.faults)
             .map_err(|e| SensorError::Scenario(e.to_string()))?;
         Ok(SensorSim {
+            gps: sc
+                .gps
+                .enabled
+                .then(|| gps::GpsSim::new(&sc.gps, sc.imu.rate_hz, sc.run.seed)),
             imu_faults,
             dt_s,
             dt_ns: (1e9 / sc.imu.rate_hz).round() as i64,
@@ -183,6 +194,10 @@ impl SensorSim {
     /// Switch sensor-level fault `index` on or off (a command); `false` if it is not one.
     pub fn set_imu_fault(&mut self, index: usize, on: bool) -> bool {
         self.imu_faults.set_enabled(index, on)
+    }
+    /// The simulated GPS receiver, if `[gps] enabled`.
+    pub fn gps(&self) -> Option<&gps::GpsSim> {
+        self.gps.as_ref()
     }
     /// The ascent generator, once the flight has started.
     pub fn ascent(&self) -> Option<&ascent::Ascent> {
@@ -290,9 +305,14 @@ impl SensorSim {
         } else {
             None
         };
+        let gps = match self.gps.as_mut() {
+            Some(g) => g.step(k, &true_sample.truth),
+            None => None,
+        };
         Some(SimOutput {
             imu,
             optical,
+            gps,
             truth: true_sample.truth,
             true_sample,
             phase,

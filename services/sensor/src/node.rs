@@ -1,7 +1,8 @@
 //! The sensor node loop, generic over the transport: the same code runs as the
 //! `padnav-sensor` process (iceoryx2) and as a thread of the in-process run (crossbeam).
 //!
-//! Publishes `imu/samples`, `optical/azimuth`, `sim/truth` and the end-of-run event;
+//! Publishes `imu/samples`, `optical/azimuth`, `sim/truth`, `gps/fix` and the end-of-run
+//! event;
 //! paces them in real time with absolute deadlines, or as fast as back-pressure allows.
 
 use crate::file::FileSource;
@@ -9,7 +10,7 @@ use crate::{truth_message, SensorSim};
 use padnav_bus::{clock::monotonic_ns, Bus, PubConfig, Publish};
 use padnav_config::Scenario;
 use padnav_messages::status::{EventKind, ServiceId};
-use padnav_messages::{ImuSample, OpticalAzimuth, SequenceEvent, Topic, Truth};
+use padnav_messages::{GpsFix, ImuSample, OpticalAzimuth, SequenceEvent, Topic, Truth};
 use padnav_runtime::detect::faulty_pub;
 use padnav_runtime::{
     data_pub, event, event_pub, handshake_timeout, hb, pacing, Mode, NodeCtx, NodeError,
@@ -54,6 +55,7 @@ struct SourceOutput {
     imu: ImuSample,
     optical: Option<OpticalAzimuth>,
     truth: Option<Truth>,
+    gps: Option<GpsFix>,
 }
 
 impl Source {
@@ -68,6 +70,7 @@ impl Source {
                     imu_rows = s.imu_rows,
                     optical_rows = s.optical_rows,
                     truth_rows = s.truth_rows,
+                    gps_rows = s.gps_rows,
                     liftoff_sample = s.liftoff_sample,
                     "sensor: file source"
                 );
@@ -105,11 +108,13 @@ impl Source {
                 )),
                 imu: o.imu,
                 optical: o.optical,
+                gps: o.gps,
             }),
             Source::File(f) => f.next_sample().map(|o| SourceOutput {
                 imu: o.imu,
                 optical: o.optical,
                 truth: o.truth,
+                gps: o.gps,
             }),
         }
     }
@@ -142,6 +147,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
     let n_imu = Topic::ImuSamples.subscribers().len();
     let n_opt = Topic::OpticalAzimuth.subscribers().len();
     let n_truth = Topic::SimTruth.subscribers().len();
+    let n_gps = Topic::GpsFix.subscribers().len();
     let n_ev = Topic::SequenceEvents.subscribers().len();
     let mut imu =
         faulty_pub::<B, ImuSample>(bus, &batched(data_pub(mode, Topic::ImuSamples), mode), sc)?;
@@ -152,12 +158,14 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
     )?;
     let mut truth =
         faulty_pub::<B, Truth>(bus, &batched(data_pub(mode, Topic::SimTruth), mode), sc)?;
+    let mut gps = faulty_pub::<B, GpsFix>(bus, &batched(data_pub(mode, Topic::GpsFix), mode), sc)?;
     let mut ev = faulty_pub::<B, SequenceEvent>(bus, &event_pub(mode, Topic::SequenceEvents), sc)?;
     let mut ctx = NodeCtx::attach(bus, ServiceId::Sensor, mode, hbp)?;
     let t = handshake_timeout();
     imu.wait_for_subscribers(n_imu, t)?;
     opt.wait_for_subscribers(n_opt, t)?;
     truth.wait_for_subscribers(n_truth, t)?;
+    gps.wait_for_subscribers(n_gps, t)?;
     ev.wait_for_subscribers(n_ev, t)?;
     ctx.set_state(hb::READY)?;
     ctx.wait_for_start()?;
@@ -204,6 +212,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
             opt.flush()?;
             imu.flush()?;
             truth.flush()?;
+            gps.flush()?;
             ctx.last_sample_seq = k.saturating_sub(1);
             let mut e = event(
                 EventKind::Held,
@@ -242,11 +251,15 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
             next_truth_k = Some(kt + 1);
             truth.publish(tr)?;
         }
+        if let Some(mut g) = out.gps {
+            gps.publish(&mut g)?;
+        }
         last = k;
         if mode == Mode::Realtime || k % FAST_BATCH == 0 {
             opt.flush()?;
             imu.flush()?;
             truth.flush()?;
+            gps.flush()?;
             ctx.last_sample_seq = k;
             ctx.tick()?;
             if ctx.stop_requested {
@@ -265,6 +278,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
                     || imu.injector_mut().set_enabled(i, on)
                     || opt.injector_mut().set_enabled(i, on)
                     || truth.injector_mut().set_enabled(i, on)
+                    || gps.injector_mut().set_enabled(i, on)
                     || ev.injector_mut().set_enabled(i, on);
             }
         }
@@ -273,9 +287,11 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
     opt.release_held()?;
     imu.release_held()?;
     truth.release_held()?;
+    gps.release_held()?;
     opt.flush()?;
     imu.flush()?;
     truth.flush()?;
+    gps.flush()?;
     report.samples = last + 1;
     let mut e = event(
         EventKind::EndOfRun,
@@ -292,6 +308,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
     report.injected.extend(imu.injector().report());
     report.injected.extend(opt.injector().report());
     report.injected.extend(truth.injector().report());
+    report.injected.extend(gps.injector().report());
     report.injected.extend(ev.injector().report());
     ctx.wait_for_stop()?;
     // after the last beat

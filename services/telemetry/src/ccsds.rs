@@ -362,8 +362,8 @@ impl Packet<'_> {
 pub(crate) mod tests {
     use super::*;
     use padnav_messages::{
-        AlignHandoff, AlignState, ControlCommand, Heartbeat, ImuSample, NavState, OpticalAzimuth,
-        RunIdentity, SequenceEvent, TelecommandAck, TimeCorrelation, Truth,
+        AlignHandoff, AlignState, ControlCommand, GpsFix, Heartbeat, ImuSample, NavState,
+        OpticalAzimuth, RunIdentity, SequenceEvent, TelecommandAck, TimeCorrelation, Truth,
     };
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -443,6 +443,7 @@ pub(crate) mod tests {
             roundtrip::<TelecommandAck>(&mut rng);
             roundtrip::<RunIdentity>(&mut rng);
             roundtrip::<TimeCorrelation>(&mut rng);
+            roundtrip::<GpsFix>(&mut rng);
         }
     }
 

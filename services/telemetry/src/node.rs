@@ -8,8 +8,8 @@ use crate::record::{RecordError, Recorder};
 use padnav_bus::{wait_any, Bus, Receive, SubConfig, WakeSource};
 use padnav_messages::status::ServiceId;
 use padnav_messages::{
-    AlignHandoff, AlignState, Heartbeat, ImuSample, Message, NavState, OpticalAzimuth, RunIdentity,
-    SequenceEvent, TelecommandAck, TimeCorrelation, Topic, Truth,
+    AlignHandoff, AlignState, GpsFix, Heartbeat, ImuSample, Message, NavState, OpticalAzimuth,
+    RunIdentity, SequenceEvent, TelecommandAck, TimeCorrelation, Topic, Truth,
 };
 use padnav_runtime::{hb, limits, sub, Mode, NodeCtx, NodeError};
 use std::io::Write;
@@ -96,6 +96,7 @@ pub fn run_with<B: Bus, W: Write>(
     let mut imu = bus.subscriber::<ImuSample>(&imu_cfg)?;
     let mut opt = bus.subscriber::<OpticalAzimuth>(&p(Topic::OpticalAzimuth))?;
     let mut truth = bus.subscriber::<Truth>(&p(Topic::SimTruth))?;
+    let mut gps = bus.subscriber::<GpsFix>(&p(Topic::GpsFix))?;
     let mut ast = bus.subscriber::<AlignState>(&p(Topic::AlignState))?;
     let mut aho = bus.subscriber::<AlignHandoff>(&p(Topic::AlignHandoff))?;
     let mut nav = bus.subscriber::<NavState>(&p(Topic::NavState))?;
@@ -125,10 +126,11 @@ pub fn run_with<B: Bus, W: Write>(
                 padnav_runtime::pacing::until_drain(padnav_runtime::pacing::TELEMETRY_DRAIN_PHASE);
             wait_any(&srcs, t)?;
         } else {
-            let srcs: [&dyn WakeSource; 12] = [
+            let srcs: [&dyn WakeSource; 13] = [
                 &imu,
                 &opt,
                 &truth,
+                &gps,
                 &ast,
                 &aho,
                 &nav,
@@ -164,6 +166,7 @@ pub fn run_with<B: Bus, W: Write>(
                 lat.push_imu(m, t)
             })?;
             n += drain(&mut truth, &mut rec, &mut acc, &mut downlink, ignore)?;
+            n += drain(&mut gps, &mut rec, &mut acc, &mut downlink, ignore)?;
             n += drain(&mut ast, &mut rec, &mut acc, &mut downlink, |m, t| {
                 lat.push_align(m, t)
             })?;

@@ -8,8 +8,8 @@
 //! fails, saying so.
 
 use padnav_messages::status::{
-    AlignPhase, CommandKind, EventKind, FilterId, HeartbeatState, LiftoffSource, RunMode,
-    ServiceId, Severity, TelecommandCode, TelecommandResult,
+    AlignPhase, CommandKind, EventKind, FilterId, GpsFixQuality, HeartbeatState, LiftoffSource,
+    RunMode, ServiceId, Severity, TelecommandCode, TelecommandResult,
 };
 use padnav_messages::{schema::schema, Message, Topic};
 use padnav_telemetry::downlink::{Downlink, TOPICS};
@@ -125,7 +125,8 @@ fn spacepackets_crc_cuc_and_space_packet_parser_agree_with_every_packet() {
             ControlCommand,
             TelecommandAck,
             RunIdentity,
-            TimeCorrelation
+            TimeCorrelation,
+            GpsFix
         );
     }
     std::fs::write(dir.join("capture.bin"), &capture).unwrap();
@@ -164,6 +165,7 @@ fn spacepackets_crc_cuc_and_space_packet_parser_agree_with_every_packet() {
         TelecommandCode::ENUMERATION,
         TelecommandResult::ENUMERATION,
         RunMode::ENUMERATION,
+        GpsFixQuality::ENUMERATION,
         padnav_messages::TOPIC_ENUMERATION,
     ];
     assert_eq!(s["enumerated_parameter_types"], enums.len() as u64, "{s}");

@@ -382,6 +382,7 @@ fn every_topic_travels<B: Bus>(bus: B) {
     one::<B, Heartbeat>(&bus);
     one::<B, SequenceEvent>(&bus);
     one::<B, ControlCommand>(&bus);
+    one::<B, GpsFix>(&bus);
 }
 
 #[test]

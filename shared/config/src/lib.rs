@@ -10,12 +10,14 @@ use std::path::Path;
 
 pub mod faults;
 pub mod flight_sw;
+pub mod gps;
 pub mod ground;
 mod montecarlo;
 pub mod realtime;
 pub mod source;
 pub use faults::{CampaignCase, Fault, FaultKind, FaultParam, FaultSpec, FaultTarget};
 pub use flight_sw::{AlignmentConfig, FlightSoftware, PadEnvelope};
+pub use gps::Gps;
 pub use ground::{Time, Uplink};
 pub use montecarlo::{MonteCarlo, Spread};
 pub use realtime::{Realtime, SchedPolicy};
@@ -84,6 +86,8 @@ pub struct Scenario {
     pub datasheet: Datasheet,
     pub pad: Pad,
     pub optical: Optical,
+    /// `[gps]`: the simulated GPS receiver (the flight test's reference), see [`Gps`].
+    pub gps: Gps,
     pub alignment: Alignment,
     pub flight: Flight,
     pub truth: TruthWorld,
@@ -978,6 +982,7 @@ impl Scenario {
                 "(every Nth message; 0 = none)",
             )?;
         }
+        self.gps.validate(o, i.rate_hz)?;
         self.sensor.validate(o)?;
         if self.sensor.source == SourceKind::File {
             if let Some(i) = self.faults.iter().position(|f| f.target == "imu") {

@@ -30,6 +30,10 @@ pub struct Sensor {
     /// Optional truth `t_s,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,roll_deg,pitch_deg,yaw_deg`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub truth_csv: Option<String>,
+    /// Optional GPS fixes (the `gps/fix` columns, INTERFACES.md "GPS file"), each
+    /// published with the first IMU sample at or after its fix time.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gps_csv: Option<String>,
     /// Liftoff time from power-on (s); absent: detected from the accelerometers.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub liftoff_s: Option<f64>,
@@ -42,6 +46,7 @@ impl Sensor {
             &mut self.imu_csv,
             &mut self.optical_csv,
             &mut self.truth_csv,
+            &mut self.gps_csv,
         ]
         .into_iter()
         .flatten()
@@ -61,7 +66,10 @@ impl Sensor {
         };
         match self.source {
             SourceKind::Sim => {
-                if self.imu_csv.is_some() || self.optical_csv.is_some() || self.truth_csv.is_some()
+                if self.imu_csv.is_some()
+                    || self.optical_csv.is_some()
+                    || self.truth_csv.is_some()
+                    || self.gps_csv.is_some()
                 {
                     return Err(invalid(
                         "sensor.source",

@@ -328,8 +328,8 @@ pub fn bit_sets() -> Vec<&'static BitSet> {
 mod tests {
     use super::*;
     use crate::{
-        AlignHandoff, AlignState, ControlCommand, Heartbeat, ImuSample, NavState, OpticalAzimuth,
-        RunIdentity, SequenceEvent, TelecommandAck, TimeCorrelation, Truth,
+        AlignHandoff, AlignState, ControlCommand, GpsFix, Heartbeat, ImuSample, NavState,
+        OpticalAzimuth, RunIdentity, SequenceEvent, TelecommandAck, TimeCorrelation, Truth,
     };
     use core::mem::size_of;
 
@@ -368,6 +368,7 @@ mod tests {
         check_tiles::<TelecommandAck>();
         check_tiles::<RunIdentity>();
         check_tiles::<TimeCorrelation>();
+        check_tiles::<GpsFix>();
         assert_eq!(
             MAX_PAYLOAD_SIZE,
             Topic::ALL

@@ -321,6 +321,17 @@ enumeration! {
     }
 }
 
+enumeration! {
+    /// Fix quality of a GPS receiver's solution (`gps/fix::quality`).
+    pub enum GpsFixQuality {
+        /// No fix: the receiver tracks too few satellites (an outage); position and velocity
+        /// are 0 and their 1σ infinite.
+        NoFix = 0, "no_fix";
+        /// A standalone 3-D fix (code-phase position, Doppler velocity).
+        Fix3d = 1, "fix_3d";
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

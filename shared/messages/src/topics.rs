@@ -430,4 +430,45 @@ topics! {
         /// heartbeat, within 0.1 s): in real time, how far the mission's clock is from UTC.
         wall_utc_unix_ns: i64, unit "ns";
     }
+
+    /// A GPS receiver's navigation solution (the flight test's reference, the paper's
+    /// Figs. 17–20): position and velocity of the antenna in ECEF, geodetic and NED, with
+    /// the receiver's own 1σ. The navigation does not use it (the paper's INS flies
+    /// unaided). `header.sample_seq` is the IMU sample of the fix epoch (at or before
+    /// `t_fix_ns`); the message is published `[gps] latency_s` later.
+    topic GpsFix = 13, "gps/fix" {
+        rate: "1-10 Hz ([gps] rate_hz), from power-on",
+        publishers: [Sensor],
+        subscribers: [Telemetry],
+        delivery: Data,
+        batched: false,
+        catchup: false,
+    }
+    payload GpsFix("padnav::GpsFix") {
+        /// Mission time of the fix epoch (ns since sensor power-on): the instant the position
+        /// and velocity are valid at.
+        t_fix_ns: i64, unit "ns";
+        /// Fix quality (no fix during an outage).
+        quality: u32, unit "", values GpsFixQuality;
+        /// Satellites used in the solution (0 without a fix).
+        satellites: u32, unit "count";
+        /// Antenna position in ECEF (WGS-84).
+        r_e_m: [f64; 3], unit "m";
+        /// Geodetic latitude of the fix.
+        lat_rad: f64, unit "rad";
+        /// Longitude of the fix.
+        lon_rad: f64, unit "rad";
+        /// Height of the fix above the WGS-84 ellipsoid.
+        h_m: f64, unit "m";
+        /// Earth-relative velocity in ECEF.
+        v_e_mps: [f64; 3], unit "m/s";
+        /// Earth-relative velocity in the local NED of the fix position.
+        v_ned_mps: [f64; 3], unit "m/s";
+        /// The receiver's 1σ of its position error, north, east, down (infinite without a
+        /// fix).
+        pos_sigma_ned_m: [f64; 3], unit "m";
+        /// The receiver's 1σ of its velocity error, north, east, down (infinite without a
+        /// fix).
+        vel_sigma_ned_mps: [f64; 3], unit "m/s";
+    }
 }

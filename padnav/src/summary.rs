@@ -152,6 +152,83 @@ pub struct AccountingRow {
     pub corrupt: u64,
 }
 
+/// One quantity of the flight test (Figs. 17–20) over the compared GPS fixes; in
+/// `summary.json` under its name with its unit in the keys (`ins_minus_gps_rms_m`, …).
+#[derive(Debug, Clone)]
+pub struct FlightTestQuantity {
+    pub quantity: String,
+    pub unit: String,
+    /// The unit's key suffix (`m`, `mps`, `deg`).
+    pub key_unit: String,
+    /// INS − GPS: RMS and largest magnitude.
+    pub ins_minus_gps: Option<crate::chain::flight_test::Stat>,
+    /// RMS of the GPS's own 1σ of the quantity at those fixes.
+    pub gps_sigma_rms: Option<f64>,
+    /// INS − truth at the same instants (absent without truth).
+    pub ins_minus_truth: Option<crate::chain::flight_test::Stat>,
+    /// GPS − truth, the GPS's own error (absent without truth).
+    pub gps_error: Option<crate::chain::flight_test::Stat>,
+    /// (GPS − truth) / the GPS's 1σ: RMS ≈ 1 when the receiver's 1σ is right.
+    pub gps_error_normalized: Option<crate::chain::flight_test::Stat>,
+}
+
+/// The flight-test view (the paper's Figs. 13–20): what the flight software and a GPS show
+/// without truth, with the truth-based numbers beside it where the truth exists.
+#[derive(Debug, Clone, Serialize)]
+pub struct FlightTestFacts {
+    /// The alignment's filtered residuals e_f (the LPF's output) at liftoff, about N, E, D
+    /// (arcsec), taken as its error by the flight test (the paper: within 4″).
+    pub residual_at_liftoff_arcsec: Option<[f64; 3]>,
+    /// Their mean over the last 10 s before liftoff (the reference's quantization noise
+    /// averaged out), N, E, D (arcsec).
+    pub residual_mean_10s_arcsec: Option<[f64; 3]>,
+    /// The true alignment error at liftoff in the residual's convention (the rotation from
+    /// the estimate to the truth, N, E, D, arcsec); absent without truth.
+    pub true_alignment_error_arcsec: Option<[f64; 3]>,
+    /// The GPS receiver's messages: fixes, outages, refusals.
+    pub gps: crate::chain::flight_test::GpsTally,
+    /// The `gps/fix` accounting: messages lost (gaps) and CRC failures.
+    pub gps_gaps: u64,
+    pub gps_corrupt: u64,
+    /// Altitude, speed, vertical and horizontal flight-path angle, INS − GPS.
+    #[serde(serialize_with = "quantities_json")]
+    pub quantities: Vec<FlightTestQuantity>,
+}
+
+/// `{"altitude": {"fixes": n, "ins_minus_gps_rms_m": …, "ins_minus_gps_max_m": …,
+/// "gps_sigma_rms_m": …, "ins_minus_truth_rms_m": …, "ins_minus_truth_max_m": …,
+/// "gps_error_rms_m": …, "gps_error_max_m": …}, …}` (absent values left out).
+fn quantities_json<S: serde::Serializer>(
+    q: &[FlightTestQuantity],
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    let mut m = serde_json::Map::new();
+    for q in q {
+        let u = &q.key_unit;
+        let mut o = serde_json::Map::new();
+        o.insert("fixes".into(), q.ins_minus_gps.map_or(0, |d| d.n).into());
+        for (what, st) in [
+            ("ins_minus_gps", q.ins_minus_gps),
+            ("ins_minus_truth", q.ins_minus_truth),
+            ("gps_error", q.gps_error),
+        ] {
+            if let Some(st) = st {
+                o.insert(format!("{what}_rms_{u}"), st.rms.into());
+                o.insert(format!("{what}_max_{u}"), st.max_abs.into());
+            }
+        }
+        if let Some(st) = q.gps_error_normalized {
+            o.insert("gps_error_normalized_rms_ratio".into(), st.rms.into());
+            o.insert("gps_error_normalized_max_ratio".into(), st.max_abs.into());
+        }
+        if let Some(x) = q.gps_sigma_rms {
+            o.insert(format!("gps_sigma_rms_{u}"), x.into());
+        }
+        m.insert(q.quantity.clone(), serde_json::Value::Object(o));
+    }
+    serde::Serialize::serialize(&serde_json::Value::Object(m), s)
+}
+
 /// What flightctl saw of the run.
 #[derive(Debug, Clone, Serialize)]
 pub struct SequenceFacts {
@@ -177,6 +254,8 @@ pub struct Summary {
     pub alignment: Option<AlignmentFacts>,
     /// The navigation's states (absent when it never integrated).
     pub navigation: Option<NavigationFacts>,
+    /// The flight-test metrics (absent without a recording).
+    pub flight_test: Option<FlightTestFacts>,
     /// The orbit of the last state, when it is the separation state and truth exists.
     pub orbit: Option<OrbitPair>,
     /// The navigation's own orbit at separation (with or without truth).
@@ -514,6 +593,7 @@ pub fn build(sc: &Scenario, scenario_name: &str, o: Option<&Outcome>, run: &Chai
         },
         alignment,
         navigation,
+        flight_test: o.map(flight_test_facts),
         orbit,
         orbit_navigation,
         latency,
@@ -530,6 +610,102 @@ pub fn build(sc: &Scenario, scenario_name: &str, o: Option<&Outcome>, run: &Chai
         service_counts: det.service_counts,
         realtime: padnav_runtime::realtime::RunScheduling::read(&run.dir, run.mode),
     }
+}
+
+/// The flight-test metrics of an outcome.
+fn flight_test_facts(o: &Outcome) -> FlightTestFacts {
+    use crate::chain::flight_test::{true_alignment_error_arcsec, QUANTITIES};
+    let f = &o.flight_test;
+    let acc = o
+        .accounting
+        .topics
+        .iter()
+        .filter(|(t, _, _)| *t == padnav_messages::Topic::GpsFix)
+        .fold((0, 0), |(g, c), (_, _, a)| (g + a.missing, c + a.corrupt));
+    FlightTestFacts {
+        residual_at_liftoff_arcsec: f.residual_at_liftoff_arcsec(o.handoff.as_ref()),
+        residual_mean_10s_arcsec: f.residual_mean_before_liftoff_arcsec(),
+        true_alignment_error_arcsec: o
+            .handoff
+            .as_ref()
+            .zip(o.truth_at_handoff.as_ref())
+            .map(|(h, t)| true_alignment_error_arcsec(h, t)),
+        gps: f.tally,
+        gps_gaps: acc.0,
+        gps_corrupt: acc.1,
+        quantities: f
+            .quantities
+            .iter()
+            .zip(QUANTITIES)
+            .map(|(q, (name, unit, key_unit))| FlightTestQuantity {
+                quantity: name.into(),
+                unit: unit.into(),
+                key_unit: key_unit.into(),
+                ins_minus_gps: q.ins_minus_gps_stat(),
+                gps_sigma_rms: q.gps_sigma_rms(),
+                ins_minus_truth: q.ins_minus_truth_stat(),
+                gps_error: q.gps_error_stat(),
+                gps_error_normalized: q.gps_error_normalized_stat(),
+            })
+            .collect(),
+    }
+}
+
+/// The flight-test lines of the outcome table; nothing against truth unless it exists.
+pub fn flight_test_lines(f: &FlightTestFacts) -> Vec<String> {
+    let mut v = Vec::new();
+    let a3 = |e: [f64; 3]| format!("N {:.2}″  E {:.2}″  D {:.2}″", e[0], e[1], e[2]);
+    match f.residual_at_liftoff_arcsec {
+        Some(r) => {
+            let mut l = format!(
+                "flight test: filtered residuals e_f at liftoff (the alignment's own view): {}",
+                a3(r)
+            );
+            if let Some(m) = f.residual_mean_10s_arcsec {
+                l += &format!(" (10 s mean before liftoff {})", a3(m));
+            }
+            if let Some(t) = f.true_alignment_error_arcsec {
+                l += &format!("; true alignment error there {}", a3(t));
+            }
+            v.push(l);
+        }
+        None => v.push("flight test: no fine-alignment state at liftoff (no residuals)".into()),
+    }
+    let g = &f.gps;
+    if g.messages == 0 && f.gps_gaps == 0 && f.gps_corrupt == 0 {
+        v.push("flight test: no GPS fixes recorded (INS − GPS unavailable)".into());
+        return v;
+    }
+    v.push(format!(
+        "gps: {} messages, {} fixes ({} compared in flight, {} unmatched); refused: {} no fix (outage), {} inconsistent, {} stale, {} non-finite; lost {}, corrupt {}",
+        g.messages, g.fixes, g.compared, g.unmatched, g.no_fix, g.inconsistent, g.stale, g.non_finite, f.gps_gaps, f.gps_corrupt
+    ));
+    for q in &f.quantities {
+        let name = q.quantity.replace('_', " ");
+        let Some(d) = q.ins_minus_gps else {
+            v.push(format!("  INS − GPS {name}: no fix compared"));
+            continue;
+        };
+        let mut l = format!(
+            "  INS − GPS {name}: RMS {:.3} {u}, max {:.3} {u} over {} fixes (GPS 1σ {:.3} {u})",
+            d.rms,
+            d.max_abs,
+            d.n,
+            q.gps_sigma_rms.unwrap_or(f64::NAN),
+            u = q.unit
+        );
+        if let (Some(t), Some(e)) = (q.ins_minus_truth, q.gps_error) {
+            l += &format!(
+                "; INS − truth RMS {:.3}, max {:.3}; GPS − truth RMS {:.3} ({:.2} of its 1σ)",
+                t.rms,
+                t.max_abs,
+                e.rms,
+                q.gps_error_normalized.map_or(f64::NAN, |n| n.rms)
+            );
+        }
+        v.push(l);
+    }
+    v
 }
 
 /// The verdict line: `verdict: NOMINAL`, or the verdict with the failed checks.
@@ -708,6 +884,11 @@ pub fn print(s: &Summary, o: Option<&Outcome>, run: &ChainRun) {
                 .map_or("", |r| r.detail.as_str())
         ),
         None => {}
+    }
+    if let Some(f) = &s.flight_test {
+        for l in flight_test_lines(f) {
+            crate::say!("{l}");
+        }
     }
     if let (None, Some(on)) = (&s.orbit, &s.orbit_navigation) {
         if on.perigee_km > 0.0 && on.e < 1.0 {

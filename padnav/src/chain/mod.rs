@@ -4,6 +4,7 @@
 //! processes on iceoryx2 ([`processes`]). The determinism test checks that all three give
 //! byte-identical navigation states.
 
+pub mod flight_test;
 pub mod outcome;
 pub mod plain;
 pub mod processes;

@@ -277,6 +277,8 @@ pub struct Outcome {
     pub pad: PadSeries,
     pub imu: ImuSeries,
     pub flight: FlightSeries,
+    /// The flight-test view (Figs. 13–20): the alignment's own states and INS − GPS.
+    pub flight_test: super::flight_test::FlightTest,
     pub liftoff_sample: u64,
     pub dt_s: f64,
 }
@@ -358,6 +360,7 @@ impl Builder {
             .events
             .sort_by_key(|e| (e.header.sample_seq, e.header.t_pub_ns));
         self.o.tlm_detections = self.watch.detections().clone();
+        self.o.flight_test.finish();
         if let (Some(c), Some(last)) = (self.corr, self.o.nav_last) {
             use padnav_telemetry::odm::State;
             let mut nav = std::mem::take(&mut self.oem_nav);
@@ -485,6 +488,14 @@ impl Builder {
                     compared: 0,
                     last_error: None,
                 },
+                flight_test: super::flight_test::FlightTest::new(
+                    fine0,
+                    liftoff,
+                    end,
+                    dt_s,
+                    Matrix3::from_fn(|i, j| sc.imu.mounting[i][j]),
+                    sc.gps.rate_hz,
+                ),
                 liftoff_sample: liftoff,
                 dt_s,
             },
@@ -601,6 +612,7 @@ impl Builder {
                     o.fine_from = Some(k);
                 }
                 o.align_last = Some(st);
+                o.flight_test.push_align(&st);
                 if st.phase == AlignPhase::Coarse as u32 {
                     return;
                 }
@@ -642,6 +654,9 @@ impl Builder {
                 o.nav_states += 1;
                 o.nav_first.get_or_insert(n);
                 o.nav_last = Some(n);
+                let ring = &self.ring;
+                self.o.flight_test.push_nav(&n, &|k| ring.get(k).copied());
+                let o = &mut self.o;
                 if (o.nav_states - 1).is_multiple_of(padnav_telemetry::odm::OEM_EVERY as u64) {
                     self.oem_samples.push(k);
                     self.oem_nav.push(padnav_telemetry::odm::State::of_nav(&n));
@@ -655,6 +670,12 @@ impl Builder {
                         }
                         self.pending_nav.push_back(n);
                     }
+                }
+            }
+            Topic::GpsFix => {
+                if let Some(m) = rec.decode::<padnav_messages::GpsFix>() {
+                    let ring = &self.ring;
+                    self.o.flight_test.push_gps(&m, &|k| ring.get(k).copied());
                 }
             }
             Topic::OpticalAzimuth => {

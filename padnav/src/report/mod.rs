@@ -7,7 +7,8 @@
 //! (Figs. 11–12), the paper's PI loop, the scheduled PI loop and the Kalman filter side by
 //! side on Figs. 9–10 with their settling, steady state and claimed handoff 1σ
 //! ([`filters`]), the complementary filter's frequency responses (Fig. 3), the flight
-//! profile, navigation − truth in flight, orbit elements at separation, latency and jitter
+//! profile, navigation − truth in flight, orbit elements at separation, the flight-test
+//! view of Figs. 13–20 ([`FLIGHT_TEST_IDS`]: the alignment's own states, INS − GPS), latency and jitter
 //! histograms, sequence accounting, faults, and every scalar of the run's summary JSON.
 //!
 //! Every figure is a `<figure id=… data-points=N data-series=S>` (N = points plotted,
@@ -32,12 +33,14 @@
 pub mod data;
 mod figures;
 pub mod filters;
+mod flight_test;
 pub mod fmt;
 pub mod plot;
 mod tables;
 
 use crate::chain::Outcome;
 use anyhow::{Context, Result};
+pub use flight_test::{FLIGHT_TEST_IDS, FLIGHT_TEST_TRUTH_IDS};
 use padnav_config::Scenario;
 use serde_json::Value;
 use std::fmt::Write as _;
@@ -87,6 +90,8 @@ pub fn render(sc: &Scenario, outcome: &Outcome, summary: &Value) -> Result<Strin
     p.section("Flight");
     figures::flight(&mut p, &x)?;
     tables::orbit(&mut p, &x, summary);
+    p.section("Flight test: the flight software's own view and INS − GPS");
+    flight_test::figures(&mut p, sc, &x)?;
     p.section("Timing");
     figures::histograms(&mut p, summary)?;
     p.section("Sequence accounting and events");

@@ -187,7 +187,8 @@ pub struct FlightTestFacts {
     pub true_alignment_error_arcsec: Option<[f64; 3]>,
     /// The GPS receiver's messages: fixes, outages, refusals.
     pub gps: crate::chain::flight_test::GpsTally,
-    /// The `gps/fix` accounting: messages lost (gaps) and CRC failures.
+    /// The `gps/fix` accounting: messages missing from the sequence (lost, or arrived with
+    /// a failed CRC, which the accounting also counts under `gps_corrupt`) and CRC failures.
     pub gps_gaps: u64,
     pub gps_corrupt: u64,
     /// Altitude, speed, vertical and horizontal flight-path angle, INS − GPS.
@@ -677,7 +678,7 @@ pub fn flight_test_lines(f: &FlightTestFacts) -> Vec<String> {
         return v;
     }
     v.push(format!(
-        "gps: {} messages, {} fixes ({} compared in flight, {} unmatched); refused: {} no fix (outage), {} inconsistent, {} stale, {} non-finite; lost {}, corrupt {}",
+        "gps: {} messages, {} fixes ({} compared in flight, {} unmatched); refused: {} no fix (outage), {} inconsistent, {} stale, {} non-finite; missing {} ({} of them arrived corrupt)",
         g.messages, g.fixes, g.compared, g.unmatched, g.no_fix, g.inconsistent, g.stale, g.non_finite, f.gps_gaps, f.gps_corrupt
     ));
     for q in &f.quantities {

@@ -47,6 +47,7 @@ fn fly_files(scratch: &Scratch) -> std::path::PathBuf {
         "imu.csv",
         "imu-optical.csv",
         "imu-truth.csv",
+        "imu-gps.csv",
         "imu-scenario.toml",
     ] {
         assert!(scratch.join(f).is_file(), "{f} written");
@@ -142,6 +143,88 @@ fn without_truth_every_product_is_produced_and_no_truth_error_is_printed() {
     }
     assert!(!stdout.contains("estimated − true"), "{stdout}");
     assert!(!stdout.contains("orbit (nav / truth)"), "{stdout}");
+    // issue 23: the flight-test view from the GPS file, without truth: the residuals at
+    // liftoff and INS − GPS per quantity, printed, in summary.json and as Figs. 13–20
+    for want in [
+        "flight test: filtered residuals e_f at liftoff",
+        "INS − GPS altitude: RMS",
+        "INS − GPS speed: RMS",
+        "INS − GPS vertical flight path angle: RMS",
+        "INS − GPS horizontal flight path angle: RMS",
+    ] {
+        assert!(stdout.contains(want), "`{want}` missing:\n{stdout}");
+    }
+    assert!(!stdout.contains("INS − truth") && !stdout.contains("true alignment error"));
+    let runs = scratch.join("runs");
+    let dir = std::fs::read_dir(&runs)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.is_dir())
+        .expect("run folder");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let ft = &summary["flight_test"];
+    // the file's 970 fixes (0..=969 s), the 539 in flight compared
+    assert_eq!(ft["gps"]["fixes"], 970, "{ft}");
+    assert_eq!(ft["gps"]["compared"], 539, "{ft}");
+    assert!(ft["residual_at_liftoff_arcsec"].is_array(), "{ft}");
+    assert!(ft["true_alignment_error_arcsec"].is_null(), "{ft}");
+    for (q, v) in ft["quantities"].as_object().unwrap() {
+        let keys: Vec<&String> = v.as_object().unwrap().keys().collect();
+        assert!(
+            keys.iter().any(|k| k.starts_with("ins_minus_gps_rms_")),
+            "{q}: {keys:?}"
+        );
+        assert!(
+            !keys
+                .iter()
+                .any(|k| k.contains("truth") || k.contains("gps_error")),
+            "{q}: a truth-based number without truth: {keys:?}"
+        );
+    }
+    let html = std::fs::read_to_string(dir.join("report.html")).unwrap();
+    for id in padnav::report::FLIGHT_TEST_IDS {
+        let at = html
+            .find(&format!("id=\"{id}\""))
+            .unwrap_or_else(|| panic!("{id} missing"));
+        let tag = &html[at..at + html[at..].find('>').unwrap()];
+        let n: usize = tag
+            .split("data-points=\"")
+            .nth(1)
+            .and_then(|r| r.split('"').next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0);
+        assert!(n > 0, "{id} has no data: {tag}");
+    }
+    // without truth the figures draw no INS − truth line and the residual is not set
+    // against a true error
+    for id in padnav::report::FLIGHT_TEST_TRUTH_IDS {
+        assert!(
+            html.contains(&format!("<p id=\"{id}\" data-points=\"0\"")),
+            "{id}"
+        );
+    }
+    // Figs. 17–20 draw INS − GPS alone (one measured series: no INS − truth line), and the
+    // metrics table has no INS − truth column
+    for id in [
+        "fig-ft-altitude",
+        "fig-ft-speed",
+        "fig-ft-vertical-angle",
+        "fig-ft-horizontal-angle",
+    ] {
+        assert!(
+            html.contains(&format!("id=\"{id}\" data-points=\"")),
+            "{id}"
+        );
+        let at = html.find(&format!("id=\"{id}\"")).unwrap();
+        let tag = &html[at..at + html[at..].find('>').unwrap()];
+        assert!(tag.contains("data-series=\"1\""), "{id}: {tag}");
+    }
+    assert!(
+        !html.contains("<th>INS − truth RMS<"),
+        "an INS − truth column without truth"
+    );
 }
 
 /// Bad input: a gap (4 rows removed from the flight) runs, DEGRADED (exit 4), naming the

@@ -326,6 +326,11 @@ pub(super) fn figures(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> {
              test: the residuals are the whole view).",
         ),
     }
+    // the INS − truth columns only where the truth exists
+    let with_truth = f
+        .quantities
+        .iter()
+        .any(|q| q.ins_minus_truth_stat().is_some());
     let rows: Vec<Vec<Td>> = f
         .quantities
         .iter()
@@ -334,17 +339,30 @@ pub(super) fn figures(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> {
             let u: &'static str = unit;
             let d = q.ins_minus_gps_stat()?;
             let t = q.ins_minus_truth_stat();
-            Some(vec![
+            let mut row = vec![
                 Td::text(&name.replace('_', " ")),
                 Td::int(d.n),
                 Td::num(Some(d.rms), u),
                 Td::num(Some(d.max_abs), u),
                 Td::num(q.gps_sigma_rms(), u),
-                Td::num(t.map(|t| t.rms), u),
-                Td::num(t.map(|t| t.max_abs), u),
-            ])
+            ];
+            if with_truth {
+                row.push(Td::num(t.map(|t| t.rms), u));
+                row.push(Td::num(t.map(|t| t.max_abs), u));
+            }
+            Some(row)
         })
         .collect();
+    let mut head = vec![
+        "quantity",
+        "fixes",
+        "INS − GPS RMS",
+        "INS − GPS max",
+        "GPS 1σ (RMS)",
+    ];
+    if with_truth {
+        head.extend(["INS − truth RMS", "INS − truth max"]);
+    }
     let tl = &f.tally;
     p.table(
         "tbl-ft-metrics",
@@ -359,15 +377,7 @@ pub(super) fn figures(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> {
             tl.non_finite,
             tl.unmatched
         ),
-        &[
-            "quantity",
-            "fixes",
-            "INS − GPS RMS",
-            "INS − GPS max",
-            "GPS 1σ (RMS)",
-            "INS − truth RMS",
-            "INS − truth max",
-        ],
+        &head,
         &rows,
         "INS − GPS: no GPS fix compared with the navigation in flight.",
     );

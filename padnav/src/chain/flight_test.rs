@@ -17,7 +17,7 @@
 //! Memory is bounded: the series are decimated [`Line`]s, the fixes wait for their
 //! navigation state in a bounded queue, the navigation states in a fixed ring.
 
-use super::outcome::Line;
+use super::line::Line;
 use nalgebra::{Matrix3, Vector3};
 use padnav_frames::earth::{c_n_e, ecef_to_geodetic, geodetic_to_ecef, Geodetic};
 use padnav_frames::rot::{attitude_error, wrap_pi};

@@ -5,6 +5,7 @@
 //! byte-identical navigation states.
 
 pub mod flight_test;
+pub mod line;
 pub mod outcome;
 pub mod plain;
 pub mod processes;

@@ -532,19 +532,19 @@ fn gps_of(v: &[f64], dt_s: f64, file: &str, line: usize) -> Result<(u64, GpsFix)
     let k_at = (x + GRID_TOLERANCE).floor() as u64;
     let due = (x - GRID_TOLERANCE).ceil() as u64;
     let t_fix_ns = (t * 1e9).round() as i64;
-    let quality = match v[1] {
-        q if q == 0.0 => GpsFixQuality::NoFix,
-        q if q == 1.0 => GpsFixQuality::Fix3d,
-        q => {
-            return Err(malformed(
-                file,
-                line,
-                format!("quality {q} is not 0 (no fix) or 1 (3-D fix)"),
-            ))
-        }
+    let quality = if v[1] == 0.0 {
+        GpsFixQuality::NoFix
+    } else if v[1] == 1.0 {
+        GpsFixQuality::Fix3d
+    } else {
+        return Err(malformed(
+            file,
+            line,
+            format!("quality {} is not 0 (no fix) or 1 (3-D fix)", v[1]),
+        ));
     };
     let sats = v[2];
-    if !(sats >= 0.0 && sats <= 64.0 && sats.fract() == 0.0) {
+    if !((0.0..=64.0).contains(&sats) && sats.fract() == 0.0) {
         return Err(malformed(
             file,
             line,
@@ -706,6 +706,62 @@ mod tests {
             e.contains("no liftoff found") && e.contains("sensor.liftoff_s"),
             "{e}"
         );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// The GPS file: each fix goes out with the first sample at or after its time (one per
+    /// sample), carries the sample at or before it, its ECEF position from the geodetic
+    /// columns; a no-fix row is published without a fix; bad rows name their line.
+    #[test]
+    fn gps_rows_are_published_at_their_time_or_refused_by_line() {
+        let dir = std::env::temp_dir().join(format!("padnav-file-gps-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut imu = format!("{}\n", crate::replay::IMU_HEADER);
+        for k in 1..=10u32 {
+            imu += &format!("{},0,0,0,0,0,-0.098\n", k as f64 * 0.01);
+        }
+        let mut sc = scenario(write(&dir, "imu.csv", &imu));
+        sc.sensor.liftoff_s = Some(0.05);
+        let gps = format!(
+            "{GPS_HEADER}\n0.025,1,9,34.43,127.53,10.0,1.0,2.0,-3.0,5,5,8,0.1,0.1,0.2\n0.03,0,0,0,0,0,0,0,0,0,0,0,0,0,0\n"
+        );
+        sc.sensor.gps_csv = Some(write(&dir, "gps.csv", &gps));
+        let mut f = FileSource::open(&sc).unwrap();
+        assert_eq!(f.summary().gps_rows, 2);
+        let out: Vec<(u64, GpsFix)> = std::iter::from_fn(|| f.next_sample())
+            .filter_map(|o| o.gps.map(|g| (o.imu.header.seq, g)))
+            .collect();
+        assert_eq!(out.len(), 2);
+        // 0.025 s: published with sample 3 (0.03 s), valid at sample 2 (0.02 s)
+        let (k, g) = out[0];
+        assert_eq!((k, g.header.sample_seq, g.t_fix_ns), (3, 2, 25_000_000));
+        assert_eq!(g.quality, GpsFixQuality::Fix3d as u32);
+        let r = geodetic_to_ecef(&Geodetic {
+            lat_rad: 34.43 * DEG,
+            lon_rad: 127.53 * DEG,
+            h_m: 10.0,
+        });
+        assert!((Vector3::from(g.r_e_m) - r).norm() < 1e-6);
+        assert_eq!(g.pos_sigma_ned_m, [5.0, 5.0, 8.0]);
+        // 0.03 s, on the grid: due at sample 3 too, so it waits for sample 4
+        let (k, g) = out[1];
+        assert_eq!((k, g.header.sample_seq, g.header.seq), (4, 3, 1));
+        assert_eq!(g.quality, GpsFixQuality::NoFix as u32);
+        assert!(g.pos_sigma_ned_m[0].is_infinite());
+        for (row, what) in [
+            ("0.02,2,9,0,0,0,0,0,0,1,1,1,1,1,1", "quality"),
+            ("0.02,1,9,95,0,0,0,0,0,1,1,1,1,1,1", "latitude"),
+            ("0.02,1,9.5,0,0,0,0,0,0,1,1,1,1,1,1", "satellites"),
+            ("0.02,1,9,0,0,0,0,0,0,1,1", "columns"),
+        ] {
+            sc.sensor.gps_csv = Some(write(
+                &dir,
+                "bad-gps.csv",
+                &format!("{GPS_HEADER}\n{row}\n"),
+            ));
+            let e = FileSource::open(&sc).err().expect("refused").to_string();
+            assert!(e.contains("bad-gps.csv:2:") && e.contains(what), "{e}");
+        }
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -678,7 +678,7 @@ pub fn flight_test_lines(f: &FlightTestFacts) -> Vec<String> {
         return v;
     }
     v.push(format!(
-        "gps: {} messages, {} fixes ({} compared in flight, {} unmatched); refused: {} no fix (outage), {} inconsistent, {} stale, {} non-finite; missing {} ({} of them arrived corrupt)",
+        "gps: {} messages, {} fixes ({} compared in flight, {} unmatched); not used: {} no fix (outage), {} inconsistent, {} stale, {} non-finite; missing {} ({} of them arrived corrupt)",
         g.messages, g.fixes, g.compared, g.unmatched, g.no_fix, g.inconsistent, g.stale, g.non_finite, f.gps_gaps, f.gps_corrupt
     ));
     for q in &f.quantities {

@@ -96,9 +96,11 @@ pub(super) fn figures(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> {
     let have = f.vz_mmps.n >= 2;
     let (t0, t1) = f.vz_mmps.x_range().unwrap_or((0.0, 0.0));
     let pad_note = format!(
-        "From the alignment's own states (<code>align/state</code>), with or without truth; \
-         fine alignment from {} s, liftoff at {} s.",
-        sc.run.coarse_duration_s, sc.run.pad_duration_s
+        "From the alignment's own states (<code>{}</code>), with or without truth; fine \
+         alignment from {} s, liftoff at {} s.",
+        padnav_messages::Topic::AlignState.name(),
+        sc.run.coarse_duration_s,
+        sc.run.pad_duration_s
     );
     p.figure(
         "fig-ft-vz",
@@ -201,10 +203,11 @@ pub(super) fn figures(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> {
         ),
     )?;
     let gps_note = format!(
-        "At every GPS fix in flight (<code>gps/fix</code>, {} Hz), the navigation state of \
+        "At every GPS fix in flight (<code>{}</code>, {} Hz), the navigation state of \
          the fix's sample carried to its fix time; dashed: the GPS's own ±1σ of the quantity \
          from its position and velocity 1σ. Where the truth exists, INS − truth at the same \
          instants beside it (their difference is the GPS's error).",
+        padnav_messages::Topic::GpsFix.name(),
         super::fmt::trim_num(sc.gps.rate_hz)
     );
     for (i, (id, fig, y)) in [
@@ -367,7 +370,7 @@ pub(super) fn figures(p: &mut Page, sc: &Scenario, x: &Extract) -> Result<()> {
     p.table(
         "tbl-ft-metrics",
         &format!(
-            "INS − GPS over the flight ({} fixes in all: {} compared in flight; refused {} \
+            "INS − GPS over the flight ({} fixes in all: {} compared in flight; not used: {} \
              without a fix, {} inconsistent, {} stale, {} non-finite; {} unmatched)",
             tl.fixes,
             tl.compared,

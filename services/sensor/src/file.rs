@@ -20,6 +20,13 @@
 //!   `t_s,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,roll_deg,pitch_deg,yaw_deg`, published
 //!   as `sim/truth` at its sample (specific force: the recorded accelerometers'). Without
 //!   it nothing is published on `sim/truth` and the errors against truth are unavailable.
+//! - **GPS** (`gps_csv`, optional): [`GPS_HEADER`], one fix per row at its fix time
+//!   `t_fix_s` (any time, not only the IMU grid), published on `gps/fix` with the first
+//!   IMU sample at or after it (one per sample; a later one waits for the next sample),
+//!   `header.sample_seq` the sample at or before it. ECEF position and velocity follow from
+//!   the geodetic and NED columns. A row of quality 0 (no fix) has its position, velocity
+//!   and 1σ columns ignored (written 0): it is published with position and velocity 0 and
+//!   an infinite 1σ, as the simulated receiver's outages are.
 //!
 //! The files are streamed, never held: at start one pass reads every file through, checks
 //! every row (the errors above, before anything is published) and finds the liftoff; the
@@ -38,7 +45,8 @@ use padnav_frames::earth::{c_n_e, geodetic_to_ecef, Geodetic};
 use padnav_frames::rot::dcm_from_euler321;
 use padnav_frames::units::{ARCSEC, DEG};
 use padnav_messages::imu::LiftoffDetector;
-use padnav_messages::{status, Header, ImuSample, Message, OpticalAzimuth, Truth};
+use padnav_messages::status::GpsFixQuality;
+use padnav_messages::{status, GpsFix, Header, ImuSample, Message, OpticalAzimuth, Truth};
 use std::io::{BufRead, Read};
 
 /// Header of the optical file (the fourth column is optional).
@@ -48,6 +56,8 @@ pub const OPTICAL_HEADER_RAD: &str = "t_s,azimuth_deg,sigma_arcsec,azimuth_rad";
 /// Header of the truth file (INTERFACES.md navigation/truth columns).
 pub const TRUTH_HEADER: &str =
     "t_s,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,roll_deg,pitch_deg,yaw_deg";
+/// Header of the GPS file (the `gps/fix` fields in edge units; INTERFACES.md "GPS file").
+pub const GPS_HEADER: &str = "t_fix_s,quality,satellites,lat_deg,lon_deg,h_m,vn_mps,ve_mps,vd_mps,sigma_n_m,sigma_e_m,sigma_d_m,sigma_vn_mps,sigma_ve_mps,sigma_vd_mps";
 /// A row time must be within this fraction of an interval of the sample grid.
 pub const GRID_TOLERANCE: f64 = 1e-6;
 /// Longest line of a file source's CSV (bytes): a row of ten numbers at full precision is
@@ -59,7 +69,7 @@ pub const MAX_LINE_BYTES: usize = 4096;
 /// per row.
 pub const MAX_LISTED_GAPS: usize = 100;
 /// Most columns of a table file (the truth file's ten).
-const MAX_COLS: usize = 10;
+const MAX_COLS: usize = 15;
 
 /// A gap in the IMU file: samples missing before the row at `line`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -75,6 +85,7 @@ pub struct FileSummary {
     pub imu_rows: u64,
     pub optical_rows: u64,
     pub truth_rows: u64,
+    pub gps_rows: u64,
     /// The first [`MAX_LISTED_GAPS`] gaps, in file order.
     pub gaps: Vec<FileGap>,
     /// Every gap, and the samples they miss.
@@ -311,6 +322,7 @@ impl TableRows {
 
 const OPTICAL_HEADERS: &[&str] = &[OPTICAL_HEADER, OPTICAL_HEADER_RAD];
 const TRUTH_HEADERS: &[&str] = &[TRUTH_HEADER];
+const GPS_HEADERS: &[&str] = &[GPS_HEADER];
 
 /// Cumulative counts of increments at pulse weight `q`, the remainder carried on: an
 /// increment that is a whole number of pulses (to 1e-9 of one) gives exactly that number.
@@ -336,6 +348,7 @@ pub struct FileOutput {
     pub imu: ImuSample,
     pub optical: Option<OpticalAzimuth>,
     pub truth: Option<Truth>,
+    pub gps: Option<GpsFix>,
 }
 
 /// The file source: checked at start, then streamed sample by sample.
@@ -347,6 +360,10 @@ pub struct FileSource {
     pending_optical: Option<(u64, f64, f64)>,
     /// The next truth row (its sample, its values), read ahead of its sample.
     pending_truth: Option<(u64, [f64; MAX_COLS])>,
+    gps: Option<TableRows>,
+    /// The next GPS fix and the sample it is due at (the first at or after its fix time).
+    pending_gps: Option<(u64, GpsFix)>,
+    gps_seq: u64,
     gyro: [Counter; 3],
     accel: [Counter; 3],
     gyro_quantum_rad: f64,
@@ -521,6 +538,13 @@ impl FileSource {
                 }
             }
         }
+        if let Some(p) = cfg.gps_csv.as_deref() {
+            let mut t = TableRows::open(p, GPS_HEADERS)?;
+            while let Some((line, v, cols)) = t.next()? {
+                gps_of(&v[..cols], dt_s, p, line)?;
+                summary.gps_rows += 1;
+            }
+        }
         let reopen = |p: Option<&str>, h| p.map(|p| TableRows::open(p, h)).transpose();
         Ok(FileSource {
             imu: ImuRows::open(imu_path)?,
@@ -528,6 +552,9 @@ impl FileSource {
             truth: reopen(cfg.truth_csv.as_deref(), TRUTH_HEADERS)?,
             pending_optical: None,
             pending_truth: None,
+            gps: reopen(cfg.gps_csv.as_deref(), GPS_HEADERS)?,
+            pending_gps: None,
+            gps_seq: 0,
             gyro: counters(q.0),
             accel: counters(q.1),
             gyro_quantum_rad: q.0,
@@ -659,10 +686,30 @@ impl FileSource {
                 truth = Some(truth_of(&v, k, k as i64 * self.dt_ns, &f_b));
             }
         }
+        // a fix goes out with the first sample at or after its time, one per sample (a later
+        // one waits for the next sample)
+        if self.pending_gps.is_none() {
+            if let Some(t) = self.gps.as_mut() {
+                if let Some((line, v, cols)) = t.next()? {
+                    self.pending_gps = Some(gps_of(&v[..cols], self.dt_s, &t.file, line)?);
+                }
+            }
+        }
+        let mut gps = None;
+        if let Some((due, mut m)) = self.pending_gps {
+            if due <= k {
+                self.pending_gps = None;
+                m.header.seq = self.gps_seq;
+                self.gps_seq += 1;
+                m.seal();
+                gps = Some(m);
+            }
+        }
         Ok(Some(FileOutput {
             imu,
             optical,
             truth,
+            gps,
         }))
     }
 }
@@ -698,6 +745,82 @@ fn truth_of(v: &[f64], k: u64, t_sample_ns: i64, f_b: &Vector3<f64>) -> Truth {
     };
     m.seal();
     m
+}
+
+/// A GPS row ([`GPS_HEADER`]) as the fix it records and the sample it is due at.
+fn gps_of(v: &[f64], dt_s: f64, file: &str, line: usize) -> Result<(u64, GpsFix), SensorError> {
+    let t = v[0];
+    if !(0.0..1e7).contains(&t) {
+        return Err(malformed(
+            file,
+            line,
+            format!("fix time {t} s is not a mission time (s since power-on)"),
+        ));
+    }
+    let x = t / dt_s;
+    // at or before / at or after, to 1e-6 of an interval (a time on the grid is its sample)
+    let k_at = (x + GRID_TOLERANCE).floor() as u64;
+    let due = (x - GRID_TOLERANCE).ceil() as u64;
+    let t_fix_ns = (t * 1e9).round() as i64;
+    let quality = if v[1] == 0.0 {
+        GpsFixQuality::NoFix
+    } else if v[1] == 1.0 {
+        GpsFixQuality::Fix3d
+    } else {
+        return Err(malformed(
+            file,
+            line,
+            format!("quality {} is not 0 (no fix) or 1 (3-D fix)", v[1]),
+        ));
+    };
+    let sats = v[2];
+    if !((0.0..=64.0).contains(&sats) && sats.fract() == 0.0) {
+        return Err(malformed(
+            file,
+            line,
+            format!("satellites {sats} is not a count in 0..=64"),
+        ));
+    }
+    let mut m = GpsFix {
+        header: Header {
+            sample_seq: k_at,
+            t_sample_ns: (k_at as f64 * dt_s * 1e9).round() as i64,
+            status: status::VALID,
+            ..Default::default()
+        },
+        t_fix_ns,
+        quality: quality as u32,
+        satellites: sats as u32,
+        ..Default::default()
+    };
+    if quality == GpsFixQuality::NoFix {
+        m.satellites = 0;
+        m.pos_sigma_ned_m = [f64::INFINITY; 3];
+        m.vel_sigma_ned_mps = [f64::INFINITY; 3];
+        return Ok((due, m));
+    }
+    if !(v[3].abs() <= 90.0 && v[9..].iter().all(|s| *s >= 0.0)) {
+        return Err(malformed(
+            file,
+            line,
+            "latitude beyond ±90° or a negative 1σ".into(),
+        ));
+    }
+    let g = Geodetic {
+        lat_rad: v[3] * DEG,
+        lon_rad: v[4] * DEG,
+        h_m: v[5],
+    };
+    let v_ned = Vector3::new(v[6], v[7], v[8]);
+    m.r_e_m = geodetic_to_ecef(&g).into();
+    m.lat_rad = g.lat_rad;
+    m.lon_rad = g.lon_rad;
+    m.h_m = g.h_m;
+    m.v_e_mps = (c_n_e(g.lat_rad, g.lon_rad) * v_ned).into();
+    m.v_ned_mps = v_ned.into();
+    m.pos_sigma_ned_m = [v[9], v[10], v[11]];
+    m.vel_sigma_ned_mps = [v[12], v[13], v[14]];
+    Ok((due, m))
 }
 
 /// The timeline of a file source, for the scenario every process reads: the liftoff
@@ -866,6 +989,62 @@ mod tests {
             e.contains("no liftoff found") && e.contains("sensor.liftoff_s"),
             "{e}"
         );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// The GPS file: each fix goes out with the first sample at or after its time (one per
+    /// sample), carries the sample at or before it, its ECEF position from the geodetic
+    /// columns; a no-fix row is published without a fix; bad rows name their line.
+    #[test]
+    fn gps_rows_are_published_at_their_time_or_refused_by_line() {
+        let dir = std::env::temp_dir().join(format!("padnav-file-gps-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut imu = format!("{}\n", crate::replay::IMU_HEADER);
+        for k in 1..=10u32 {
+            imu += &format!("{},0,0,0,0,0,-0.098\n", k as f64 * 0.01);
+        }
+        let mut sc = scenario(write(&dir, "imu.csv", &imu));
+        sc.sensor.liftoff_s = Some(0.05);
+        let gps = format!(
+            "{GPS_HEADER}\n0.025,1,9,34.43,127.53,10.0,1.0,2.0,-3.0,5,5,8,0.1,0.1,0.2\n0.03,0,0,0,0,0,0,0,0,0,0,0,0,0,0\n"
+        );
+        sc.sensor.gps_csv = Some(write(&dir, "gps.csv", &gps));
+        let mut f = FileSource::open(&sc).unwrap();
+        assert_eq!(f.summary().gps_rows, 2);
+        let out: Vec<(u64, GpsFix)> = std::iter::from_fn(|| f.next_sample().unwrap())
+            .filter_map(|o| o.gps.map(|g| (o.imu.header.seq, g)))
+            .collect();
+        assert_eq!(out.len(), 2);
+        // 0.025 s: published with sample 3 (0.03 s), valid at sample 2 (0.02 s)
+        let (k, g) = out[0];
+        assert_eq!((k, g.header.sample_seq, g.t_fix_ns), (3, 2, 25_000_000));
+        assert_eq!(g.quality, GpsFixQuality::Fix3d as u32);
+        let r = geodetic_to_ecef(&Geodetic {
+            lat_rad: 34.43 * DEG,
+            lon_rad: 127.53 * DEG,
+            h_m: 10.0,
+        });
+        assert!((Vector3::from(g.r_e_m) - r).norm() < 1e-6);
+        assert_eq!(g.pos_sigma_ned_m, [5.0, 5.0, 8.0]);
+        // 0.03 s, on the grid: due at sample 3 too, so it waits for sample 4
+        let (k, g) = out[1];
+        assert_eq!((k, g.header.sample_seq, g.header.seq), (4, 3, 1));
+        assert_eq!(g.quality, GpsFixQuality::NoFix as u32);
+        assert!(g.pos_sigma_ned_m[0].is_infinite());
+        for (row, what) in [
+            ("0.02,2,9,0,0,0,0,0,0,1,1,1,1,1,1", "quality"),
+            ("0.02,1,9,95,0,0,0,0,0,1,1,1,1,1,1", "latitude"),
+            ("0.02,1,9.5,0,0,0,0,0,0,1,1,1,1,1,1", "satellites"),
+            ("0.02,1,9,0,0,0,0,0,0,1,1", "columns"),
+        ] {
+            sc.sensor.gps_csv = Some(write(
+                &dir,
+                "bad-gps.csv",
+                &format!("{GPS_HEADER}\n{row}\n"),
+            ));
+            let e = FileSource::open(&sc).err().expect("refused").to_string();
+            assert!(e.contains("bad-gps.csv:2:") && e.contains(what), "{e}");
+        }
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -18,9 +18,11 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 pub mod flight_sw;
+pub mod gps;
 pub mod ground;
 mod montecarlo;
 pub mod source;
+pub use gps::Gps;
 pub use ground::{Time, Uplink};
 pub use montecarlo::{MonteCarlo, Spread};
 pub use padnav_flight::{
@@ -57,6 +59,8 @@ pub struct Scenario {
     pub datasheet: Datasheet,
     pub pad: Pad,
     pub optical: Optical,
+    /// `[gps]`: the simulated GPS receiver (the flight test's reference), see [`Gps`].
+    pub gps: Gps,
     pub alignment: Alignment,
     pub flight: Flight,
     pub truth: TruthWorld,
@@ -794,6 +798,7 @@ impl Scenario {
                 "(every Nth message; 0 = none)",
             )?;
         }
+        self.gps.validate(o, i.rate_hz)?;
         self.sensor.validate(o)?;
         if self.sensor.source == SourceKind::File {
             if let Some(i) = self.faults.iter().position(|f| f.target == "imu") {

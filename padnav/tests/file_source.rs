@@ -55,8 +55,9 @@ fn fly_files(scratch: &Scratch) -> std::path::PathBuf {
     scratch.join("imu-scenario.toml")
 }
 
-#[test]
-fn the_file_chain_reproduces_the_simulated_chain_byte_for_byte() {
+/// The simulated chain in fast mode against the file chain in `file_mode`: every
+/// navigation state and the handoff byte for byte (transport stamps aside).
+fn file_chain_reproduces_the_simulated_chain(file_mode: Mode) {
     let scratch = Scratch::new("file-source");
     let scen = fly_files(&scratch);
     let sim = Scenario::from_toml(padnav::scenario::DEFAULT_MISSION, "default").unwrap();
@@ -69,7 +70,7 @@ fn the_file_chain_reproduces_the_simulated_chain_byte_for_byte() {
     );
     let runs = scratch.join("runs");
     let a = run_processes(&sim, Mode::Fast, &runs, false).expect("simulated chain");
-    let b = run_processes(&file, Mode::Fast, &runs, false).expect("file chain");
+    let b = run_processes(&file, file_mode, &runs, false).expect("file chain");
     let a = decode(&a.recording().expect("recording"));
     let b = decode(&b.recording().expect("recording"));
     let n = sim.flight_samples() as usize;
@@ -87,6 +88,21 @@ fn the_file_chain_reproduces_the_simulated_chain_byte_for_byte() {
         strip_handoff(b.handoff.as_ref().expect("handoff (file)")),
         "the handoff differs"
     );
+}
+
+#[test]
+fn the_file_chain_reproduces_the_simulated_chain_byte_for_byte() {
+    file_chain_reproduces_the_simulated_chain(Mode::Fast);
+}
+
+/// The file chain paced in real time (the sensor publishes each row at its instant): the
+/// same states and handoff as the simulated chain. It takes the mission's 970 s of wall
+/// time, so it is run on demand:
+/// `cargo test --release -p padnav --test file_source -- --ignored`.
+#[test]
+#[ignore = "real time: 970 s of wall time"]
+fn in_real_time_the_file_chain_reproduces_the_simulated_chain_byte_for_byte() {
+    file_chain_reproduces_the_simulated_chain(Mode::Realtime);
 }
 
 #[test]

@@ -182,7 +182,7 @@ pub fn run<C>(
     let args = match parse(service, argv, load) {
         Ok(a) => a,
         Err(e) => {
-            eprintln!("padnav-{service}: {e}");
+            stderr_line(format_args!("padnav-{service}: {e}"));
             return EXIT_USAGE;
         }
     };
@@ -191,7 +191,7 @@ pub fn run<C>(
         padnav_plan::WaitStrategy::Poll => padnav_bus::WaitMode::Poll,
     });
     if let Err(e) = apply_realtime(service, &args) {
-        eprintln!("padnav-{service}: {e:#}");
+        stderr_line(format_args!("padnav-{service}: {e:#}"));
         return EXIT_FAILED;
     }
     match body(&args) {
@@ -205,11 +205,23 @@ pub fn run<C>(
                 // a SIGINT/SIGTERM during a wait or a port's creation comes back from
                 // iceoryx2 as that step's error (`Interrupt`, `InterruptSignal`): a stop
                 tracing::debug!("padnav-{service}: stopped: {e:#}");
-                eprintln!("padnav-{service}: stopped before the end of the run");
+                stderr_line(format_args!(
+                    "padnav-{service}: stopped before the end of the run"
+                ));
                 return EXIT_STOPPED;
             }
-            eprintln!("padnav-{service}: {e:#}");
+            stderr_line(format_args!("padnav-{service}: {e:#}"));
             EXIT_FAILED
         }
     }
+}
+
+/// One line on stderr in one write: the five processes of a run share it, and `eprintln!`
+/// writes a formatted line in pieces, which another process's line can split (seen:
+/// `padnav-padnav-sensor: …` / `alignment: …`). A pipe keeps a write of at most 4096 bytes
+/// (PIPE_BUF) whole.
+pub fn stderr_line(args: std::fmt::Arguments) {
+    use std::io::Write;
+    let line = format!("{args}\n");
+    let _ = std::io::stderr().lock().write_all(line.as_bytes());
 }

@@ -161,6 +161,16 @@ fn a_lost_theodolite_degrades_the_run_and_the_alignment_flags_its_gyrocompass_az
 
 /// A 10 s mission (3 s coarse, 2 s fine, 5 s of flight) written where the processes read
 /// it.
+/// The navigation's last state of the run under `dir` (its `navigation.json`).
+fn last_nav_state(dir: &std::path::Path) -> Value {
+    let d = run_folder(dir).expect("run folder");
+    let v: Value = serde_json::from_str(
+        &std::fs::read_to_string(d.join("navigation.json")).expect("navigation.json"),
+    )
+    .expect("navigation.json");
+    v["last_state"].clone()
+}
+
 fn ten_second_mission(scratch: &Scratch) -> PathBuf {
     let mut sc = padnav_config::Scenario::default();
     sc.run.coarse_duration_s = 3.0;
@@ -309,14 +319,7 @@ fn a_lost_handoff_sample_costs_the_navigation_no_increment() {
         nav["integrated"], free.summary["service_counts"]["navigation"]["integrated"],
         "{nav}"
     );
-    let last = |tag: &str| -> Value {
-        let d = run_folder(&scratch.join(tag)).expect("run folder");
-        let v: Value = serde_json::from_str(
-            &std::fs::read_to_string(d.join("navigation.json")).expect("navigation.json"),
-        )
-        .expect("navigation.json");
-        v["last_state"].clone()
-    };
+    let last = |tag: &str| last_nav_state(&scratch.join(tag));
     let (a, b) = (last("free"), last("lost"));
     assert_eq!(a["sample_seq"], b["sample_seq"]);
     assert_eq!(
@@ -362,14 +365,7 @@ fn a_handoff_that_comes_after_the_last_sample_is_flown_from_the_history() {
         "{}",
         o.text
     );
-    let last = |tag: &str| -> Value {
-        let d = run_folder(&scratch.join(tag)).expect("run folder");
-        let v: Value = serde_json::from_str(
-            &std::fs::read_to_string(d.join("navigation.json")).expect("navigation.json"),
-        )
-        .expect("navigation.json");
-        v["last_state"].clone()
-    };
+    let last = |tag: &str| last_nav_state(&scratch.join(tag));
     let (a, b) = (last("free"), last("late"));
     assert_eq!(a["sample_seq"], b["sample_seq"]);
     assert_eq!(

@@ -351,6 +351,15 @@ mod tests {
         }
     }
 
+    /// What opening a port a dead process left half made gives.
+    fn half_made(service: &str) -> BusError {
+        BusError::Iceoryx {
+            service: service.into(),
+            what: "open publish-subscribe",
+            detail: "PublishSubscribeOpenError(HangsInCreation)".into(),
+        }
+    }
+
     #[test]
     fn a_port_error_after_a_death_names_the_dead_service_first() {
         let mut kids = Dead(vec![
@@ -362,11 +371,7 @@ mod tests {
             (ServiceId::Sensor, "exited with code 1".into(), false),
         ]);
         let r: Result<(), String> = watched(&mut kids, "the heartbeat publishers", |_| {
-            Err(BusError::Iceoryx {
-                service: "health/heartbeat".into(),
-                what: "open publish-subscribe",
-                detail: "PublishSubscribeOpenError(HangsInCreation)".into(),
-            })
+            Err(half_made("health/heartbeat"))
         });
         let e = r.unwrap_err();
         assert!(e.starts_with("navigation was killed by signal 9"), "{e}");
@@ -386,11 +391,7 @@ mod tests {
         let r: Result<(), String> = named_on_death(
             &mut kids,
             "the event publisher",
-            Err(BusError::Iceoryx {
-                service: "sequence/events".into(),
-                what: "open publish-subscribe",
-                detail: "PublishSubscribeOpenError(HangsInCreation)".into(),
-            }),
+            Err(half_made("sequence/events")),
         );
         let e = r.unwrap_err();
         assert!(e.starts_with("navigation was killed by signal 9"), "{e}");

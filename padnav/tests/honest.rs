@@ -171,6 +171,21 @@ fn last_nav_state(dir: &std::path::Path) -> Value {
     v["last_state"].clone()
 }
 
+/// The two runs' navigations end on the same sample with the same position and velocity,
+/// bit for bit.
+fn assert_same_separation(a: &std::path::Path, b: &std::path::Path) {
+    let (a, b) = (last_nav_state(a), last_nav_state(b));
+    assert_eq!(a["sample_seq"], b["sample_seq"]);
+    assert_eq!(
+        a["r_e_m"], b["r_e_m"],
+        "position at separation, bit for bit"
+    );
+    assert_eq!(
+        a["v_e_mps"], b["v_e_mps"],
+        "velocity at separation, bit for bit"
+    );
+}
+
 fn ten_second_mission(scratch: &Scratch) -> PathBuf {
     let mut sc = padnav_config::Scenario::default();
     sc.run.coarse_duration_s = 3.0;
@@ -319,17 +334,7 @@ fn a_lost_handoff_sample_costs_the_navigation_no_increment() {
         nav["integrated"], free.summary["service_counts"]["navigation"]["integrated"],
         "{nav}"
     );
-    let last = |tag: &str| last_nav_state(&scratch.join(tag));
-    let (a, b) = (last("free"), last("lost"));
-    assert_eq!(a["sample_seq"], b["sample_seq"]);
-    assert_eq!(
-        a["r_e_m"], b["r_e_m"],
-        "position at separation, bit for bit"
-    );
-    assert_eq!(
-        a["v_e_mps"], b["v_e_mps"],
-        "velocity at separation, bit for bit"
-    );
+    assert_same_separation(&scratch.join("free"), &scratch.join("lost"));
 }
 
 /// Issue 13, a race seen under load: in fast mode an alignment that runs behind may publish
@@ -365,17 +370,7 @@ fn a_handoff_that_comes_after_the_last_sample_is_flown_from_the_history() {
         "{}",
         o.text
     );
-    let last = |tag: &str| last_nav_state(&scratch.join(tag));
-    let (a, b) = (last("free"), last("late"));
-    assert_eq!(a["sample_seq"], b["sample_seq"]);
-    assert_eq!(
-        a["r_e_m"], b["r_e_m"],
-        "position at separation, bit for bit"
-    );
-    assert_eq!(
-        a["v_e_mps"], b["v_e_mps"],
-        "velocity at separation, bit for bit"
-    );
+    assert_same_separation(&scratch.join("free"), &scratch.join("late"));
 }
 
 /// Issue 13: a slow disk degrades the recording, never the flight software. The recorder

@@ -168,6 +168,7 @@ pub fn sequence<B: Bus>(
     };
     // delivery is checked by the handshake below; after telemetry stops first, a Stop
     // reaches one fewer
+    // the ports, then every service attached to them
     let ports = (|| -> Result<_, String> {
         let cmd = bus.publisher::<ControlCommand>(&padnav_bus::PubConfig {
             expected_subscribers: 0,
@@ -181,19 +182,7 @@ pub fn sequence<B: Bus>(
         // correlation
         let ground = padnav_telemetry::ground::GroundLink::open(bus, sc, mode, sc.pad_samples())
             .map_err(|e| format!("the ground link: {e}"))?;
-        Ok((cmd, ev, ground))
-    })();
-    let (mut cmd, mut ev, mut ground) = match ports {
-        Ok(x) => x,
-        Err(reason) => {
-            children.kill_all();
-            return Ok(SequenceReport::failed_before_start(
-                stopped_or(terminate(), reason),
-                Some(&seq),
-            ));
-        }
-    };
-    let attach = (|| -> Result<_, String> {
+        let (mut cmd, mut ev) = (cmd, ev);
         let hbs = watched(children, "the services' heartbeat publishers", |t| {
             bus.subscriber::<Heartbeat>(&padnav_bus::SubConfig {
                 attach_timeout: t,
@@ -214,9 +203,9 @@ pub fn sequence<B: Bus>(
         watched(children, "the recorder's event subscription", |t| {
             ev.wait_for_subscribers(n, t)
         })?;
-        Ok((hbs, evs))
+        Ok((cmd, ev, ground, hbs, evs))
     })();
-    let (mut hbs, mut evs) = match attach {
+    let (mut cmd, mut ev, mut ground, mut hbs, mut evs) = match ports {
         Ok(x) => x,
         Err(reason) => {
             children.kill_all();

@@ -243,6 +243,9 @@ pub struct Sequencer {
     /// The end of the IMU stream announced: [to the alignment and telemetry, to the
     /// navigation].
     end_announced: [bool; 2],
+    /// After the end announcement: the alignment's and the navigation's progress (their
+    /// samples and states, summed) and when it last changed (s).
+    tail: Option<(u64, f64)>,
     live: LiveStatus,
     /// The clock master's last sample (its heartbeats).
     last_sample: u64,
@@ -332,6 +335,7 @@ impl Sequencer {
             det: SeenDetections::new(),
             hb_unmatched: 0,
             end_announced: [false; 2],
+            tail: None,
             live: LiveStatus::default(),
             last_sample: 0,
             progress_s: 0.0,
@@ -687,6 +691,21 @@ impl Sequencer {
         self.phase = Phase::Ended;
     }
 
+    /// The live services that have not finished, with their last samples, as one phrase.
+    fn behind(&self) -> String {
+        (1..4)
+            .filter(|i| self.alive(*i) && self.svc[*i].state < hb::DONE)
+            .map(|i| {
+                format!(
+                    "{} at sample {}",
+                    SERVICES[i].name(),
+                    self.svc[i].last_sample
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
     fn producers_done(&self) -> bool {
         self.svc[..3].iter().all(|s| s.down || s.state >= hb::DONE)
     }
@@ -875,20 +894,10 @@ impl Sequencer {
             && self.svc[0].state < hb::DONE
             && now_s - self.progress_s > STALL_S
         {
-            let behind: Vec<String> = (1..4)
-                .filter(|i| self.alive(*i) && self.svc[*i].state < hb::DONE)
-                .map(|i| {
-                    format!(
-                        "{} at sample {}",
-                        SERVICES[i].name(),
-                        self.svc[i].last_sample
-                    )
-                })
-                .collect();
             self.fail(format!(
                 "no progress for {STALL_S} s: the sensor stays at sample {} ({})",
                 self.last_sample,
-                behind.join(", ")
+                self.behind()
             ));
             return;
         }
@@ -937,6 +946,29 @@ impl Sequencer {
                 self.last_sample
             ));
             return;
+        }
+        if self.end_announced[0] && !self.producers_done() {
+            // after the sensor's end the others drain what is queued (at most a few buffers
+            // in fast mode) and finish: a consumer that goes on neither advancing nor
+            // finishing fails the run, named, instead of holding the end forever
+            let tail: u64 = (1..3)
+                .map(|i| {
+                    self.svc[i]
+                        .last_sample
+                        .wrapping_add(u64::from(self.svc[i].state))
+                })
+                .fold(0, u64::wrapping_add);
+            if self.tail.is_none_or(|(t, _)| t != tail) {
+                self.tail = Some((tail, now_s));
+            } else if let Some((_, since)) = self.tail {
+                if now_s - since > STALL_S {
+                    self.fail(format!(
+                        "no progress for {STALL_S} s after the sensor's end: {}",
+                        self.behind()
+                    ));
+                    return;
+                }
+            }
         }
         if self.producers_done() {
             self.t_producers_done_s = Some(now_s);
@@ -1237,6 +1269,36 @@ mod tests {
                     "{why}"
                 )
             }
+            e => panic!("{e:?}"),
+        }
+    }
+
+    /// The navigation waits for the alignment's end (the handoff may come last); an alignment
+    /// that neither advances nor finishes after the sensor's end fails the run, named, after
+    /// [`STALL_S`] — the end is never held forever.
+    #[test]
+    fn a_consumer_stuck_after_the_sensors_end_fails_the_run_by_name() {
+        let mut q = Sequencer::new(&sc(), Mode::Fast, ID).unwrap();
+        let mut b = Beats([0; 4]);
+        started(&mut q, &mut b, 0.0);
+        q.on_heartbeat(&b.hb(ServiceId::Sensor, hb::DONE, 5000), 1.0);
+        q.on_heartbeat(&b.hb(ServiceId::Alignment, hb::RUNNING, 4000), 1.0);
+        q.on_heartbeat(&b.hb(ServiceId::Navigation, hb::RUNNING, 5000), 1.0);
+        q.on_heartbeat(&b.hb(ServiceId::Telemetry, hb::RUNNING, 5000), 1.0);
+        let _ = q.actions().count();
+        // still beating, no further
+        for t in [10.0, 20.0, 30.0] {
+            q.on_heartbeat(&b.hb(ServiceId::Alignment, hb::RUNNING, 4000), t);
+            q.on_heartbeat(&b.hb(ServiceId::Navigation, hb::RUNNING, 5000), t);
+            q.on_heartbeat(&b.hb(ServiceId::Telemetry, hb::RUNNING, 5000), t);
+            assert!(q.end().is_none(), "failed at {t} s, before {STALL_S} s");
+        }
+        q.on_heartbeat(&b.hb(ServiceId::Alignment, hb::RUNNING, 4000), 31.5);
+        match q.end() {
+            Some(End::Failed(why)) => assert!(
+                why.contains("after the sensor's end") && why.contains("alignment at sample 4000"),
+                "{why}"
+            ),
             e => panic!("{e:?}"),
         }
     }

@@ -36,7 +36,6 @@
 //! never in memory at once. A file that changes between the check and the replay is an
 //! error naming it, not a different run.
 
-use crate::imu_model::{IDEAL_ACCEL_QUANTUM_MPS, IDEAL_GYRO_QUANTUM_RAD};
 use crate::replay::{check_header, finish, parse_row, ImuRow, ReplayError};
 use crate::SensorError;
 use nalgebra::{Matrix3, Vector3};
@@ -377,21 +376,6 @@ pub struct FileSource {
     summary: FileSummary,
 }
 
-/// The AF converter's pulse weights of the scenario's datasheet (rad, m/s); 0 = ideal.
-fn quanta(sc: &Scenario) -> (f64, f64) {
-    let qg = if sc.imu.gyro_quantum_arcsec > 0.0 {
-        sc.imu.gyro_quantum_arcsec * ARCSEC
-    } else {
-        IDEAL_GYRO_QUANTUM_RAD
-    };
-    let qa = if sc.imu.accel_quantum_mps > 0.0 {
-        sc.imu.accel_quantum_mps
-    } else {
-        IDEAL_ACCEL_QUANTUM_MPS
-    };
-    (qg, qa)
-}
-
 fn counters(q: f64) -> [Counter; 3] {
     [Counter {
         q,
@@ -456,7 +440,7 @@ impl FileSource {
             .imu_csv
             .as_deref()
             .ok_or_else(|| SensorError::Scenario("sensor.imu_csv is required".into()))?;
-        let q = quanta(sc);
+        let q = crate::imu_model::quanta(&sc.imu);
         let mut rows = ImuRows::open(imu_path)?;
         let (mut gyro, mut accel) = (counters(q.0), counters(q.1));
         let mut summary = FileSummary::default();

@@ -145,6 +145,22 @@ impl ImuErrorModel {
     }
 }
 
+/// The AF converter's pulse weights (rad, m/s) of `imu`: its datasheet's quanta, 0 = ideal
+/// ([`IDEAL_GYRO_QUANTUM_RAD`], [`IDEAL_ACCEL_QUANTUM_MPS`]).
+pub fn quanta(imu: &Imu) -> (f64, f64) {
+    let qg = if imu.gyro_quantum_arcsec > 0.0 {
+        imu.gyro_quantum_arcsec * ARCSEC
+    } else {
+        IDEAL_GYRO_QUANTUM_RAD
+    };
+    let qa = if imu.accel_quantum_mps > 0.0 {
+        imu.accel_quantum_mps
+    } else {
+        IDEAL_ACCEL_QUANTUM_MPS
+    };
+    (qg, qa)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -27,9 +27,7 @@ pub mod replay;
 pub mod shell;
 pub mod truth;
 
-use imu_model::{
-    CumulativeQuantizer, ImuErrorModel, IDEAL_ACCEL_QUANTUM_MPS, IDEAL_GYRO_QUANTUM_RAD,
-};
+use imu_model::{CumulativeQuantizer, ImuErrorModel};
 use nalgebra::{Matrix3, Vector3};
 use padnav_config::Scenario;
 use padnav_frames::earth::{c_n_e, ecef_to_geodetic, Geodetic};
@@ -113,16 +111,7 @@ impl SensorSim {
             lon_rad: sc.site.lon_deg * DEG,
             h_m: sc.site.height_m,
         };
-        let qg = if sc.imu.gyro_quantum_arcsec > 0.0 {
-            sc.imu.gyro_quantum_arcsec * ARCSEC
-        } else {
-            IDEAL_GYRO_QUANTUM_RAD
-        };
-        let qa = if sc.imu.accel_quantum_mps > 0.0 {
-            sc.imu.accel_quantum_mps
-        } else {
-            IDEAL_ACCEL_QUANTUM_MPS
-        };
+        let (qg, qa) = imu_model::quanta(&sc.imu);
         let mut rng = ChaCha8Rng::seed_from_u64(sc.run.seed ^ STREAM_OPTICAL);
         let n: f64 = StandardNormal.sample(&mut rng);
         let optical_sigma_rad = sc.optical.azimuth_sigma_arcsec * ARCSEC;

@@ -8,6 +8,7 @@ use padnav_frames::earth::{c_n_e, ecef_to_geodetic};
 use padnav_frames::rot::{attitude_error, euler321_from_dcm, wrap_pi};
 use padnav_frames::units::ARCSEC;
 use padnav_messages::{AlignHandoff, NavState};
+use padnav_nav::orbit::OrbitalElements;
 use padnav_sensor::truth::TruthState;
 
 /// Error of an estimated C_B^N against the truth, per 3-2-1 Euler angle (arcsec).
@@ -143,4 +144,28 @@ pub fn nav_diff(a: &Option<NavState>, b: &Option<NavState>) -> Option<(f64, f64)
         (Vector3::from(a.r_e_m) - Vector3::from(b.r_e_m)).norm(),
         (Vector3::from(a.v_e_mps) - Vector3::from(b.v_e_mps)).norm(),
     ))
+}
+
+/// Orbit elements in the products' units (km, deg): `summary.json`'s and `padnav fly`'s.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+pub struct Orbit {
+    pub a_km: f64,
+    pub e: f64,
+    pub inclination_deg: f64,
+    pub raan_deg: f64,
+    pub perigee_km: f64,
+    pub apogee_km: f64,
+}
+
+impl From<&OrbitalElements> for Orbit {
+    fn from(o: &OrbitalElements) -> Self {
+        Orbit {
+            a_km: o.a_m / 1e3,
+            e: o.e,
+            inclination_deg: o.incl_rad.to_degrees(),
+            raan_deg: o.raan_rad.to_degrees(),
+            perigee_km: o.perigee_alt_m / 1e3,
+            apogee_km: o.apogee_alt_m / 1e3,
+        }
+    }
 }

@@ -2,7 +2,7 @@
 //! events, the orbit, and the error budget (each error source alone).
 
 use crate::chain::plain::{run_mission, HandoffSource, MissionOutcome};
-use crate::compare::{euler_error_arcsec, nav_error, NavError};
+use crate::compare::{euler_error_arcsec, nav_error, NavError, Orbit};
 use anyhow::{Context, Result};
 use nalgebra::{Matrix3, Vector3};
 use padnav_config::{Scenario, SwayKind, TruthGravity};
@@ -60,29 +60,6 @@ pub fn separation_error(out: &MissionOutcome) -> Option<(Vector3<f64>, Vector3<f
     ))
 }
 
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct Elements {
-    pub a_km: f64,
-    pub e: f64,
-    pub incl_deg: f64,
-    pub raan_deg: f64,
-    pub perigee_alt_km: f64,
-    pub apogee_alt_km: f64,
-}
-
-impl From<OrbitalElements> for Elements {
-    fn from(o: OrbitalElements) -> Self {
-        Elements {
-            a_km: o.a_m / 1e3,
-            e: o.e,
-            incl_deg: o.incl_rad.to_degrees(),
-            raan_deg: o.raan_rad.to_degrees(),
-            perigee_alt_km: o.perigee_alt_m / 1e3,
-            apogee_alt_km: o.apogee_alt_m / 1e3,
-        }
-    }
-}
-
 #[derive(Debug, Clone, Serialize)]
 pub struct FlySummary {
     pub scenario: String,
@@ -91,8 +68,8 @@ pub struct FlySummary {
     pub handoff_sample: u64,
     pub first_nav_sample: u64,
     pub events: Vec<EventError>,
-    pub orbit_nav: Option<Elements>,
-    pub orbit_truth: Option<Elements>,
+    pub orbit_nav: Option<Orbit>,
+    pub orbit_truth: Option<Orbit>,
     pub inclination_err_deg: Option<f64>,
     pub budget: Option<Vec<BudgetRow>>,
 }
@@ -301,8 +278,8 @@ pub fn summarize(
         handoff_sample: out.handoff.header.sample_seq,
         first_nav_sample: out.nav.first().map(|n| n.header.sample_seq).unwrap_or(0),
         events,
-        orbit_nav: orbit.map(|o| o.0.into()),
-        orbit_truth: orbit.map(|o| o.1.into()),
+        orbit_nav: orbit.map(|o| Orbit::from(&o.0)),
+        orbit_truth: orbit.map(|o| Orbit::from(&o.1)),
         inclination_err_deg: orbit.map(|(n, t)| (n.incl_rad - t.incl_rad).to_degrees()),
         budget,
     })
@@ -327,36 +304,35 @@ pub fn print_summary(s: &FlySummary) {
     if let Some(x) = s.events.last().map(|e| &e.error) {
         crate::say!();
         crate::say!("at {} the navigation claims (1σ of its error covariance)      pos N/E/D (m)             vel N/E/D (m/s)           att N/E/D (″)", s.events.last().map(|e| e.event.as_str()).unwrap_or("the end"));
-        crate::say!(
-            "  error                            {:>9.2} {:>9.2} {:>9.2}  {:>7.3} {:>7.3} {:>7.3}  {:>7.2} {:>7.2} {:>7.2}",
-            x.pos_ned_m[0], x.pos_ned_m[1], x.pos_ned_m[2], x.vel_ned_mps[0], x.vel_ned_mps[1], x.vel_ned_mps[2], x.att_arcsec[0], x.att_arcsec[1], x.att_arcsec[2]
-        );
-        crate::say!(
-            "  claimed 1σ                       {:>9.2} {:>9.2} {:>9.2}  {:>7.3} {:>7.3} {:>7.3}  {:>7.2} {:>7.2} {:>7.2}",
-            x.pos_sigma_ned_m[0], x.pos_sigma_ned_m[1], x.pos_sigma_ned_m[2], x.vel_sigma_ned_mps[0], x.vel_sigma_ned_mps[1], x.vel_sigma_ned_mps[2], x.att_sigma_arcsec[0], x.att_sigma_arcsec[1], x.att_sigma_arcsec[2]
-        );
+        for (what, p, v, a) in [
+            ("error", x.pos_ned_m, x.vel_ned_mps, x.att_arcsec),
+            (
+                "claimed 1σ",
+                x.pos_sigma_ned_m,
+                x.vel_sigma_ned_mps,
+                x.att_sigma_arcsec,
+            ),
+        ] {
+            crate::say!(
+                "  {what:<32} {:>9.2} {:>9.2} {:>9.2}  {:>7.3} {:>7.3} {:>7.3}  {:>7.2} {:>7.2} {:>7.2}",
+                p[0], p[1], p[2], v[0], v[1], v[2], a[0], a[1], a[2]
+            );
+        }
     }
     if let (Some(n), Some(t)) = (&s.orbit_nav, &s.orbit_truth) {
         crate::say!();
         crate::say!("orbit at separation       a (km)      e        i (deg)   RAAN (deg)  perigee (km)  apogee (km)");
-        crate::say!(
-            "  navigation         {:>10.2} {:>9.5} {:>10.4} {:>10.4} {:>12.2} {:>12.2}",
-            n.a_km,
-            n.e,
-            n.incl_deg,
-            n.raan_deg,
-            n.perigee_alt_km,
-            n.apogee_alt_km
-        );
-        crate::say!(
-            "  truth              {:>10.2} {:>9.5} {:>10.4} {:>10.4} {:>12.2} {:>12.2}",
-            t.a_km,
-            t.e,
-            t.incl_deg,
-            t.raan_deg,
-            t.perigee_alt_km,
-            t.apogee_alt_km
-        );
+        for (who, o) in [("navigation", n), ("truth", t)] {
+            crate::say!(
+                "  {who:<18} {:>10.2} {:>9.5} {:>10.4} {:>10.4} {:>12.2} {:>12.2}",
+                o.a_km,
+                o.e,
+                o.inclination_deg,
+                o.raan_deg,
+                o.perigee_km,
+                o.apogee_km
+            );
+        }
     }
     if let Some(b) = &s.budget {
         crate::say!();

@@ -9,6 +9,7 @@
 //! XTCE definition, the navigation's own account, each service's fault account).
 
 use crate::chain::{truth_state, ChainRun, Outcome};
+pub use crate::compare::Orbit;
 use crate::compare::{euler_error_arcsec, nav_error};
 use crate::flightctl::{End, Fate};
 use crate::verdict::{Evidence, FaultInjection, OwnAccounts, Reason, Verdict};
@@ -17,7 +18,7 @@ use nalgebra::{Matrix3, Vector3};
 use padnav_config::Scenario;
 use padnav_frames::units::ARCSEC;
 use padnav_messages::status::{EventKind, ServiceId};
-use padnav_nav::orbit::{elements_from_ecef, OrbitalElements};
+use padnav_nav::orbit::elements_from_ecef;
 use padnav_telemetry::latency::{LatencySummary, Percentiles};
 use padnav_telemetry::TelemetryCost;
 use serde::Serialize;
@@ -109,29 +110,6 @@ pub struct NavigationFacts {
     /// velocity of the navigation and of the truth; absent when the last state is not the
     /// separation or the recording has no time correlation.
     pub separation: Option<padnav_telemetry::odm::Separation>,
-}
-
-#[derive(Debug, Clone, Serialize)]
-pub struct Orbit {
-    pub a_km: f64,
-    pub e: f64,
-    pub inclination_deg: f64,
-    pub raan_deg: f64,
-    pub perigee_km: f64,
-    pub apogee_km: f64,
-}
-
-impl From<&OrbitalElements> for Orbit {
-    fn from(o: &OrbitalElements) -> Self {
-        Orbit {
-            a_km: o.a_m / 1e3,
-            e: o.e,
-            inclination_deg: o.incl_rad.to_degrees(),
-            raan_deg: o.raan_rad.to_degrees(),
-            perigee_km: o.perigee_alt_m / 1e3,
-            apogee_km: o.apogee_alt_m / 1e3,
-        }
-    }
 }
 
 #[derive(Debug, Clone, Serialize)]

@@ -76,10 +76,11 @@ fn ins_minus_gps_agrees_with_ins_minus_truth_within_the_gps_accuracy() {
         "altitude error step RMS {} m, model {sigma_step} m",
         step.rms
     );
-    // the paper's flight test: the filtered residuals within 4″. Their instantaneous value
-    // carries the reference's quantization (one 1.7 mm/s pulse over the 1 s window is
-    // 1.7e-3/9.797 rad = 35.8″ of tilt) through the LPF, so the view at liftoff is their
-    // mean over the last 10 s
+    // the paper's flight test: the filtered residuals within 4″ at liftoff. The reference's
+    // quantization (one 1.7 mm/s pulse over the 1 s window is 1.7e-3/9.797 rad = 35.8″ of
+    // tilt) reaches e_f through the LPF; the mission's 5 s LPF (τ-compensated gains, the
+    // paper's ζ and ω_n) holds it inside the paper's band, and the integrator drives the
+    // residual's mean to zero
     let m = f
         .residual_mean_before_liftoff_arcsec()
         .expect("residual mean");
@@ -89,7 +90,11 @@ fn ins_minus_gps_agrees_with_ins_minus_truth_within_the_gps_accuracy() {
     eprintln!("e_f at liftoff {at:?}″, 10 s mean {m:?}″");
     for i in 0..3 {
         assert!(m[i].abs() < 4.0, "axis {i}: 10 s mean residual {}″", m[i]);
-        assert!(at[i].abs() < 35.8, "axis {i}: residual {}″", at[i]);
+        assert!(
+            at[i].abs() < 4.0,
+            "axis {i}: residual at liftoff {}″",
+            at[i]
+        );
     }
 }
 

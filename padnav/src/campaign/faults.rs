@@ -19,6 +19,7 @@ use super::rows::{for_each_row, Merged};
 use super::run_seed;
 use super::shard::{write_shard, CampaignId, Manifest, ShardSpec};
 use crate::matrix::{case_row, run_one_keep, standard_set, Case};
+use crate::report::esc;
 use anyhow::{bail, Context, Result};
 use padnav_config::{FaultParam, FaultSpec, Scenario};
 use serde::{Deserialize, Serialize};
@@ -282,6 +283,24 @@ struct CaseSummary {
 }
 
 impl CaseSummary {
+    /// The table's cells: fault, runs, injected, detected, missed, false alarms, follow-on,
+    /// failed runs, and the largest alignment (″), position (m) and velocity (m/s) effects.
+    fn cells(&self) -> [String; 11] {
+        [
+            self.fault.clone(),
+            self.runs.to_string(),
+            self.injected.to_string(),
+            self.detected.to_string(),
+            self.missed.to_string(),
+            self.false_alarms.to_string(),
+            self.follow_on.to_string(),
+            self.failed_runs.to_string(),
+            fmt_opt(self.max_alignment_effect_arcsec, 3),
+            fmt_opt(self.max_position_effect_m, 3),
+            fmt_opt(self.max_velocity_effect_mps, 4),
+        ]
+    }
+
     fn add(&mut self, row: &serde_json::Value) {
         let u = |k: &str| row[k].as_u64().unwrap_or(0);
         self.runs += 1;
@@ -309,12 +328,6 @@ fn fmt_opt(x: Option<f64>, prec: usize) -> String {
     x.map_or("—".into(), |x| format!("{x:.prec$}"))
 }
 
-fn esc(t: &str) -> String {
-    t.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
-
 /// The summary table (printed).
 fn summary_text(s: &[CaseSummary], runs: u64, opts: &FaultOptions) -> String {
     let mut t = format!(
@@ -338,19 +351,10 @@ fn summary_text(s: &[CaseSummary], runs: u64, opts: &FaultOptions) -> String {
         "max pos (m)"
     );
     for c in s {
+        let [fault, n, inj, det, mis, fa, fo, failed, al, pos, _] = c.cells();
         let _ = writeln!(
             t,
-            "{:<58} {:>5} {:>9} {:>9} {:>7} {:>7} {:>7} {:>6} {:>12} {:>12}",
-            c.fault,
-            c.runs,
-            c.injected,
-            c.detected,
-            c.missed,
-            c.false_alarms,
-            c.follow_on,
-            c.failed_runs,
-            fmt_opt(c.max_alignment_effect_arcsec, 3),
-            fmt_opt(c.max_position_effect_m, 3)
+            "{fault:<58} {n:>5} {inj:>9} {det:>9} {mis:>7} {fa:>7} {fo:>7} {failed:>6} {al:>12} {pos:>12}"
         );
     }
     t
@@ -425,22 +429,7 @@ pub fn merge(sc: &Scenario, shards: &[(PathBuf, Manifest)], out: &Path) -> Resul
         for_each_row(&p, None, |ln, line| {
             let row: serde_json::Value = serde_json::from_str(line)
                 .map_err(|e| anyhow::anyhow!("{}:{ln}: not a JSON row: {e}", p.display()))?;
-            let run = row["run"].as_u64();
-            if run != Some(next) || next >= m.end_run {
-                bail!(
-                    "{}:{ln}: run {run:?}, expected {} (shard {}/{} holds runs {}..{})",
-                    p.display(),
-                    if next < m.end_run {
-                        next.to_string()
-                    } else {
-                        "no more".into()
-                    },
-                    m.shard,
-                    m.shards,
-                    m.first_run,
-                    m.end_run
-                );
-            }
+            super::rows::expect_run(&p, ln, row["run"].as_u64(), next, m)?;
             let (sj, _, ci) = plan.unit(next);
             if row["run_seed"].as_u64() != Some(run_seed(m.seed, sj))
                 || row["case"].as_u64() != Some(ci as u64)
@@ -481,22 +470,10 @@ pub fn merge(sc: &Scenario, shards: &[(PathBuf, Manifest)], out: &Path) -> Resul
     h.write_all(b"</table>\n<h2>Per fault, over seeds and times</h2>\n<table id=\"tbl-fault-campaign-summary\"><tr><th>fault</th><th>runs</th><th>injected</th><th>detected</th><th>missed</th><th>false alarms</th><th>follow-on</th><th>failed runs</th><th>max |align \xce\x94| (\xe2\x80\xb3)</th><th>max |pos \xce\x94| (m)</th><th>max |vel \xce\x94| (m/s)</th></tr>\n")
         .with_context(|| io(&hp))?;
     for c in &summary {
-        writeln!(
-            h,
-            "<tr><td class=\"t\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            esc(&c.fault),
-            c.runs,
-            c.injected,
-            c.detected,
-            c.missed,
-            c.false_alarms,
-            c.follow_on,
-            c.failed_runs,
-            fmt_opt(c.max_alignment_effect_arcsec, 3),
-            fmt_opt(c.max_position_effect_m, 3),
-            fmt_opt(c.max_velocity_effect_mps, 4)
-        )
-        .with_context(|| io(&hp))?;
+        let [fault, rest @ ..] = c.cells();
+        let cells: String = rest.iter().map(|v| format!("<td>{v}</td>")).collect();
+        writeln!(h, "<tr><td class=\"t\">{}</td>{cells}</tr>", esc(&fault))
+            .with_context(|| io(&hp))?;
     }
     h.write_all(b"</table></body></html>\n")
         .with_context(|| io(&hp))?;

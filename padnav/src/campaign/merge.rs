@@ -76,22 +76,7 @@ fn merge_montecarlo(sc: &Scenario, shards: &[(PathBuf, Manifest)], out: &Path) -
         for_each_row(&p, Some(RUNS_HEADER), |ln, line| {
             let r = parse_runs_csv_line(line)
                 .map_err(|e| anyhow::anyhow!("{}:{ln}: {e}", p.display()))?;
-            if r.draw.run != next || next >= m.end_run {
-                bail!(
-                    "{}:{ln}: run {}, expected {} (shard {}/{} holds runs {}..{})",
-                    p.display(),
-                    r.draw.run,
-                    if next < m.end_run {
-                        next.to_string()
-                    } else {
-                        "no more".into()
-                    },
-                    m.shard,
-                    m.shards,
-                    m.first_run,
-                    m.end_run
-                );
-            }
+            super::rows::expect_run(&p, ln, Some(r.draw.run), next, m)?;
             if r.draw.run_seed != run_seed(m.seed, next) {
                 bail!(
                     "{}:{ln}: run {next} has run seed {}, not the one campaign seed {} gives it",

@@ -171,6 +171,23 @@ pub struct DrawSigmas {
     pub sway_kind: SwayKind,
 }
 
+impl std::fmt::Display for DrawSigmas {
+    /// The draws as the printed summary and the report page state them.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "gyro bias {:?} deg/h and accel bias {:?} µg per S axis about the scenario's values, initial attitude error at fine start {:?} arcsec, theodolite azimuth {} arcsec; sway ({:?}) direction {:?}, sway phase {:?}",
+            self.gyro_bias_sigma_degph,
+            self.accel_bias_sigma_ug,
+            self.initial_error_sigma_arcsec,
+            self.optical_azimuth_sigma_arcsec,
+            self.sway_kind,
+            self.sway_direction,
+            self.sway_phase
+        )
+    }
+}
+
 /// Statistics of a campaign (the content of `stats.json`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CampaignStats {

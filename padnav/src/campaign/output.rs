@@ -4,6 +4,7 @@
 use super::summary::{Histogram, Histograms};
 use super::{AxisStats, Campaign, CampaignStats, RunResult, Stat};
 use crate::output::{write_json, Csv};
+use crate::report::esc;
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -181,17 +182,7 @@ pub fn print_stats(s: &CampaignStats) {
             "pad + flight"
         }
     );
-    let g = &s.sigmas;
-    crate::say!(
-        "draws (1σ): gyro bias {:?} deg/h, accel bias {:?} µg, initial error {:?}″, optical {}″; sway ({:?}) direction {:?}, phase {:?}",
-        g.gyro_bias_sigma_degph,
-        g.accel_bias_sigma_ug,
-        g.initial_error_sigma_arcsec,
-        g.optical_azimuth_sigma_arcsec,
-        g.sway_kind,
-        g.sway_direction,
-        g.sway_phase
-    );
+    crate::say!("draws (1σ): {}", s.sigmas);
     crate::say!();
     crate::say!("alignment error at liftoff (estimated − true, arcsec)");
     crate::say!(
@@ -415,15 +406,8 @@ fn figure(out: &mut String, svg: &str, runs: usize, caption: &str) {
     );
 }
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
-
 /// The report page: tables and histograms (inline SVG).
 pub fn report_html(s: &CampaignStats, hists: &Histograms) -> Result<String> {
-    let g = &s.sigmas;
     let mut h = String::new();
     let _ = writeln!(
         h,
@@ -432,18 +416,16 @@ pub fn report_html(s: &CampaignStats, hists: &Histograms) -> Result<String> {
     );
     let _ = writeln!(
         h,
-        "<h1>Monte Carlo: {}</h1>\n<p>{} runs, campaign seed {}, {}. Draws (1σ): gyro bias {:?} deg/h and accel bias {:?} µg per S axis about the scenario's values, initial attitude error at fine start {:?} arcsec, theodolite azimuth {} arcsec; sway ({:?}) direction {:?}, sway phase {:?}.</p>",
+        "<h1>Monte Carlo: {}</h1>\n<p>{} runs, campaign seed {}, {}. Draws (1σ): {}.</p>",
         esc(&s.scenario),
         s.runs,
         s.seed,
-        if s.pad_only { "pad phase only" } else { "pad + flight" },
-        g.gyro_bias_sigma_degph,
-        g.accel_bias_sigma_ug,
-        g.initial_error_sigma_arcsec,
-        g.optical_azimuth_sigma_arcsec,
-        g.sway_kind,
-        g.sway_direction,
-        g.sway_phase
+        if s.pad_only {
+            "pad phase only"
+        } else {
+            "pad + flight"
+        },
+        esc(&s.sigmas.to_string())
     );
     h.push_str("<h2>Alignment error at liftoff (estimated − true, arcsec)</h2>\n<table><tr><th></th><th>mean</th><th>1σ</th><th>3σ</th><th>max |·|</th><th>theory mean</th><th>theory 1σ</th><th>theory 3σ</th><th>1σ vs theory</th></tr>\n");
     let axes: [(&str, &AxisStats, usize); 3] = [

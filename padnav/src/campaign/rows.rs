@@ -76,6 +76,28 @@ pub struct Merged {
     pub table: Option<String>,
 }
 
+/// Row `ln` of shard `m`'s row file `p` is run `run` (`None`: it names none); the merge
+/// expects run `next`, which the shard's block must hold.
+pub fn expect_run(p: &Path, ln: usize, run: Option<u64>, next: u64, m: &Manifest) -> Result<()> {
+    if run != Some(next) || next >= m.end_run {
+        let got = run.map_or_else(|| "none".to_string(), |r| r.to_string());
+        let want = if next < m.end_run {
+            next.to_string()
+        } else {
+            "no more".into()
+        };
+        bail!(
+            "{}:{ln}: run {got}, expected {want} (shard {}/{} holds runs {}..{})",
+            p.display(),
+            m.shard,
+            m.shards,
+            m.first_run,
+            m.end_run
+        );
+    }
+    Ok(())
+}
+
 /// A shard's row file `p` read to its end must have held every run of its block: the run
 /// after the last one read (`next`) is the block's end, else the shard is unfinished.
 pub fn check_complete(p: &Path, next: u64, m: &Manifest) -> Result<()> {

@@ -114,6 +114,16 @@ pub struct Manifest {
     pub options: String,
 }
 
+impl Manifest {
+    /// `campaign C (scenario, seed S, N runs): runs A..B`, as the shard commands print it.
+    pub fn describe(&self) -> String {
+        format!(
+            "campaign {} ({}, seed {}, {} runs): runs {}..{}",
+            self.campaign, self.scenario, self.seed, self.runs, self.first_run, self.end_run
+        )
+    }
+}
+
 /// What defines a campaign, for its manifests.
 #[derive(Debug, Clone)]
 pub struct CampaignId<'a> {

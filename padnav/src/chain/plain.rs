@@ -269,6 +269,85 @@ pub fn run_mission_recorded(
     })
 }
 
+/// The pad phase of several fine-alignment filters on one simulated pad: one sensor
+/// simulation, one alignment service per filter fed the same samples, so the filters
+/// differ in the filter only (the report's comparison). The outcomes come in `filters`'
+/// order, each as [`run_mission`]'s pad phase with that filter would give it.
+pub fn run_pads(sc: &Scenario, filters: &[padnav_config::FilterKind]) -> Result<Vec<PadOutcome>> {
+    anyhow::ensure!(
+        sc.sensor.source == padnav_config::SourceKind::Sim,
+        "the in-process runner simulates its world"
+    );
+    let mut sim = SensorSim::new(sc).context("starting the sensor simulation")?;
+    let site = sim.site();
+    let site_c_n_e = c_n_e(site.lat_rad, site.lon_rad);
+    let c_s_b = sim.c_s_b();
+    let liftoff = sim.liftoff_sample();
+    let dt_s = sim.dt_s();
+    struct Pad {
+        align: AlignmentService,
+        rows: Vec<PadRow>,
+        last_state: AlignState,
+        handoff: Option<AlignHandoff>,
+    }
+    let mut pads: Vec<Pad> = filters
+        .iter()
+        .map(|f| {
+            let mut s = sc.clone();
+            s.alignment.filter = *f;
+            Pad {
+                align: AlignmentService::new(&s.flight_software())
+                    .with_coarse_perturbation_for_test(s.coarse_perturbation_rad()),
+                rows: Vec::with_capacity(liftoff as usize + 1),
+                last_state: AlignState::default(),
+                handoff: None,
+            }
+        })
+        .collect();
+    let mut truth_at_liftoff = None;
+    let f = facts(&sim);
+    while let Some(out) = sim.next_sample() {
+        let k = out.imu.header.seq;
+        if k > liftoff {
+            break;
+        }
+        for p in &mut pads {
+            if let Some(o) = out.optical.as_ref() {
+                p.align.on_optical(o);
+            }
+            if let Some(st) = p.align.on_imu(&out.imu) {
+                p.rows.push(pad_row(
+                    &st,
+                    &out.truth,
+                    &site_c_n_e,
+                    &c_s_b,
+                    k as f64 * dt_s,
+                ));
+                p.last_state = st;
+            }
+            if k == liftoff {
+                p.handoff = Some(p.align.handoff(1));
+            }
+        }
+        if k == liftoff {
+            truth_at_liftoff = Some(out.truth);
+        }
+    }
+    let truth_at_liftoff = truth_at_liftoff.context("the run ended before liftoff")?;
+    pads.into_iter()
+        .map(|p| {
+            Ok(PadOutcome {
+                rows: p.rows,
+                handoff: p.handoff.context("the run ended before liftoff")?,
+                last_state: p.last_state,
+                truth_at_liftoff,
+                facts: f,
+                align: p.align,
+            })
+        })
+        .collect()
+}
+
 /// Increments in S between two consecutive samples, exactly as the decoder computes them.
 pub fn increments_s(
     prev: &padnav_messages::ImuSample,
@@ -340,5 +419,34 @@ pub fn truth_row(t: &TruthState) -> NavRow {
         h_m: g.h_m,
         v_ned_mps: v.into(),
         rpy_deg: [r.to_degrees(), p.to_degrees(), y.to_degrees()],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use padnav_config::FilterKind;
+
+    /// One simulated pad feeding three filters gives each filter exactly the pad phase it
+    /// has when flown alone (same rows, same handoff, bit for bit).
+    #[test]
+    fn pads_flown_together_equal_each_pad_flown_alone() {
+        let mut sc = Scenario::from_toml(crate::scenario::DEFAULT_MISSION, "default").unwrap();
+        sc.run.pad_duration_s = 45.0;
+        sc.run.flight_duration_s = 0.0;
+        let filters = [FilterKind::Pi, FilterKind::PiScheduled, FilterKind::Kf];
+        let together = run_pads(&sc, &filters).unwrap();
+        for (f, t) in filters.iter().zip(&together) {
+            let mut s = sc.clone();
+            s.alignment.filter = *f;
+            let alone = run_mission(&s, HandoffSource::Alignment, true)
+                .unwrap()
+                .pad
+                .unwrap();
+            assert_eq!(t.rows.len(), 4501, "{f:?}");
+            assert!(t.rows == alone.rows, "{f:?}: rows differ");
+            assert_eq!(t.handoff.c_b_n, alone.handoff.c_b_n, "{f:?}");
+            assert_eq!(t.last_state.c_b_n, alone.last_state.c_b_n, "{f:?}");
+        }
     }
 }

@@ -103,13 +103,8 @@ fn campaign(a: &FaultCampaignArgs) -> Result<()> {
         });
         let m = run_shard(&sc, &text, &opts, spec, &out, &mut progress)?;
         crate::say!(
-            "shard {spec} of fault campaign {} ({}, seed {}, {} runs): runs {}..{} in {:.1} s wall time\nshard folder: {}",
-            m.campaign,
-            m.scenario,
-            m.seed,
-            m.runs,
-            m.first_run,
-            m.end_run,
+            "shard {spec} of fault {} in {:.1} s wall time\nshard folder: {}",
+            m.describe(),
             t0.elapsed().as_secs_f64(),
             out.display()
         );

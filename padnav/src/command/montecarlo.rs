@@ -66,13 +66,8 @@ pub fn run(a: &MonteCarloArgs) -> Result<()> {
         pb.finish_and_clear();
         let n = m.end_run - m.first_run;
         crate::say!(
-            "shard {spec} of campaign {} ({}, seed {}, {} runs): runs {}..{}, {n} runs on {threads} threads in {wall_s:.1} s wall time ({:.1} ms per run)\nshard folder: {}",
-            m.campaign,
-            m.scenario,
-            m.seed,
-            m.runs,
-            m.first_run,
-            m.end_run,
+            "shard {spec} of {}, {n} runs on {threads} threads in {wall_s:.1} s wall time ({:.1} ms per run)\nshard folder: {}",
+            m.describe(),
             wall_s * 1e3 / n as f64,
             out.display()
         );

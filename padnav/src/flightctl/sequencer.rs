@@ -1208,6 +1208,21 @@ mod tests {
     }
 
     /// Every service beats READY at `t`: the run starts.
+    /// The run ended failed, and its reason names every one of `parts`.
+    fn assert_failed(q: &Sequencer, parts: &[&str]) {
+        match q.end() {
+            Some(End::Failed(why)) => assert!(parts.iter().all(|p| why.contains(p)), "{why}"),
+            e => panic!("{e:?}"),
+        }
+    }
+
+    /// Heartbeats of several services at one time `t`: (service, state, last sample).
+    fn beats(q: &mut Sequencer, b: &mut Beats, t: f64, hbs: &[(ServiceId, u32, u64)]) {
+        for &(s, state, last) in hbs {
+            q.on_heartbeat(&b.hb(s, state, last), t);
+        }
+    }
+
     fn started(q: &mut Sequencer, b: &mut Beats, t: f64) -> Vec<Action> {
         for s in SERVICES {
             q.on_heartbeat(&b.hb(s, hb::READY, 0), t);
@@ -1248,10 +1263,7 @@ mod tests {
         q.on_timer(READY_TIMEOUT_S + 0.1);
         let a: Vec<_> = q.actions().collect();
         assert!(a.contains(&Action::KillAll));
-        match q.end() {
-            Some(End::Failed(why)) => assert!(why.contains("navigation"), "{why}"),
-            e => panic!("{e:?}"),
-        }
+        assert_failed(&q, &["navigation"]);
     }
 
     #[test]
@@ -1262,15 +1274,7 @@ mod tests {
         h.build_hash = 0xbad;
         h.seal();
         q.on_heartbeat(&h, 0.5);
-        match q.end() {
-            Some(End::Failed(why)) => {
-                assert!(
-                    why.contains("navigation") && why.contains("another build"),
-                    "{why}"
-                )
-            }
-            e => panic!("{e:?}"),
-        }
+        assert_failed(&q, &["navigation", "another build"]);
     }
 
     /// The navigation waits for the alignment's end (the handoff may come last); an alignment
@@ -1281,26 +1285,34 @@ mod tests {
         let mut q = Sequencer::new(&sc(), Mode::Fast, ID).unwrap();
         let mut b = Beats([0; 4]);
         started(&mut q, &mut b, 0.0);
-        q.on_heartbeat(&b.hb(ServiceId::Sensor, hb::DONE, 5000), 1.0);
-        q.on_heartbeat(&b.hb(ServiceId::Alignment, hb::RUNNING, 4000), 1.0);
-        q.on_heartbeat(&b.hb(ServiceId::Navigation, hb::RUNNING, 5000), 1.0);
-        q.on_heartbeat(&b.hb(ServiceId::Telemetry, hb::RUNNING, 5000), 1.0);
+        beats(
+            &mut q,
+            &mut b,
+            1.0,
+            &[
+                (ServiceId::Sensor, hb::DONE, 5000),
+                (ServiceId::Alignment, hb::RUNNING, 4000),
+                (ServiceId::Navigation, hb::RUNNING, 5000),
+                (ServiceId::Telemetry, hb::RUNNING, 5000),
+            ],
+        );
         let _ = q.actions().count();
         // still beating, no further
         for t in [10.0, 20.0, 30.0] {
-            q.on_heartbeat(&b.hb(ServiceId::Alignment, hb::RUNNING, 4000), t);
-            q.on_heartbeat(&b.hb(ServiceId::Navigation, hb::RUNNING, 5000), t);
-            q.on_heartbeat(&b.hb(ServiceId::Telemetry, hb::RUNNING, 5000), t);
+            beats(
+                &mut q,
+                &mut b,
+                t,
+                &[
+                    (ServiceId::Alignment, hb::RUNNING, 4000),
+                    (ServiceId::Navigation, hb::RUNNING, 5000),
+                    (ServiceId::Telemetry, hb::RUNNING, 5000),
+                ],
+            );
             assert!(q.end().is_none(), "failed at {t} s, before {STALL_S} s");
         }
         q.on_heartbeat(&b.hb(ServiceId::Alignment, hb::RUNNING, 4000), 31.5);
-        match q.end() {
-            Some(End::Failed(why)) => assert!(
-                why.contains("after the sensor's end") && why.contains("alignment at sample 4000"),
-                "{why}"
-            ),
-            e => panic!("{e:?}"),
-        }
+        assert_failed(&q, &["after the sensor's end", "alignment at sample 4000"]);
     }
 
     #[test]
@@ -1363,10 +1375,7 @@ mod tests {
             q.on_heartbeat(&b.hb(s, hb::DONE, 5000), 1.0);
         }
         q.on_timer(1.0 + STOP_GRACE_S + 0.1);
-        match q.end() {
-            Some(End::Failed(why)) => assert!(why.contains("telemetry did not stop"), "{why}"),
-            e => panic!("{e:?}"),
-        }
+        assert_failed(&q, &["telemetry did not stop"]);
     }
 
     #[test]
@@ -1390,10 +1399,7 @@ mod tests {
         assert_eq!(losses, 1, "the alignment's silence is noted once");
         assert!(q.end().is_none(), "a loss alone does not end the run");
         q.on_timer(SILENT_FAIL_S + 0.5);
-        match q.end() {
-            Some(End::Failed(why)) => assert!(why.contains("alignment silent"), "{why}"),
-            e => panic!("{e:?}"),
-        }
+        assert_failed(&q, &["alignment silent"]);
     }
 
     #[test]
@@ -1407,10 +1413,7 @@ mod tests {
                 q.on_heartbeat(&b.hb(s, hb::RUNNING, 1234), t);
             }
         }
-        match q.end() {
-            Some(End::Failed(why)) => assert!(why.contains("no progress"), "{why}"),
-            e => panic!("{e:?}"),
-        }
+        assert_failed(&q, &["no progress"]);
     }
 
     #[test]
@@ -1482,12 +1485,7 @@ mod tests {
         assert!(q.end().is_none(), "the flight goes on without its recorder");
         assert!(q.fates()[3].down_at_end);
         q.on_child_exit(ServiceId::Alignment, "exited with status 1", false, 2.0);
-        match q.end() {
-            Some(End::Failed(why)) => {
-                assert!(why.contains("alignment exited with status 1"), "{why}")
-            }
-            e => panic!("{e:?}"),
-        }
+        assert_failed(&q, &["alignment exited with status 1"]);
     }
 
     #[test]
@@ -1551,10 +1549,7 @@ mod tests {
         held.seal();
         q.on_heartbeat(&b.hb(ServiceId::Sensor, hb::RUNNING, 999), 0.9);
         q.on_event(&held, 1.0);
-        match q.end() {
-            Some(End::Failed(why)) => assert!(why.contains("clock master"), "{why}"),
-            e => panic!("{e:?}"),
-        }
+        assert_failed(&q, &["clock master"]);
     }
 
     #[test]

@@ -6,7 +6,7 @@
 
 use super::plot::{Chart, Panel, Series};
 use super::{esc, Page, Td};
-use crate::chain::plain::{run_mission, HandoffSource, PadRow};
+use crate::chain::plain::{run_pads, PadRow};
 use crate::pad::{attitude_settling_s, filter_name, summarize, AlignSummary};
 use anyhow::{Context, Result};
 use padnav_config::{FilterKind, Scenario};
@@ -46,23 +46,6 @@ fn compare_pad_s(sc: &Scenario) -> f64 {
         .min(sc.run.coarse_duration_s + COMPARE_FINE_S)
 }
 
-fn fly(sc: &Scenario, filter: FilterKind) -> Result<Flown> {
-    let mut s = sc.clone();
-    s.alignment.filter = filter;
-    s.run.pad_duration_s = compare_pad_s(sc);
-    s.run.flight_duration_s = 0.0;
-    s.faults.clear();
-    let out = run_mission(&s, HandoffSource::Alignment, true)
-        .with_context(|| format!("the pad phase with the {} filter", filter_name(filter)))?;
-    let pad = out.pad.context("no pad phase")?;
-    let summary = summarize(&s, filter_name(filter), &pad);
-    Ok(Flown {
-        filter,
-        rows: pad.rows,
-        summary,
-    })
-}
-
 fn decimated(rows: &[PadRow], f: impl Fn(&PadRow) -> f64) -> Vec<(f64, f64)> {
     let step = rows.len().div_ceil(MAX_POINTS).max(1);
     rows.iter()
@@ -79,21 +62,28 @@ fn settled(v: Option<f64>) -> Td {
     }
 }
 
-/// The three filters' pad phases, flown at once (each is one thread of step logic): the
-/// comparison costs the slowest filter's pad, not the sum.
+/// The three filters' pad phases on one simulated pad (one sensor simulation feeding the
+/// three alignment services): the run's scenario without its faults, cut at
+/// [`COMPARE_FINE_S`] after fine start.
 fn fly_all(sc: &Scenario) -> Result<Vec<Flown>> {
-    std::thread::scope(|s| {
-        let hs: Vec<_> = FILTERS
-            .iter()
-            .map(|f| s.spawn(move || fly(sc, *f)))
-            .collect();
-        hs.into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err(anyhow::anyhow!("a filter's pad phase panicked")))
-            })
-            .collect()
-    })
+    let mut s = sc.clone();
+    s.run.pad_duration_s = compare_pad_s(sc);
+    s.run.flight_duration_s = 0.0;
+    s.faults.clear();
+    let pads = run_pads(&s, &FILTERS).context("the filters' pad phase")?;
+    Ok(FILTERS
+        .iter()
+        .zip(pads)
+        .map(|(&filter, pad)| {
+            let mut sf = s.clone();
+            sf.alignment.filter = filter;
+            Flown {
+                filter,
+                summary: summarize(&sf, filter_name(filter), &pad),
+                rows: pad.rows,
+            }
+        })
+        .collect())
 }
 
 /// The comparison flown while the run itself goes on: it needs only the scenario (its
@@ -142,7 +132,7 @@ impl Ahead {
 }
 
 /// Two scenarios fly the same comparison: equal once their faults are left out (what
-/// [`fly`] does).
+/// [`fly_all`] does).
 fn comparable(a: &Scenario, b: &Scenario) -> bool {
     let strip = |s: &Scenario| {
         let mut s = s.clone();

@@ -121,6 +121,33 @@ pub fn pad_row(
     }
 }
 
+/// The simulated world of an in-process run and the facts the rows are computed with.
+struct World {
+    sim: SensorSim,
+    site_c_n_e: Matrix3<f64>,
+    c_s_b: Matrix3<f64>,
+    liftoff: u64,
+    dt_s: f64,
+}
+
+impl World {
+    fn start(sc: &Scenario) -> Result<World> {
+        anyhow::ensure!(
+            sc.sensor.source == padnav_config::SourceKind::Sim,
+            "the in-process runner simulates its world; a scenario with [sensor] source = \"file\" runs through the chain (`padnav run`)"
+        );
+        let sim = SensorSim::new(sc).context("starting the sensor simulation")?;
+        let site = sim.site();
+        Ok(World {
+            site_c_n_e: c_n_e(site.lat_rad, site.lon_rad),
+            c_s_b: sim.c_s_b(),
+            liftoff: sim.liftoff_sample(),
+            dt_s: sim.dt_s(),
+            sim,
+        })
+    }
+}
+
 /// How the navigation gets its handoff.
 #[derive(Debug, Clone)]
 pub enum HandoffSource {
@@ -147,17 +174,9 @@ pub fn run_mission_recorded(
     keep_pad_rows: bool,
     record: bool,
 ) -> Result<MissionOutcome> {
-    anyhow::ensure!(
-        sc.sensor.source == padnav_config::SourceKind::Sim,
-        "the in-process runner simulates its world; a scenario with [sensor] source = \"file\" runs through the chain (`padnav run`)"
-    );
     let mut replay = record.then(ReplayRecord::default);
-    let mut sim = SensorSim::new(sc).context("starting the sensor simulation")?;
-    let site = sim.site();
-    let site_c_n_e = c_n_e(site.lat_rad, site.lon_rad);
-    let c_s_b = sim.c_s_b();
-    let liftoff = sim.liftoff_sample();
-    let dt_s = sim.dt_s();
+    let mut w = World::start(sc)?;
+    let (site_c_n_e, c_s_b, liftoff, dt_s) = (w.site_c_n_e, w.c_s_b, w.liftoff, w.dt_s);
     let mut align = match &source {
         HandoffSource::Alignment => Some(
             AlignmentService::new(&sc.flight_software())
@@ -178,8 +197,8 @@ pub fn run_mission_recorded(
     let mut truth = Vec::with_capacity(sc.flight_samples() as usize);
     let mut incs = Vec::with_capacity(sc.flight_samples() as usize);
     let mut prev_imu = None;
-    let f = facts(&sim);
-    while let Some(out) = sim.next_sample() {
+    let f = facts(&w.sim);
+    while let Some(out) = w.sim.next_sample() {
         let k = out.imu.header.seq;
         if let (Some(al), Some(o)) = (align.as_mut(), out.optical.as_ref()) {
             al.on_optical(o);
@@ -236,7 +255,8 @@ pub fn run_mission_recorded(
         prev_imu = Some(out.imu);
     }
     let handoff = handoff.context("the run ended before liftoff")?;
-    let events = sim
+    let events = w
+        .sim
         .ascent()
         .map(|a| {
             a.events()
@@ -274,16 +294,8 @@ pub fn run_mission_recorded(
 /// differ in the filter only (the report's comparison). The outcomes come in `filters`'
 /// order, each as [`run_mission`]'s pad phase with that filter would give it.
 pub fn run_pads(sc: &Scenario, filters: &[padnav_config::FilterKind]) -> Result<Vec<PadOutcome>> {
-    anyhow::ensure!(
-        sc.sensor.source == padnav_config::SourceKind::Sim,
-        "the in-process runner simulates its world"
-    );
-    let mut sim = SensorSim::new(sc).context("starting the sensor simulation")?;
-    let site = sim.site();
-    let site_c_n_e = c_n_e(site.lat_rad, site.lon_rad);
-    let c_s_b = sim.c_s_b();
-    let liftoff = sim.liftoff_sample();
-    let dt_s = sim.dt_s();
+    let mut w = World::start(sc)?;
+    let (site_c_n_e, c_s_b, liftoff, dt_s) = (w.site_c_n_e, w.c_s_b, w.liftoff, w.dt_s);
     struct Pad {
         align: AlignmentService,
         rows: Vec<PadRow>,
@@ -305,8 +317,8 @@ pub fn run_pads(sc: &Scenario, filters: &[padnav_config::FilterKind]) -> Result<
         })
         .collect();
     let mut truth_at_liftoff = None;
-    let f = facts(&sim);
-    while let Some(out) = sim.next_sample() {
+    let f = facts(&w.sim);
+    while let Some(out) = w.sim.next_sample() {
         let k = out.imu.header.seq;
         if k > liftoff {
             break;

@@ -22,13 +22,14 @@
 //!   the tolerances below (1 % and 5 %) are those of the theory.
 
 use nalgebra::{Matrix3, Vector3};
-use padnav_frames::earth::{c_n_e, geodetic_to_ecef, Geodetic, W_IE_RADPS};
+use padnav_frames::earth::{c_n_e, geodetic_to_ecef, W_IE_RADPS};
 use padnav_frames::rot::{attitude_error, exp_so3};
 use padnav_frames::units::{ARCSEC, DEG};
-use padnav_nav::{NavInit, NavParams, Navigator};
 use std::f64::consts::TAU;
 
-const T: f64 = 0.01;
+mod common;
+use common::{exact_navigator, pad, Drift, T};
+
 /// Cone half-angle (rad).
 const ALPHA: f64 = 1.0 * DEG;
 /// Cone frequency: 5 Hz, a structural vibration well inside the 50 Hz Nyquist band.
@@ -57,27 +58,10 @@ fn earth_rot(t: f64) -> Matrix3<f64> {
 
 /// Returns the attitude error along the cone axis (rad) at each step.
 fn run(coning: bool) -> Vec<f64> {
-    let pad = Geodetic {
-        lat_rad: 34.43 * DEG,
-        lon_rad: 127.53 * DEG,
-        h_m: 0.0,
-    };
+    let pad = pad();
     let c_r_e = c_n_e(pad.lat_rad, pad.lon_rad);
     let truth = |t: f64| earth_rot(t) * c_r_e * q(t);
-    let p = NavParams {
-        dt_s: T,
-        c_s_b: Matrix3::identity(),
-        coning_sculling: coning,
-        history_depth: 1,
-    };
-    let init = NavInit {
-        r_e_m: geodetic_to_ecef(&pad),
-        v_e_mps: Vector3::zeros(),
-        c_b_e: truth(0.0),
-        bias_gyro_b_radps: Vector3::zeros(),
-        bias_accel_b_mps2: Vector3::zeros(),
-    };
-    let mut nav = Navigator::new(&init, &p);
+    let mut nav = exact_navigator(geodetic_to_ecef(&pad), Vector3::zeros(), truth(0.0), coning);
     let mut out = Vec::with_capacity(STEPS + 1);
     out.push(0.0);
     for k in 1..=STEPS {
@@ -114,31 +98,18 @@ fn coning_compensation_removes_the_coning_drift() {
     let rate_unc_theory = delta_unc * ALPHA.cos() / T;
     let rate_comp_theory = delta_comp * ALPHA.cos() / T;
 
-    let unc = run(false);
-    let comp = run(true);
     // slope over whole cone periods (1 s … 10 s), free of the start-up step
-    let (k0, k1) = (100, STEPS);
-    let span = (k1 - k0) as f64 * T;
-    let rate_unc = (unc[k1] - unc[k0]) / span;
-    let rate_comp = (comp[k1] - comp[k0]) / span;
-    let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let d = Drift::of(run);
+    let (rate_unc, rate_comp) = d.rates();
     println!(
         "coning α = 1°, 5 Hz, T = 10 ms, 10 s: error without compensation {:.2}″ (drift {:.4}″/s, theory {:.4}″/s), with {:.3}″ (drift {:.5}″/s, theory {:.5}″/s)",
-        unc[STEPS] / ARCSEC,
+        d.unc[STEPS] / ARCSEC,
         rate_unc / ARCSEC,
         rate_unc_theory / ARCSEC,
-        comp[STEPS] / ARCSEC,
+        d.comp[STEPS] / ARCSEC,
         rate_comp / ARCSEC,
         rate_comp_theory / ARCSEC
     );
-    assert!(
-        ((rate_unc - rate_unc_theory) / rate_unc_theory).abs() < 0.01,
-        "uncompensated drift {rate_unc:e} vs theory {rate_unc_theory:e}"
-    );
-    assert!(
-        ((rate_comp - rate_comp_theory) / rate_comp_theory).abs() < 0.05,
-        "compensated drift {rate_comp:e} vs theory {rate_comp_theory:e}"
-    );
     // the error the compensation removes: ≈ 50× here (theory δ_unc/δ_comp)
-    assert!(max_abs(&unc) > 20.0 * max_abs(&comp));
+    d.assert_follows(rate_unc_theory, rate_comp_theory);
 }

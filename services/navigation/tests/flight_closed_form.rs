@@ -10,13 +10,14 @@
 //! `f^B = C_E^B (r̈ + 2 ω_ie × ṙ − g^E(r))`. Bounds: the issue's "mechanization's own
 //! error" at separation, 1 m, 0.01 m/s, 1″, and the algorithm's truncation (below).
 
-use nalgebra::{Matrix3, Vector3};
-use padnav_frames::earth::{c_n_e, geodetic_to_ecef, gravity_e, w_ie_e, Geodetic};
+use nalgebra::Vector3;
+use padnav_frames::earth::{c_n_e, geodetic_to_ecef, gravity_e, w_ie_e};
 use padnav_frames::rot::{attitude_error, dcm_from_euler321, exp_so3};
 use padnav_frames::units::{ARCSEC, DEG};
-use padnav_nav::{NavInit, NavParams, Navigator};
 
-const T: f64 = 0.01;
+mod common;
+use common::{exact_navigator, pad, T};
+
 const STEPS: usize = 54_000;
 
 /// 8-point Gauss–Legendre nodes and weights on [−1, 1] (Abramowitz & Stegun, table 25.4).
@@ -49,11 +50,7 @@ fn closed_form_ascent_is_followed_to_the_mechanization_error() {
     assert!((p15.x - T.powi(16) / 16.0).abs() < 1e-14 * T.powi(16));
     assert!((p15.z - T).abs() < 1e-17);
 
-    let pad = Geodetic {
-        lat_rad: 34.43 * DEG,
-        lon_rad: 127.53 * DEG,
-        h_m: 0.0,
-    };
+    let pad = pad();
     let r0 = geodetic_to_ecef(&pad);
     let c_ne = c_n_e(pad.lat_rad, pad.lon_rad);
     // 15 m/s² toward azimuth 170°, 60° above the horizon
@@ -69,20 +66,7 @@ fn closed_form_ascent_is_followed_to_the_mechanization_error() {
     let f_b =
         |t: f64| c_b_e(t).transpose() * (a_e + 2.0 * w_ie_e().cross(&v(t)) - gravity_e(&r(t)));
 
-    let p = NavParams {
-        dt_s: T,
-        c_s_b: Matrix3::identity(),
-        coning_sculling: true,
-        history_depth: 1,
-    };
-    let init = NavInit {
-        r_e_m: r(0.0),
-        v_e_mps: v(0.0),
-        c_b_e: c_b_e(0.0),
-        bias_gyro_b_radps: Vector3::zeros(),
-        bias_accel_b_mps2: Vector3::zeros(),
-    };
-    let mut nav = Navigator::new(&init, &p);
+    let mut nav = exact_navigator(r(0.0), v(0.0), c_b_e(0.0), true);
     let (mut max_r, mut max_v, mut max_att) = (0.0f64, 0.0f64, 0.0f64);
     for k in 1..=STEPS {
         let t0 = (k - 1) as f64 * T;

@@ -11,12 +11,14 @@
 //! 0.01″ over the 540 s flight), far above rounding (~1e-9 m per step at 6.4e6 m).
 
 use nalgebra::{Matrix3, Vector3};
-use padnav_frames::earth::{c_n_e, geodetic_to_ecef, gravity_e, w_ie_e, Geodetic};
+use padnav_frames::earth::{c_n_e, geodetic_to_ecef, gravity_e, w_ie_e};
 use padnav_frames::rot::{attitude_error, dcm_from_euler321};
 use padnav_frames::units::{ARCSEC, DEG, DEGPH, UG};
-use padnav_nav::{NavInit, NavParams, Navigator};
+use padnav_nav::{NavInit, Navigator};
 
-const T: f64 = 0.01;
+mod common;
+use common::{pad, params, T};
+
 /// 540 s flight at 100 Hz (ALGORITHMS.md timeline).
 const STEPS: u32 = 54_000;
 
@@ -26,11 +28,7 @@ fn run(
     bias_accel_b: Vector3<f64>,
     coning: bool,
 ) -> (f64, f64, f64, f64) {
-    let pad = Geodetic {
-        lat_rad: 34.43 * DEG,
-        lon_rad: 127.53 * DEG,
-        h_m: 0.0,
-    };
+    let pad = pad();
     let r0 = geodetic_to_ecef(&pad);
     let c_b_e = c_n_e(pad.lat_rad, pad.lon_rad) * c_b_n;
     let c_e_b = c_b_e.transpose();
@@ -38,12 +36,7 @@ fn run(
     let dtheta_b = c_e_b * w_ie_e() * T + bias_gyro_b * T;
     let dv_b = -(c_e_b * gravity_e(&r0)) * T + bias_accel_b * T;
 
-    let p = NavParams {
-        dt_s: T,
-        c_s_b: Matrix3::identity(),
-        coning_sculling: coning,
-        history_depth: 1,
-    };
+    let p = params(coning);
     let init = NavInit::from_geodetic(
         pad.lat_rad,
         pad.lon_rad,

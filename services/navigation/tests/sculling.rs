@@ -22,13 +22,14 @@
 //! the compensated one — hence the tolerances 1 % and 5 %.
 
 use nalgebra::{Matrix3, Vector3};
-use padnav_frames::earth::{c_n_e, geodetic_to_ecef, gravity_e, w_ie_e, Geodetic};
+use padnav_frames::earth::{c_n_e, geodetic_to_ecef, gravity_e, w_ie_e};
 use padnav_frames::rot::exp_so3;
 use padnav_frames::units::DEG;
-use padnav_nav::{NavInit, NavParams, Navigator};
 use std::f64::consts::TAU;
 
-const T: f64 = 0.01;
+mod common;
+use common::{exact_navigator, pad, Drift, T};
+
 /// Angular vibration amplitude (rad).
 const THETA0: f64 = 1.0 * DEG;
 /// Vibration frequency: 5 Hz.
@@ -75,11 +76,7 @@ struct Truth {
 
 impl Truth {
     fn new() -> Truth {
-        let pad = Geodetic {
-            lat_rad: 34.43 * DEG,
-            lon_rad: 127.53 * DEG,
-            h_m: 0.0,
-        };
+        let pad = pad();
         let r0 = geodetic_to_ecef(&pad);
         let c0 = c_n_e(pad.lat_rad, pad.lon_rad);
         let u = gravity_e(&r0).normalize();
@@ -119,20 +116,7 @@ impl Truth {
 fn run(sculling: bool) -> Vec<f64> {
     let tr = Truth::new();
     let (gx, gw) = gauss_legendre::<8>();
-    let p = NavParams {
-        dt_s: T,
-        c_s_b: Matrix3::identity(),
-        coning_sculling: sculling,
-        history_depth: 1,
-    };
-    let init = NavInit {
-        r_e_m: tr.r(0.0),
-        v_e_mps: tr.v(0.0),
-        c_b_e: tr.c_b_e(0.0),
-        bias_gyro_b_radps: Vector3::zeros(),
-        bias_accel_b_mps2: Vector3::zeros(),
-    };
-    let mut nav = Navigator::new(&init, &p);
+    let mut nav = exact_navigator(tr.r(0.0), tr.v(0.0), tr.c_b_e(0.0), sculling);
     let dir = tr.u.cross(&tr.e_h);
     let mut out = vec![0.0];
     for k in 1..=STEPS {
@@ -170,29 +154,16 @@ fn sculling_compensation_removes_the_sculling_drift() {
     let rate_comp_theory =
         rate_unc_theory - A * THETA0 * (0.5 * x).sin().powi(2) * x.sin() / (3.0 * x);
 
-    let unc = run(false);
-    let comp = run(true);
-    let (k0, k1) = (100, STEPS);
-    let span = (k1 - k0) as f64 * T;
-    let rate_unc = (unc[k1] - unc[k0]) / span;
-    let rate_comp = (comp[k1] - comp[k0]) / span;
+    let d = Drift::of(run);
+    let (rate_unc, rate_comp) = d.rates();
     println!(
         "sculling θ0 = 1°, A = {A} m/s², 5 Hz, T = 10 ms, 10 s: velocity error without compensation {:.3} mm/s (drift {:.4e} m/s², theory {:.4e}), with {:.4} mm/s (drift {:.4e} m/s², theory {:.4e})",
-        unc[STEPS] * 1e3,
+        d.unc[STEPS] * 1e3,
         rate_unc,
         rate_unc_theory,
-        comp[STEPS] * 1e3,
+        d.comp[STEPS] * 1e3,
         rate_comp,
         rate_comp_theory
     );
-    assert!(
-        ((rate_unc - rate_unc_theory) / rate_unc_theory).abs() < 0.01,
-        "uncompensated drift {rate_unc:e} vs theory {rate_unc_theory:e}"
-    );
-    assert!(
-        ((rate_comp - rate_comp_theory) / rate_comp_theory).abs() < 0.05,
-        "compensated drift {rate_comp:e} vs theory {rate_comp_theory:e}"
-    );
-    let max_abs = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    assert!(max_abs(&unc) > 20.0 * max_abs(&comp));
+    d.assert_follows(rate_unc_theory, rate_comp_theory);
 }

@@ -12,7 +12,9 @@ use padnav_frames::rot::{attitude_error, dcm_from_euler321, exp_so3};
 use padnav_frames::units::{ARCSEC, DEG, DEGPH, UG};
 use padnav_messages::{status, AlignHandoff, ImuSample, Message, NavState};
 use padnav_nav::params::{mat_from_rows, rows_from_mat, MAX_CONSECUTIVE_IMPLAUSIBLE};
-use padnav_nav::{NavError, NavInit, NavParams, NavPhase, NavigationService, Navigator};
+use padnav_nav::{
+    HandoffReport, NavError, NavInit, NavParams, NavPhase, NavigationService, Navigator,
+};
 
 const T: f64 = 0.01;
 /// The paper's AF-converter quanta.
@@ -111,13 +113,27 @@ fn collect(
     }
 }
 
-/// The contract's reference: the handoff arrives right after its sample.
-fn on_time_run(h_seq: u64, last: u64) -> (NavigationService, Vec<NavState>) {
+/// `svc.on_handoff(h, …)`, its states appended to `out`.
+fn hand_over(
+    svc: &mut NavigationService,
+    h: &AlignHandoff,
+    out: &mut Vec<NavState>,
+) -> Result<HandoffReport, NavError> {
+    svc.on_handoff(h, &mut |m: &NavState| out.push(*m))
+}
+
+/// The service given samples 0..=`h_seq` and then their handoff, and what it published.
+fn handed_over(h_seq: u64) -> (NavigationService, Vec<NavState>) {
     let mut svc = NavigationService::with_params(&params());
     let mut out = Vec::new();
     collect(&mut svc, 0..=h_seq, &mut out);
-    svc.on_handoff(&handoff(h_seq), &mut |m: &NavState| out.push(*m))
-        .expect("good handoff");
+    hand_over(&mut svc, &handoff(h_seq), &mut out).expect("good handoff");
+    (svc, out)
+}
+
+/// The contract's reference: the handoff arrives right after its sample.
+fn on_time_run(h_seq: u64, last: u64) -> (NavigationService, Vec<NavState>) {
+    let (mut svc, mut out) = handed_over(h_seq);
     collect(&mut svc, h_seq + 1..=last, &mut out);
     (svc, out)
 }
@@ -129,9 +145,7 @@ fn initial_state_equals_the_handoff_bit_for_bit() {
     let mut out = Vec::new();
     collect(&mut svc, 0..=300, &mut out);
     assert!(out.is_empty(), "nothing is published on the pad");
-    let rep = svc
-        .on_handoff(&h, &mut |m: &NavState| out.push(*m))
-        .expect("accepted");
+    let rep = hand_over(&mut svc, &h, &mut out).expect("accepted");
     assert_eq!(
         (rep.start_seq, rep.caught_up, rep.samples_lost),
         (Some(300), 0, 0)
@@ -185,9 +199,7 @@ fn late_handoff_integrates_every_buffered_sample_and_skips_none() {
     collect(&mut svc, 0..=700, &mut out);
     assert!(out.is_empty());
     assert_eq!(svc.buffered_len(), 701);
-    let rep = svc
-        .on_handoff(&handoff(h_seq), &mut |m: &NavState| out.push(*m))
-        .expect("accepted");
+    let rep = hand_over(&mut svc, &handoff(h_seq), &mut out).expect("accepted");
     assert_eq!(
         (rep.start_seq, rep.caught_up, rep.samples_lost),
         (Some(h_seq), 200, 0)
@@ -240,9 +252,7 @@ fn early_handoff_waits_for_its_sample() {
     let mut svc = NavigationService::with_params(&params());
     let mut out = Vec::new();
     collect(&mut svc, 0..=40, &mut out);
-    let rep = svc
-        .on_handoff(&handoff(50), &mut |m: &NavState| out.push(*m))
-        .expect("accepted");
+    let rep = hand_over(&mut svc, &handoff(50), &mut out).expect("accepted");
     assert_eq!(rep.start_seq, None);
     assert_eq!(svc.phase(), NavPhase::AwaitingSample);
     collect(&mut svc, 41..=60, &mut out);
@@ -259,9 +269,7 @@ fn handoff_sample_gone_from_the_history_is_degraded_and_counted() {
     let mut svc = NavigationService::with_params(&p);
     let mut out = Vec::new();
     collect(&mut svc, 0..=399, &mut out);
-    let rep = svc
-        .on_handoff(&handoff(200), &mut |m: &NavState| out.push(*m))
-        .expect("accepted");
+    let rep = hand_over(&mut svc, &handoff(200), &mut out).expect("accepted");
     // the ring holds 300..=399: the increments of samples 201..=300 are lost
     assert_eq!(
         (rep.start_seq, rep.samples_lost, rep.caught_up),
@@ -278,11 +286,7 @@ fn handoff_sample_gone_from_the_history_is_degraded_and_counted() {
 fn a_lost_sample_is_bridged_by_the_cumulative_counts() {
     let (h_seq, last) = (100u64, 900u64);
     let (_, full) = on_time_run(h_seq, last);
-    let mut svc = NavigationService::with_params(&params());
-    let mut out = Vec::new();
-    collect(&mut svc, 0..=h_seq, &mut out);
-    svc.on_handoff(&handoff(h_seq), &mut |m: &NavState| out.push(*m))
-        .expect("accepted");
+    let (mut svc, mut out) = handed_over(h_seq);
     // one lost sample (600) and a burst of five (700..=704)
     let dropped = |k: u64| k == 600 || (700..=704).contains(&k);
     collect(
@@ -345,8 +349,7 @@ fn duplicates_and_out_of_order_samples_are_ignored() {
             collect(&mut svc, [k - 10], &mut out);
         }
     }
-    svc.on_handoff(&handoff(h_seq), &mut |m: &NavState| out.push(*m))
-        .expect("accepted");
+    hand_over(&mut svc, &handoff(h_seq), &mut out).expect("accepted");
     // in flight: duplicates and stale repeats
     for k in h_seq + 1..=last {
         collect(&mut svc, [k, k], &mut out);
@@ -374,7 +377,7 @@ fn corrupt_or_implausible_handoffs_are_rejected() {
     collect(&mut svc, 0..=100, &mut out);
     let mut bad = handoff(100);
     bad.c_b_n[0][1] += 1e-3; // flipped in transit: CRC no longer matches
-    let e = svc.on_handoff(&bad, &mut |m: &NavState| out.push(*m));
+    let e = hand_over(&mut svc, &bad, &mut out);
     assert!(
         matches!(
             e,
@@ -390,21 +393,18 @@ fn corrupt_or_implausible_handoffs_are_rejected() {
     skew.c_b_n[0][1] += 1e-3;
     skew.seal(); // sealed garbage: passes the CRC, fails the contents check
     assert!(matches!(
-        svc.on_handoff(&skew, &mut |m: &NavState| out.push(*m)),
+        hand_over(&mut svc, &skew, &mut out),
         Err(NavError::HandoffImplausible { .. })
     ));
     let mut nan = handoff(100);
     nan.bias_gyro_b_radps[2] = f64::NAN;
     nan.seal();
-    assert!(svc
-        .on_handoff(&nan, &mut |m: &NavState| out.push(*m))
-        .is_err());
+    assert!(hand_over(&mut svc, &nan, &mut out).is_err());
     assert_eq!(svc.phase(), NavPhase::AwaitingHandoff);
     assert_eq!(svc.counters().handoffs_rejected, 3);
-    svc.on_handoff(&handoff(100), &mut |m: &NavState| out.push(*m))
-        .expect("the good one");
+    hand_over(&mut svc, &handoff(100), &mut out).expect("the good one");
     assert!(matches!(
-        svc.on_handoff(&handoff(150), &mut |m: &NavState| out.push(*m)),
+        hand_over(&mut svc, &handoff(150), &mut out),
         Err(NavError::AlreadyStarted {
             sample_seq: 150,
             started_at: 100
@@ -416,11 +416,7 @@ fn corrupt_or_implausible_handoffs_are_rejected() {
 
 /// Run from the handoff at 100 to 300, feeding `k`'s sample through `edit`.
 fn run_with(edit: impl Fn(u64) -> Option<ImuSample>) -> (NavigationService, Vec<NavState>) {
-    let mut svc = NavigationService::with_params(&params());
-    let mut out = Vec::new();
-    collect(&mut svc, 0..=100, &mut out);
-    svc.on_handoff(&handoff(100), &mut |m: &NavState| out.push(*m))
-        .expect("accepted");
+    let (mut svc, mut out) = handed_over(100);
     for k in 101..=300 {
         if let Some(s) = edit(k) {
             svc.on_imu(&s, &mut |m: &NavState| out.push(*m));
@@ -474,11 +470,7 @@ fn corrupt_and_spiked_samples_are_rejected_and_bridged() {
 #[test]
 fn a_restarted_service_resumes_from_its_snapshot() {
     let (_, full) = on_time_run(100, 500);
-    let mut svc = NavigationService::with_params(&params());
-    let mut out = Vec::new();
-    collect(&mut svc, 0..=100, &mut out);
-    svc.on_handoff(&handoff(100), &mut |m: &NavState| out.push(*m))
-        .expect("accepted");
+    let (mut svc, mut out) = handed_over(100);
     collect(&mut svc, 101..=300, &mut out);
     let snap = svc.snapshot().expect("running");
     drop(svc);
@@ -531,8 +523,7 @@ fn the_handoffs_covariance_is_published_grown_and_checkpointed() {
     let mut svc = NavigationService::new(&Scenario::default().flight_software());
     let mut out = Vec::new();
     collect(&mut svc, 0..=100, &mut out);
-    svc.on_handoff(&h, &mut |m: &NavState| out.push(*m))
-        .expect("accepted");
+    hand_over(&mut svc, &h, &mut out).expect("accepted");
     collect(&mut svc, 101..=105, &mut out);
     let first = out.last().copied().expect("states");
     for (k, s) in s_att.iter().enumerate() {
@@ -583,8 +574,7 @@ fn the_handoffs_covariance_is_published_grown_and_checkpointed() {
     let mut svc = NavigationService::new(&Scenario::default().flight_software());
     let mut out = Vec::new();
     collect(&mut svc, 0..=100, &mut out);
-    svc.on_handoff(&handoff(100), &mut |m: &NavState| out.push(*m))
-        .expect("accepted");
+    hand_over(&mut svc, &handoff(100), &mut out).expect("accepted");
     collect(&mut svc, 101..=120, &mut out);
     let s = out.last().unwrap();
     assert!(s
@@ -620,9 +610,7 @@ fn a_handoff_carrying_its_counts_needs_not_its_sample() {
     let mut svc = NavigationService::with_params(&params());
     let mut out = Vec::new();
     collect(&mut svc, (0..=60).filter(|&k| k != 50), &mut out);
-    let rep = svc
-        .on_handoff(&carrying(50), &mut |m: &NavState| out.push(*m))
-        .expect("accepted");
+    let rep = hand_over(&mut svc, &carrying(50), &mut out).expect("accepted");
     assert_eq!(
         (rep.start_seq, rep.samples_lost, rep.caught_up),
         (Some(50), 0, 10)
@@ -636,9 +624,7 @@ fn a_handoff_carrying_its_counts_needs_not_its_sample() {
     let mut svc = NavigationService::with_params(&params());
     let mut out = Vec::new();
     collect(&mut svc, 0..=40, &mut out);
-    let rep = svc
-        .on_handoff(&carrying(50), &mut |m: &NavState| out.push(*m))
-        .expect("accepted");
+    let rep = hand_over(&mut svc, &carrying(50), &mut out).expect("accepted");
     assert_eq!(rep.start_seq, Some(50));
     assert_eq!(svc.phase(), NavPhase::Running);
     collect(&mut svc, 41..=80, &mut out);

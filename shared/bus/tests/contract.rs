@@ -24,6 +24,21 @@ fn local(tag: &str) -> LocalBus {
     LocalBus::new(RunId::unique(tag))
 }
 
+/// The tests `$on_ipc` and `$on_local`: the scenario `$scenario` run on each transport, on
+/// a run of its own named by `$tag`.
+macro_rules! both_transports {
+    ($scenario:ident, $tag:literal, $on_ipc:ident, $on_local:ident) => {
+        #[test]
+        fn $on_ipc() {
+            $scenario(ipc($tag));
+        }
+        #[test]
+        fn $on_local() {
+            $scenario(local($tag));
+        }
+    };
+}
+
 /// Publish `n` samples from `first`, draining `sub` after every batch of 200 (one thread:
 /// the subscriber must read for a lossless publisher to make progress).
 fn pump<B: Bus>(
@@ -71,15 +86,6 @@ fn roundtrip_stamps_and_counts<B: Bus>(bus: B) {
     assert_eq!(p.next_seq(), 1000);
 }
 
-#[test]
-fn roundtrip_stamps_and_counts_ipc() {
-    roundtrip_stamps_and_counts(ipc("c-rt"));
-}
-#[test]
-fn roundtrip_stamps_and_counts_local() {
-    roundtrip_stamps_and_counts(local("c-rt"));
-}
-
 /// `first_seq` continues a stream (restart): the first sample carries it.
 fn first_seq_continues_a_stream<B: Bus>(bus: B) {
     let cfg = PubConfig {
@@ -92,15 +98,6 @@ fn first_seq_continues_a_stream<B: Bus>(bus: B) {
     let r = s.receive().unwrap().unwrap();
     assert_eq!(r.msg.header.seq, 41);
     assert!(r.msg.crc_ok());
-}
-
-#[test]
-fn first_seq_continues_a_stream_ipc() {
-    first_seq_continues_a_stream(ipc("c-seq"));
-}
-#[test]
-fn first_seq_continues_a_stream_local() {
-    first_seq_continues_a_stream(local("c-seq"));
 }
 
 /// No subscriber where one is expected: the publish is `Undelivered`, by name.
@@ -119,15 +116,6 @@ fn missing_subscriber_is_undelivered<B: Bus>(bus: B) {
     // the check is off with expected_subscribers = 0
     let mut q = bus.publisher::<NavState>(&PubConfig::fast(0)).unwrap();
     assert_eq!(q.publish(&mut NavState::default()).unwrap(), 0);
-}
-
-#[test]
-fn missing_subscriber_is_undelivered_ipc() {
-    missing_subscriber_is_undelivered(ipc("c-undel"));
-}
-#[test]
-fn missing_subscriber_is_undelivered_local() {
-    missing_subscriber_is_undelivered(local("c-undel"));
 }
 
 /// A subscriber that never reads: the lossless publisher fills its buffer, then waits the
@@ -160,15 +148,6 @@ fn assert_backpressure(p: &mut impl Publish<ImuSample>, seq: u64, deadline: Dura
     );
 }
 
-#[test]
-fn stuck_subscriber_is_backpressure_ipc() {
-    stuck_subscriber_is_backpressure(ipc("c-bp"));
-}
-#[test]
-fn stuck_subscriber_is_backpressure_local() {
-    stuck_subscriber_is_backpressure(local("c-bp"));
-}
-
 /// `DropWhenFull` never blocks: past a full buffer the count drops to 0, nothing fails
 /// (expected_subscribers 0), and the subscriber gets exactly its buffer's worth.
 fn drop_when_full_never_blocks<B: Bus>(bus: B) {
@@ -189,15 +168,6 @@ fn drop_when_full_never_blocks<B: Bus>(bus: B) {
         check_sample(&s.receive().unwrap().unwrap(), i, 0).unwrap();
     }
     assert!(s.receive().unwrap().is_none());
-}
-
-#[test]
-fn drop_when_full_never_blocks_ipc() {
-    drop_when_full_never_blocks(ipc("c-drop"));
-}
-#[test]
-fn drop_when_full_never_blocks_local() {
-    drop_when_full_never_blocks(local("c-drop"));
 }
 
 /// Wake-ups: `wait_any` times out with nothing pending, wakes on a flushed sample of either
@@ -224,15 +194,6 @@ fn wait_any_wakes_on_either_topic<B: Bus>(bus: B) {
     // its late notification announces nothing new: no spurious wake-up
     p_imu.flush().unwrap();
     assert!(!s_imu.wait(short).unwrap());
-}
-
-#[test]
-fn wait_any_wakes_on_either_topic_ipc() {
-    wait_any_wakes_on_either_topic(ipc("c-wait"));
-}
-#[test]
-fn wait_any_wakes_on_either_topic_local() {
-    wait_any_wakes_on_either_topic(local("c-wait"));
 }
 
 /// Batched notification: with `notify_every` = 100 a sleeping consumer is woken by the
@@ -274,15 +235,6 @@ fn wait_on_bell(s: &dyn padnav_bus::WakeSource, t: Duration) -> bool {
         }
         padnav_bus::WakeHandle::Never => false,
     }
-}
-
-#[test]
-fn notify_every_batches_wake_ups_ipc() {
-    notify_every_batches_wake_ups(ipc("c-batch"));
-}
-#[test]
-fn notify_every_batches_wake_ups_local() {
-    notify_every_batches_wake_ups(local("c-batch"));
 }
 
 /// History: a subscriber joining late with a history request gets the last samples, once
@@ -352,15 +304,6 @@ fn absent_publisher_is_a_timeout<B: Bus>(bus: B) {
     );
 }
 
-#[test]
-fn absent_publisher_is_a_timeout_ipc() {
-    absent_publisher_is_a_timeout(ipc("c-absent"));
-}
-#[test]
-fn absent_publisher_is_a_timeout_local() {
-    absent_publisher_is_a_timeout(local("c-absent"));
-}
-
 /// Every message type can travel (all nine topics), header stamped, CRC sealed.
 fn every_topic_travels<B: Bus>(bus: B) {
     fn one<B: Bus, M: Message + Default>(bus: &B) {
@@ -383,15 +326,6 @@ fn every_topic_travels<B: Bus>(bus: B) {
     one::<B, SequenceEvent>(&bus);
     one::<B, ControlCommand>(&bus);
     one::<B, GpsFix>(&bus);
-}
-
-#[test]
-fn every_topic_travels_ipc() {
-    every_topic_travels(ipc("c-all"));
-}
-#[test]
-fn every_topic_travels_local() {
-    every_topic_travels(local("c-all"));
 }
 
 /// How many listeners a publisher's last notification signalled (both transports say it).
@@ -457,15 +391,6 @@ where
     assert!(!wait_any(&[&quiet], short).unwrap());
 }
 
-#[test]
-fn a_subscriber_can_be_created_without_a_listener_ipc() {
-    a_subscriber_can_be_created_without_a_listener(ipc("c-nolisten"));
-}
-#[test]
-fn a_subscriber_can_be_created_without_a_listener_local() {
-    a_subscriber_can_be_created_without_a_listener(local("c-nolisten"));
-}
-
 /// `stop_listening` at run time: from the next notification on the publisher signals one
 /// listener fewer, the port still receives everything and never wakes; `start_listening`
 /// brings its wake-ups back (the next flush rings it), and samples that came while it was
@@ -516,15 +441,6 @@ where
     assert_eq!(p.last_notified(), 2);
     assert!(wait_on_bell(&a, Duration::from_secs(5)));
     check_sample(&a.receive().unwrap().unwrap(), 3, 5).unwrap();
-}
-
-#[test]
-fn a_subscriber_can_stop_and_resume_listening_ipc() {
-    a_subscriber_can_stop_and_resume_listening(ipc("c-stoplisten"));
-}
-#[test]
-fn a_subscriber_can_stop_and_resume_listening_local() {
-    a_subscriber_can_stop_and_resume_listening(local("c-stoplisten"));
 }
 
 // ---- batched chunks (ServiceQos::PADNAV_FAST, iceoryx2 only: the in-process hub has no
@@ -615,3 +531,71 @@ fn an_unbatched_topic_of_a_batched_run_sends_on_every_publish_ipc() {
         assert_eq!(r.msg.header.seq, i);
     }
 }
+
+// The contract's tests: each scenario above on each transport.
+both_transports!(
+    roundtrip_stamps_and_counts,
+    "c-rt",
+    roundtrip_stamps_and_counts_ipc,
+    roundtrip_stamps_and_counts_local
+);
+both_transports!(
+    first_seq_continues_a_stream,
+    "c-seq",
+    first_seq_continues_a_stream_ipc,
+    first_seq_continues_a_stream_local
+);
+both_transports!(
+    missing_subscriber_is_undelivered,
+    "c-undel",
+    missing_subscriber_is_undelivered_ipc,
+    missing_subscriber_is_undelivered_local
+);
+both_transports!(
+    stuck_subscriber_is_backpressure,
+    "c-bp",
+    stuck_subscriber_is_backpressure_ipc,
+    stuck_subscriber_is_backpressure_local
+);
+both_transports!(
+    drop_when_full_never_blocks,
+    "c-drop",
+    drop_when_full_never_blocks_ipc,
+    drop_when_full_never_blocks_local
+);
+both_transports!(
+    wait_any_wakes_on_either_topic,
+    "c-wait",
+    wait_any_wakes_on_either_topic_ipc,
+    wait_any_wakes_on_either_topic_local
+);
+both_transports!(
+    notify_every_batches_wake_ups,
+    "c-batch",
+    notify_every_batches_wake_ups_ipc,
+    notify_every_batches_wake_ups_local
+);
+both_transports!(
+    absent_publisher_is_a_timeout,
+    "c-absent",
+    absent_publisher_is_a_timeout_ipc,
+    absent_publisher_is_a_timeout_local
+);
+both_transports!(
+    every_topic_travels,
+    "c-all",
+    every_topic_travels_ipc,
+    every_topic_travels_local
+);
+both_transports!(
+    a_subscriber_can_be_created_without_a_listener,
+    "c-nolisten",
+    a_subscriber_can_be_created_without_a_listener_ipc,
+    a_subscriber_can_be_created_without_a_listener_local
+);
+both_transports!(
+    a_subscriber_can_stop_and_resume_listening,
+    "c-stoplisten",
+    a_subscriber_can_stop_and_resume_listening_ipc,
+    a_subscriber_can_stop_and_resume_listening_local
+);

@@ -36,12 +36,7 @@ fn child_main(role: &str, run: &str, count: u64) -> Result<(), String> {
     let bus = IpcBus::new(run, role).map_err(|e| e.to_string())?;
     match role {
         // subscribe (handshake), receive `count` samples in order, exit 0 if all are right
-        "recv" => {
-            let mut sub = bus
-                .subscriber::<ImuSample>(&SubConfig::new(1))
-                .map_err(|e| e.to_string())?;
-            receive_all(&mut sub, count, 0, Duration::from_secs(10))
-        }
+        "recv" => subscribe_and_receive_all(&bus, count),
         // subscribe with the smallest buffer, then never read (until SIGKILLed)
         "stall" => {
             let mut cfg = SubConfig::new(1);
@@ -55,12 +50,7 @@ fn child_main(role: &str, run: &str, count: u64) -> Result<(), String> {
         // a whole run in one process: publisher + subscriber, some traffic, then "READY" on
         // stdout and wait to be SIGKILLed
         "whole-run" => {
-            let mut p = bus
-                .publisher::<ImuSample>(&PubConfig::fast(1))
-                .map_err(|e| e.to_string())?;
-            let mut sub = bus
-                .subscriber::<ImuSample>(&SubConfig::new(1))
-                .map_err(|e| e.to_string())?;
+            let (mut p, mut sub) = publisher_and_subscriber(&bus)?;
             p.wait_for_subscribers(1, Duration::from_secs(5))
                 .map_err(|e| e.to_string())?;
             for i in 0..count {

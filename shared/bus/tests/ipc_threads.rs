@@ -28,10 +28,7 @@ fn publisher_waits_for_a_late_subscriber() {
             thread::sleep(Duration::from_millis(200)); // late on purpose
             let bus = IpcBus::new(run, "late-sub").map_err(|e| e.to_string())?;
             created.store(true, Ordering::SeqCst);
-            let mut sub = bus
-                .subscriber::<ImuSample>(&SubConfig::new(1))
-                .map_err(|e| e.to_string())?;
-            receive_all(&mut sub, n, 0, Duration::from_secs(10))
+            subscribe_and_receive_all(&bus, n)
         })
     };
     let bus = IpcBus::new(run, "pub").unwrap();
@@ -44,10 +41,7 @@ fn publisher_waits_for_a_late_subscriber() {
         created.load(Ordering::SeqCst),
         "handshake returned before the subscriber existed"
     );
-    for i in 0..n {
-        assert_eq!(p.publish(&mut imu_sample(i, 0)).unwrap(), 1, "seq {i}");
-    }
-    p.flush().unwrap();
+    publish_all(&mut p, n, 1);
     sub_thread.join().unwrap().unwrap();
 }
 
@@ -96,12 +90,7 @@ fn parallel_runs_never_see_each_other() {
         thread::spawn(move || -> Result<String, String> {
             let run = RunId::unique(&format!("ipc-iso{marker}"));
             let bus = IpcBus::new(run, "both").map_err(|e| e.to_string())?;
-            let mut p = bus
-                .publisher::<ImuSample>(&PubConfig::fast(1))
-                .map_err(|e| e.to_string())?;
-            let mut s = bus
-                .subscriber::<ImuSample>(&SubConfig::new(1))
-                .map_err(|e| e.to_string())?;
+            let (mut p, mut s) = publisher_and_subscriber(&bus)?;
             start.wait();
             let mut next = 0;
             for i in 0..N {

@@ -19,18 +19,10 @@ fn threads_fast_mode_lossless_in_order() {
     let mut p = bus.publisher::<ImuSample>(&PubConfig::fast(1)).unwrap();
     let sub_thread = {
         let bus = bus.clone();
-        thread::spawn(move || {
-            let mut s = bus
-                .subscriber::<ImuSample>(&SubConfig::new(1))
-                .map_err(|e| e.to_string())?;
-            receive_all(&mut s, N, 0, Duration::from_secs(10))
-        })
+        thread::spawn(move || subscribe_and_receive_all(&bus, N))
     };
     p.wait_for_subscribers(1, Duration::from_secs(10)).unwrap();
-    for i in 0..N {
-        assert_eq!(p.publish(&mut imu_sample(i, 0)).unwrap(), 1, "seq {i}");
-    }
-    p.flush().unwrap();
+    publish_all(&mut p, N, 1);
     sub_thread.join().unwrap().unwrap();
 }
 
@@ -43,19 +35,11 @@ fn two_consumers_each_get_everything() {
     let consumers: Vec<_> = (0..2)
         .map(|_| {
             let bus = bus.clone();
-            thread::spawn(move || {
-                let mut s = bus
-                    .subscriber::<ImuSample>(&SubConfig::new(1))
-                    .map_err(|e| e.to_string())?;
-                receive_all(&mut s, N, 0, Duration::from_secs(10))
-            })
+            thread::spawn(move || subscribe_and_receive_all(&bus, N))
         })
         .collect();
     p.wait_for_subscribers(2, Duration::from_secs(10)).unwrap();
-    for i in 0..N {
-        assert_eq!(p.publish(&mut imu_sample(i, 0)).unwrap(), 2, "seq {i}");
-    }
-    p.flush().unwrap();
+    publish_all(&mut p, N, 2);
     for c in consumers {
         c.join().unwrap().unwrap();
     }

@@ -61,6 +61,16 @@ fn sink<S: Receive<ImuSample>>(s: &mut S, n: u64) -> Result<(), String> {
     Ok(())
 }
 
+/// Publish samples 0..`n` of stream 0 and flush: how long it took.
+fn timed_publish<P: Publish<ImuSample>>(p: &mut P, n: u64) -> Duration {
+    let t0 = Instant::now();
+    for i in 0..n {
+        p.publish(&mut imu_sample(i, 0)).unwrap();
+    }
+    p.flush().unwrap();
+    t0.elapsed()
+}
+
 fn report(what: &str, n: u64, dt: Duration) {
     let rate = n as f64 / dt.as_secs_f64();
     println!(
@@ -84,12 +94,7 @@ fn one_ipc_hop_samples_per_second() {
         let mut p = bus.publisher::<ImuSample>(&cfg).unwrap();
         let mut child = spawn_child(ENTRY, "sink", run.as_str(), N);
         p.wait_for_subscribers(1, Duration::from_secs(20)).unwrap();
-        let t0 = Instant::now();
-        for i in 0..N {
-            p.publish(&mut imu_sample(i, 0)).unwrap();
-        }
-        p.flush().unwrap();
-        let dt = t0.elapsed();
+        let dt = timed_publish(&mut p, N);
         assert!(wait_child(&mut child, Duration::from_secs(60)).success());
         report(
             &format!("iceoryx2, 2 processes, notify every {notify_every}"),
@@ -115,12 +120,7 @@ fn one_local_hop_samples_per_second() {
             sink(&mut s, N)
         });
         p.wait_for_subscribers(1, Duration::from_secs(10)).unwrap();
-        let t0 = Instant::now();
-        for i in 0..N {
-            p.publish(&mut imu_sample(i, 0)).unwrap();
-        }
-        p.flush().unwrap();
-        let dt = t0.elapsed();
+        let dt = timed_publish(&mut p, N);
         t.join().unwrap().unwrap();
         report(
             &format!("crossbeam, 2 threads, notify every {notify_every}"),

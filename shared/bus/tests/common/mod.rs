@@ -4,7 +4,7 @@
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
-use padnav_bus::{BusError, Message, Receive, Received};
+use padnav_bus::{Bus, BusError, Message, PubConfig, Publish, Receive, Received, SubConfig};
 use padnav_messages::ImuSample;
 
 /// Environment variable selecting a child role in a re-executed test binary.
@@ -89,6 +89,42 @@ pub fn receive_all<S: Receive<ImuSample>>(
         None => Ok(()),
         Some(r) => Err(format!("extra sample seq {}", r.msg.header.seq)),
     }
+}
+
+/// Subscribe to `bus` (one publisher expected) and receive its `n` samples of stream 0 in
+/// order ([`receive_all`], 10 s without progress a failure).
+pub fn subscribe_and_receive_all<B: Bus>(bus: &B, n: u64) -> Result<(), String> {
+    let mut sub = bus
+        .subscriber::<ImuSample>(&SubConfig::new(1))
+        .map_err(|e| e.to_string())?;
+    receive_all(&mut sub, n, 0, Duration::from_secs(10))
+}
+
+/// A fast-mode publisher of `imu/samples` on `bus` expecting one subscriber, and that
+/// subscriber.
+#[allow(clippy::type_complexity)]
+pub fn publisher_and_subscriber<B: Bus>(
+    bus: &B,
+) -> Result<(B::Pub<ImuSample>, B::Sub<ImuSample>), String> {
+    let p = bus
+        .publisher::<ImuSample>(&PubConfig::fast(1))
+        .map_err(|e| e.to_string())?;
+    let sub = bus
+        .subscriber::<ImuSample>(&SubConfig::new(1))
+        .map_err(|e| e.to_string())?;
+    Ok((p, sub))
+}
+
+/// Publish samples 0..`n` of stream 0, each reaching `reached` subscribers, then flush.
+pub fn publish_all<P: Publish<ImuSample>>(p: &mut P, n: u64, reached: usize) {
+    for i in 0..n {
+        assert_eq!(
+            p.publish(&mut imu_sample(i, 0)).unwrap(),
+            reached,
+            "seq {i}"
+        );
+    }
+    p.flush().unwrap();
 }
 
 /// Re-execute this test binary running only the test `entry`, with `role`.

@@ -4,12 +4,13 @@
 //! over the in-process bus, and `ImuFaults::apply`.
 
 use padnav_bus::local::LocalBus;
-use padnav_bus::{Bus, PubConfig, Publish, Receive, RunId, SubConfig};
-use padnav_faults::{
-    mission_time_s, BusInjector, FaultSpec, FaultyPublisher, FaultyReceiver, ImuFaults,
-};
+use padnav_bus::{Bus, PubConfig, Publish, Receive, RunId};
+use padnav_faults::{mission_time_s, BusInjector, FaultyPublisher, ImuFaults};
 use padnav_messages::{ImuSample, Message};
 use padnav_testkit::allocs;
+
+mod common;
+use common::{faulty_subscriber, specs};
 
 #[global_allocator]
 static GLOBAL: padnav_testkit::CountingAlloc = padnav_testkit::CountingAlloc;
@@ -26,13 +27,6 @@ const ALL_BUS_KINDS: [&str; 9] = [
     "imu/samples:delay:ms=35,start_s=30,end_s=40",
     "imu/samples:corrupt:p=0.01,bits=5",
 ];
-
-fn specs(texts: &[&str]) -> Vec<FaultSpec> {
-    texts
-        .iter()
-        .map(|t| FaultSpec::parse_cli(t).unwrap())
-        .collect()
-}
 
 fn sample(k: u64) -> ImuSample {
     let mut s = ImuSample {
@@ -83,32 +77,24 @@ fn wrappers_over_the_local_bus_allocate_nothing_per_message() {
         "imu/samples>navigation:corrupt:p=0.05",
     ]);
     let port = bus.publisher::<ImuSample>(&PubConfig::fast(1)).unwrap();
-    let sub = bus.subscriber::<ImuSample>(&SubConfig::new(1)).unwrap();
+    let mut r = faulty_subscriber(&bus, &faults, 5, "navigation");
     let mut p = FaultyPublisher::new(port, BusInjector::for_publisher(&faults, 5).unwrap());
-    let mut r = FaultyReceiver::new(
-        sub,
-        BusInjector::for_subscriber(&faults, 5, "navigation").unwrap(),
-    );
     let mut got = 0u64;
     let mut bad = 0u64;
+    let mut pump = |samples: std::ops::Range<u64>| {
+        for k in samples {
+            let mut s = sample(k);
+            p.publish(&mut s).unwrap();
+            while let Some(m) = r.receive().unwrap() {
+                got += 1;
+                bad += u64::from(!m.msg.crc_ok());
+            }
+        }
+    };
     // warm-up: the transport's first sends (channel blocks) may allocate
-    for k in 0..200 {
-        let mut s = sample(k);
-        p.publish(&mut s).unwrap();
-        while let Some(m) = r.receive().unwrap() {
-            got += 1;
-            bad += u64::from(!m.msg.crc_ok());
-        }
-    }
+    pump(0..200);
     let before = allocs();
-    for k in 200..5000 {
-        let mut s = sample(k);
-        p.publish(&mut s).unwrap();
-        while let Some(m) = r.receive().unwrap() {
-            got += 1;
-            bad += u64::from(!m.msg.crc_ok());
-        }
-    }
+    pump(200..5000);
     assert_eq!(allocs() - before, 0, "allocations in 4800 samples");
     assert!(got > 4000 && bad > 0);
 }

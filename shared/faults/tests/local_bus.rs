@@ -3,20 +3,16 @@
 
 use padnav_bus::local::LocalBus;
 use padnav_bus::{Bus, PubConfig, Publish, Receive, RunId, SubConfig};
-use padnav_faults::{mission_time_s, BusInjector, FaultSpec, FaultyPublisher, FaultyReceiver};
+use padnav_faults::{mission_time_s, BusInjector, FaultyPublisher};
 use padnav_messages::imu::{ImuCounters, ImuDecoder};
 use padnav_messages::{ImuSample, Message};
+
+mod common;
+use common::{faulty_subscriber, specs};
 
 const SEED: u64 = 11;
 /// Sample interval of the stream (ns): 100 Hz.
 const DT_NS: i64 = 10_000_000;
-
-fn specs(texts: &[&str]) -> Vec<FaultSpec> {
-    texts
-        .iter()
-        .map(|t| FaultSpec::parse_cli(t).unwrap())
-        .collect()
-}
 
 /// Sample `k` as the sensor makes it (the bus stamps seq, t_pub_ns and the CRC).
 fn sample(k: u64) -> ImuSample {
@@ -157,17 +153,9 @@ fn a_directed_fault_reaches_only_its_subscriber() {
     let bus = LocalBus::new(RunId::unique("faults-directed"));
     let faults = specs(&["imu/samples>navigation:drop:p=0.05"]);
     let mut p = bus.publisher::<ImuSample>(&PubConfig::fast(2)).unwrap();
-    let nav_port = bus.subscriber::<ImuSample>(&SubConfig::new(1)).unwrap();
-    let mut nav = FaultyReceiver::new(
-        nav_port,
-        BusInjector::for_subscriber(&faults, SEED, "navigation").unwrap(),
-    );
+    let mut nav = faulty_subscriber(&bus, &faults, SEED, "navigation");
     // alignment's side has no fault: its wrapper passes everything
-    let align_port = bus.subscriber::<ImuSample>(&SubConfig::new(1)).unwrap();
-    let mut align = FaultyReceiver::new(
-        align_port,
-        BusInjector::for_subscriber(&faults, SEED, "alignment").unwrap(),
-    );
+    let mut align = faulty_subscriber(&bus, &faults, SEED, "alignment");
     assert!(align.injector().is_empty());
     let n = 10_000u64;
     let (mut got_nav, mut got_align) = (Vec::new(), Vec::new());
@@ -190,13 +178,9 @@ fn a_directed_fault_reaches_only_its_subscriber() {
 #[test]
 fn a_receiver_delay_holds_then_releases_in_order() {
     let bus = LocalBus::new(RunId::unique("faults-delay"));
-    let faults = specs(&["imu/samples>navigation:delay:samples=5"]);
     let mut p = bus.publisher::<ImuSample>(&PubConfig::fast(1)).unwrap();
-    let port = bus.subscriber::<ImuSample>(&SubConfig::new(1)).unwrap();
-    let mut nav = FaultyReceiver::new(
-        port,
-        BusInjector::for_subscriber(&faults, SEED, "navigation").unwrap(),
-    );
+    let delay = specs(&["imu/samples>navigation:delay:samples=5"]);
+    let mut nav = faulty_subscriber(&bus, &delay, SEED, "navigation");
     let mut got = Vec::new();
     for k in 0..20u64 {
         p.publish(&mut sample(k)).unwrap();

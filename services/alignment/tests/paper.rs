@@ -28,6 +28,32 @@ fn print_run(label: &str, r: &PadRun) {
     );
 }
 
+/// Per axis, `a` within `tol` of `b` (arcsec); `what` names the two in the message.
+fn assert_axes_within(what: &str, a: [f64; 3], b: [f64; 3], tol: f64) {
+    for k in 0..3 {
+        assert!(
+            (a[k] - b[k]).abs() < tol,
+            "{what} axis {k}: {} vs {}",
+            a[k],
+            b[k]
+        );
+    }
+}
+
+/// The paper cases, each run with the paper's PI loop and with `other`, both printed:
+/// (label, the PI loop's run, `other`'s run).
+fn against_the_pi_loop(other: FilterKind) -> impl Iterator<Item = (&'static str, PadRun, PadRun)> {
+    paper_cases(FilterKind::Pi)
+        .into_iter()
+        .zip(paper_cases(other))
+        .map(move |((label, pi_sc), (_, other_sc))| {
+            let (pi, o) = (run_pad(&pi_sc), run_pad(&other_sc));
+            print_run(&format!("{label} PI"), &pi);
+            print_run(&format!("{label} {other:?}"), &o);
+            (label, pi, o)
+        })
+}
+
 /// Every "Done when" figure of the PI loop, for sway north, sway east and no sway.
 #[test]
 fn pi_loop_reproduces_the_paper_with_and_without_sway() {
@@ -98,14 +124,7 @@ fn pi_loop_reproduces_the_paper_with_and_without_sway() {
     let no_sway = runs[2].1.mean_err(STEADY.0, STEADY.1);
     for (label, r) in &runs[..2] {
         let m = r.mean_err(STEADY.0, STEADY.1);
-        for k in 0..3 {
-            assert!(
-                (m[k] - no_sway[k]).abs() < 0.01,
-                "{label} axis {k}: {} vs no sway {}",
-                m[k],
-                no_sway[k]
-            );
-        }
+        assert_axes_within(&format!("{label} against no sway"), m, no_sway, 0.01);
         println!(
             "{label} − no sway: {:+.4} {:+.4} {:+.4}″",
             m[0] - no_sway[0],
@@ -123,26 +142,12 @@ fn pi_loop_reproduces_the_paper_with_and_without_sway() {
 /// 9.5/1.5/9.5 s against 130/127/127 s).
 #[test]
 fn kalman_baseline_reaches_the_same_means_on_the_truth_and_settles_twice_as_fast() {
-    for ((label, pi_sc), (_, kf_sc)) in paper_cases(FilterKind::Pi)
-        .into_iter()
-        .zip(paper_cases(FilterKind::Kf))
-    {
-        let pi = run_pad(&pi_sc);
-        let kf = run_pad(&kf_sc);
-        print_run(&format!("{label} PI"), &pi);
-        print_run(&format!("{label} KF"), &kf);
+    for (label, pi, kf) in against_the_pi_loop(FilterKind::Kf) {
         let (mp, mk) = (
             pi.mean_err(STEADY.0, STEADY.1),
             kf.mean_err(STEADY.0, STEADY.1),
         );
-        for k in 0..3 {
-            assert!(
-                (mp[k] - mk[k]).abs() < 0.3,
-                "{label} axis {k}: PI {} KF {}",
-                mp[k],
-                mk[k]
-            );
-        }
+        assert_axes_within(&format!("{label}: PI against KF"), mp, mk, 0.3);
         assert!(
             kf.attitude_settling(4.0) <= 0.5 * pi.attitude_settling(4.0),
             "{label}: KF {} s, PI {} s",
@@ -193,14 +198,7 @@ fn kalman_baseline_reaches_the_same_means_on_the_truth_and_settles_twice_as_fast
 /// run, steady σ no larger than the paper loop's + 0.05″, |V̂z| < 1 mm/s from 150 s on.
 #[test]
 fn scheduled_pi_settles_like_the_kalman_filter_to_the_paper_loops_steady_state() {
-    for ((label, pi_sc), (_, ps_sc)) in paper_cases(FilterKind::Pi)
-        .into_iter()
-        .zip(paper_cases(FilterKind::PiScheduled))
-    {
-        let pi = run_pad(&pi_sc);
-        let ps = run_pad(&ps_sc);
-        print_run(&format!("{label} PI"), &pi);
-        print_run(&format!("{label} PI-sched"), &ps);
+    for (label, pi, ps) in against_the_pi_loop(FilterKind::PiScheduled) {
         assert!((ps.t_end() - 400.0).abs() < 0.02);
         let (mp, ms) = (
             pi.mean_err(STEADY.0, STEADY.1),
@@ -219,13 +217,9 @@ fn scheduled_pi_settles_like_the_kalman_filter_to_the_paper_loops_steady_state()
         );
         assert!(settle <= 45.0, "{label}: attitude settles at {settle} s");
         assert!(bias <= 120.0, "{label}: gyro biases settle at {bias} s");
+        let what = format!("{label}: mean against the paper loop's");
+        assert_axes_within(&what, ms, mp, 0.3);
         for k in 0..3 {
-            assert!(
-                (ms[k] - mp[k]).abs() < 0.3,
-                "{label} axis {k}: mean {} vs the paper loop's {}",
-                ms[k],
-                mp[k]
-            );
             assert!(
                 ss[k] <= sp[k] + 0.05,
                 "{label} axis {k}: σ {} vs the paper loop's {}",
@@ -272,14 +266,7 @@ fn kalman_baseline_under_off_window_sway_ends_on_the_pi_loops_steady_means() {
         mk[1] - mp[1],
         mk[2] - mp[2]
     );
-    for k in 0..3 {
-        assert!(
-            (mk[k] - mp[k]).abs() < 0.3,
-            "axis {k}: KF {} vs PI {}",
-            mk[k],
-            mp[k]
-        );
-    }
+    assert_axes_within("KF against PI", mk, mp, 0.3);
     for (label, r, m) in [("PI", &pi, mp), ("KF", &kf, mk)] {
         // offsets from the biases plus the truth's plumb line against the model's (1.2″ in
         // pitch at 45° N for the zonal field: common::deflection_arcsec)
@@ -481,14 +468,8 @@ fn rocking_sway_keeps_the_no_sway_steady_state() {
             let r = run_pad(&paper(SwayKind::Rocking, axis, filter));
             print_run(&format!("{filter:?} rocking {axis:?}"), &r);
             let m = r.mean_err(STEADY.0, STEADY.1);
-            for k in 0..3 {
-                assert!(
-                    (m[k] - ms[k]).abs() < 1.0,
-                    "{filter:?} {axis:?} axis {k}: {} vs {}",
-                    m[k],
-                    ms[k]
-                );
-            }
+            let what = format!("{filter:?} {axis:?} against no sway");
+            assert_axes_within(&what, m, ms, 1.0);
             assert!(r.max_bav_err(STEADY.0, STEADY.1) < 2.0);
         }
     }

@@ -3,9 +3,9 @@
 
 mod common;
 
-use common::paper;
+use common::{paper, service};
 use nalgebra::Matrix3;
-use padnav_align::{AlignmentService, FilterKind};
+use padnav_align::FilterKind;
 use padnav_config::{SwayAxis, SwayKind};
 use padnav_frames::earth::c_n_e;
 use padnav_frames::rot::euler321_from_dcm;
@@ -38,8 +38,7 @@ fn err_arcsec(st_c: &[[f64; 3]; 3], o: &SimOutput, sc: &padnav_config::Scenario)
 fn states_carry_their_sample_and_own_sequence_and_are_sealed() {
     let sc = paper(SwayKind::Translation, SwayAxis::North, FilterKind::Pi);
     let data = samples(&sc);
-    let mut svc = AlignmentService::new(&sc.flight_software())
-        .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
+    let mut svc = service(&sc);
     for (k, o) in data.iter().take(5000).enumerate() {
         if let Some(opt) = &o.optical {
             svc.on_optical(opt);
@@ -69,8 +68,7 @@ fn states_carry_their_sample_and_own_sequence_and_are_sealed() {
 fn corrupt_duplicate_and_reordered_samples_are_rejected_and_counted() {
     let sc = paper(SwayKind::Translation, SwayAxis::North, FilterKind::Pi);
     let data = samples(&sc);
-    let mut svc = AlignmentService::new(&sc.flight_software())
-        .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
+    let mut svc = service(&sc);
     for o in &data[..100] {
         svc.on_imu(&o.imu).unwrap();
     }
@@ -110,8 +108,7 @@ fn lost_samples_cost_only_time_resolution() {
     let sc = paper(SwayKind::Translation, SwayAxis::North, FilterKind::Pi);
     let data = samples(&sc);
     let run = |drop: &dyn Fn(u64) -> bool| {
-        let mut svc = AlignmentService::new(&sc.flight_software())
-            .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
+        let mut svc = service(&sc);
         let mut sums = [0.0; 3];
         let mut n = 0.0;
         for o in &data {
@@ -152,8 +149,7 @@ fn lost_samples_cost_only_time_resolution() {
 fn handoff_is_frozen_at_the_last_sample_with_the_survey_position() {
     let sc = paper(SwayKind::Translation, SwayAxis::North, FilterKind::Pi);
     let data = samples(&sc);
-    let mut svc = AlignmentService::new(&sc.flight_software())
-        .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
+    let mut svc = service(&sc);
     let mut last = None;
     for o in &data {
         if let Some(opt) = &o.optical {
@@ -185,8 +181,7 @@ fn handoff_is_frozen_at_the_last_sample_with_the_survey_position() {
     );
     assert!(h.tilt_sigma_rad < 4.0 * ARCSEC);
     // liftoff during coarse alignment: not VALID, DEGRADED
-    let mut early = AlignmentService::new(&sc.flight_software())
-        .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
+    let mut early = service(&sc);
     for o in &data[..1000] {
         early.on_imu(&o.imu);
     }
@@ -202,8 +197,7 @@ fn a_restarted_service_resumes_from_its_snapshot() {
     for filter in [FilterKind::Pi, FilterKind::PiScheduled, FilterKind::Kf] {
         let sc = paper(SwayKind::Translation, SwayAxis::North, filter);
         let data = samples(&sc);
-        let mut svc = AlignmentService::new(&sc.flight_software())
-            .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
+        let mut svc = service(&sc);
         let cut = 23_000; // 200 s of fine alignment
         for o in &data[..cut] {
             if let Some(opt) = &o.optical {
@@ -212,8 +206,7 @@ fn a_restarted_service_resumes_from_its_snapshot() {
             svc.on_imu(&o.imu);
         }
         let snap = svc.snapshot();
-        let mut fresh = AlignmentService::new(&sc.flight_software())
-            .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
+        let mut fresh = service(&sc);
         fresh.restore(&snap).unwrap();
         let mut sums = [0.0; 3];
         let mut n = 0.0;

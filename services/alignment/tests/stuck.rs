@@ -5,9 +5,9 @@
 
 mod common;
 
-use common::paper;
+use common::{paper, service};
 use nalgebra::{Matrix3, Vector3};
-use padnav_align::{AlignmentService, FilterKind, StuckBudget};
+use padnav_align::{FilterKind, StuckBudget};
 use padnav_config::{FaultSpec, Scenario, SwayAxis, SwayKind};
 use padnav_frames::earth::{c_n_e, w_ie_n, W_IE_RADPS};
 use padnav_frames::units::{ARCSEC, DEG};
@@ -44,8 +44,7 @@ fn first_sample_at(sc: &Scenario, t_s: f64) -> u64 {
 /// Run the pad phase of `sc`, watching gyro axis `axis` (S).
 fn run(sc: &Scenario, axis: usize) -> Run {
     let mut sim = SensorSim::new(sc).expect("scenario");
-    let mut svc = AlignmentService::new(&sc.flight_software())
-        .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
+    let mut svc = service(sc);
     let c_b_s = sim.c_s_b().transpose();
     let b_s = sim.model().bias_gyro_s_radps;
     let site = sim.site();

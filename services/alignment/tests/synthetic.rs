@@ -5,8 +5,11 @@
 use nalgebra::{Matrix3, Vector3};
 use padnav_align::{predict_coarse_errors, AlignParams, Aligner, FilterKind, Phase, YawSource};
 use padnav_config::Scenario;
-use padnav_frames::rot::{dcm_from_euler321, euler321_from_dcm, skew, wrap_pi};
+use padnav_frames::rot::{dcm_from_euler321, euler321_from_dcm, skew};
 use padnav_frames::units::{ARCSEC, DEG, DEGPH, UG};
+
+mod common;
+use common::euler_err;
 
 struct Stationary {
     dtheta: Vector3<f64>,
@@ -62,15 +65,24 @@ fn new_aligner(p: &Params) -> Aligner {
     a
 }
 
-/// Euler errors (estimated − true) in arcsec.
-fn err_arcsec(c_est: &Matrix3<f64>, c_true: &Matrix3<f64>) -> [f64; 3] {
-    let (r, p, y) = euler321_from_dcm(c_est);
-    let (rt, pt, yt) = euler321_from_dcm(c_true);
-    [
-        (r - rt) / ARCSEC,
-        (p - pt) / ARCSEC,
-        wrap_pi(y - yt) / ARCSEC,
-    ]
+/// `a` and `b` estimate the same: their attitude errors differ by less than `att_arcsec`
+/// per axis, their gyro biases by less than `bias_degph`.
+fn assert_same_estimate(
+    what: &str,
+    (a, b): (&Aligner, &Aligner),
+    inp: &Stationary,
+    att_arcsec: f64,
+    bias_degph: f64,
+) {
+    let (sa, sb) = (a.snapshot(), b.snapshot());
+    let ea = euler_err(&sa.c_b_n, &inp.c_true);
+    let eb = euler_err(&sb.c_b_n, &inp.c_true);
+    let db = (sa.bias_gyro_b_radps - sb.bias_gyro_b_radps).norm() / DEGPH;
+    println!("{what}: {ea:?} against {eb:?}, bias difference {db:e} deg/h");
+    for j in 0..3 {
+        assert!((ea[j] - eb[j]).abs() < att_arcsec);
+    }
+    assert!(db < bias_degph);
 }
 
 /// Run `seconds` of pad time; returns the aligner. The optical yaw is the true one.
@@ -99,7 +111,7 @@ fn ideal_inputs_without_initial_error_stay_below_half_an_arcsec_pi_and_kf() {
             for _ in 0..43_000 {
                 a.step(&inp.dtheta, &inp.dv, 1);
                 if a.phase() == Phase::Fine {
-                    let e = err_arcsec(&a.snapshot().c_b_n, &c);
+                    let e = euler_err(&a.snapshot().c_b_n, &c);
                     worst = worst.max(e.iter().fold(0.0, |m, v| m.max(v.abs())));
                 }
             }
@@ -167,7 +179,7 @@ fn bias_integrator_off_settles_at_b_over_k1_with_earth_rate_coupling() {
     let bg_b = p.c_s_b * Vector3::new(0.2, -0.4, 0.5) * DEGPH;
     let inp = stationary(&p, Matrix3::identity(), bg_b, Vector3::zeros());
     let a = run(&p, &inp, 430.0);
-    let e = err_arcsec(&a.snapshot().c_b_n, &inp.c_true);
+    let e = euler_err(&a.snapshot().c_b_n, &inp.c_true);
     let b_n = inp.c_true * bg_b;
     let m = Matrix3::identity() * p.k1 + skew(&p.w_ie_n_radps);
     let coupled = m.try_inverse().unwrap() * b_n / ARCSEC;
@@ -189,7 +201,7 @@ fn bias_integrator_off_settles_at_b_over_k1_with_earth_rate_coupling() {
     // with the integrator on, the same input converges to the truth
     p.bias_integrator = true;
     let a = run(&p, &inp, 430.0);
-    let e = err_arcsec(&a.snapshot().c_b_n, &inp.c_true);
+    let e = euler_err(&a.snapshot().c_b_n, &inp.c_true);
     assert!(e.iter().all(|v| v.abs() < 0.01), "{e:?}");
 }
 
@@ -232,14 +244,7 @@ fn lost_samples_do_not_change_the_steady_state() {
         k += n;
         i += 1;
     }
-    let e1 = err_arcsec(&full.snapshot().c_b_n, &inp.c_true);
-    let e2 = err_arcsec(&a.snapshot().c_b_n, &inp.c_true);
-    let db = (full.snapshot().bias_gyro_b_radps - a.snapshot().bias_gyro_b_radps).norm() / DEGPH;
-    println!("no loss {e1:?}, with loss {e2:?}, bias difference {db:e} deg/h");
-    for j in 0..3 {
-        assert!((e1[j] - e2[j]).abs() < 0.01);
-    }
-    assert!(db < 1e-4);
+    assert_same_estimate("no loss against with loss", (&full, &a), &inp, 0.01, 1e-4);
     assert_eq!(a.snapshot().intervals_used, 43_000);
 }
 
@@ -259,14 +264,8 @@ fn restore_resumes_from_the_snapshot() {
             a.step(&inp.dtheta, &inp.dv, 1);
             b.step(&inp.dtheta, &inp.dv, 1);
         }
-        let ea = err_arcsec(&a.snapshot().c_b_n, &inp.c_true);
-        let eb = err_arcsec(&b.snapshot().c_b_n, &inp.c_true);
-        let db = (a.snapshot().bias_gyro_b_radps - b.snapshot().bias_gyro_b_radps).norm() / DEGPH;
-        println!("{filter:?}: uninterrupted {ea:?}, restored {eb:?}, bias diff {db:e} deg/h");
-        for j in 0..3 {
-            assert!((ea[j] - eb[j]).abs() < 0.1);
-        }
-        assert!(db < 1e-3);
+        let what = format!("{filter:?}: uninterrupted against restored");
+        assert_same_estimate(&what, (&a, &b), &inp, 0.1, 1e-3);
         // a corrupt snapshot is refused, not panicked on
         let mut bad = snap;
         bad.c_b_n[(0, 0)] = f64::NAN;

@@ -89,7 +89,8 @@ pub fn deflection_arcsec(g_true_n: &Vector3<f64>, g_model_n: &Vector3<f64>) -> (
     (e.x / ARCSEC, e.y / ARCSEC)
 }
 
-fn euler_err(c_est: &Matrix3<f64>, c_true: &Matrix3<f64>) -> [f64; 3] {
+/// Euler errors (estimated − true), roll/pitch/yaw in arcsec.
+pub fn euler_err(c_est: &Matrix3<f64>, c_true: &Matrix3<f64>) -> [f64; 3] {
     let (r, p, y) = euler321_from_dcm(c_est);
     let (rt, pt, yt) = euler321_from_dcm(c_true);
     [
@@ -99,11 +100,17 @@ fn euler_err(c_est: &Matrix3<f64>, c_true: &Matrix3<f64>) -> [f64; 3] {
     ]
 }
 
+/// The alignment service as the simulated chain starts it: from the flight software of
+/// `sc`, with the scenario's test perturbation of the coarse result.
+pub fn service(sc: &Scenario) -> AlignmentService {
+    AlignmentService::new(&sc.flight_software())
+        .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad())
+}
+
 /// Run the pad phase of `sc` through the service.
 pub fn run_pad(sc: &Scenario) -> PadRun {
     let mut sim = SensorSim::new(sc).expect("scenario");
-    let mut svc = AlignmentService::new(&sc.flight_software())
-        .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
+    let mut svc = service(sc);
     let params = svc.params().clone();
     let site = sim.site();
     let c_e_n = c_n_e(site.lat_rad, site.lon_rad).transpose();

@@ -10,6 +10,9 @@ use padnav_config::Scenario;
 use padnav_sensor::SensorSim;
 use std::hint::black_box;
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 fn bench(c: &mut Criterion) {
     let sc = Scenario::default();
     c.bench_function("sensor sim step (pad, sway north)", |b| {
@@ -47,45 +50,12 @@ fn bench(c: &mut Criterion) {
     file_step(c);
 }
 
-/// A recording of 100 s at 100 Hz (IMU increments, 1 Hz optical, a truth row per sample, at
-/// the precision `padnav fly --imu-csv` writes) in a scratch folder.
-fn recording(dir: &std::path::Path) -> Scenario {
-    use std::fmt::Write;
-    let mut imu = format!("{}\n", padnav_sensor::replay::IMU_HEADER);
-    let mut opt = format!("{}\n", padnav_sensor::file::OPTICAL_HEADER);
-    let mut truth = format!("{}\n", padnav_sensor::file::TRUTH_HEADER);
-    for k in 1..=10_000u64 {
-        let t = k as f64 * 0.01;
-        writeln!(
-            imu,
-            "{t},7.292115e-7,1.5e-8,-2.25e-9,-0.0980665,1.2e-6,-3.4e-7"
-        )
-        .unwrap();
-        if k % 100 == 0 {
-            writeln!(opt, "{t},170.00055555555556,2").unwrap();
-        }
-        writeln!(truth, "{t},34.430000000000007,127.53000000000001,0.012345678901234,0.00012345678901234,-0.00023456789012345,0.000345678901234,0.0012345678901234,89.999876543210987,170.00012345678901").unwrap();
-    }
-    let mut sc = Scenario::default();
-    sc.sensor.source = padnav_config::SourceKind::File;
-    for (name, text, slot) in [
-        ("imu.csv", imu, &mut sc.sensor.imu_csv),
-        ("optical.csv", opt, &mut sc.sensor.optical_csv),
-        ("truth.csv", truth, &mut sc.sensor.truth_csv),
-    ] {
-        let p = dir.join(name);
-        std::fs::write(&p, text).unwrap();
-        *slot = Some(p.display().to_string());
-    }
-    sc.sensor.liftoff_s = Some(50.0);
-    sc
-}
-
 fn file_step(c: &mut Criterion) {
     use padnav_sensor::file::FileSource;
     let dir = std::env::temp_dir().join(format!("padnav-bench-file-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let sc = recording(&dir);
+    // 100 s at 100 Hz, lift-off at 50 s
+    let sc = common::recording(&dir, 10_000, 50.0);
     c.bench_function("sensor file step (IMU + optical + truth rows)", |b| {
         // only the steps are timed: the check pass of a re-opened recording is not a step
         b.iter_custom(|iters| {

@@ -6,6 +6,9 @@ use padnav_config::Scenario;
 use padnav_sensor::SensorSim;
 use padnav_testkit::allocs;
 
+mod common;
+use common::recording;
+
 #[global_allocator]
 static GLOBAL: padnav_testkit::CountingAlloc = padnav_testkit::CountingAlloc;
 
@@ -46,47 +49,6 @@ fn sensor_steps_allocate_nothing_on_the_pad_or_in_flight() {
     );
 }
 
-/// A recording of `n` samples at 100 Hz in `dir`: IMU increments (1 g on −x_S, an Earth-rate
-/// sized gyro increment), a 1 Hz optical file and a truth row per sample, at full precision
-/// (the longest rows `padnav fly --imu-csv` writes).
-fn recording(dir: &std::path::Path, n: u64) -> Scenario {
-    use std::fmt::Write;
-    let (mut imu, mut opt, mut truth) = (
-        format!("{}\n", padnav_sensor::replay::IMU_HEADER),
-        format!("{}\n", padnav_sensor::file::OPTICAL_HEADER),
-        format!("{}\n", padnav_sensor::file::TRUTH_HEADER),
-    );
-    for k in 1..=n {
-        let t = k as f64 * 0.01;
-        writeln!(
-            imu,
-            "{t},7.292115e-7,1.5e-8,-2.25e-9,-0.0980665,1.2e-6,-3.4e-7"
-        )
-        .unwrap();
-        if k % 100 == 0 {
-            writeln!(opt, "{t},170.00055555555556,2").unwrap();
-        }
-        writeln!(
-            truth,
-            "{t},34.430000000000007,127.53000000000001,0.012345678901234,0.00012345678901234,-0.00023456789012345,0.000345678901234,0.0012345678901234,89.999876543210987,170.00012345678901"
-        )
-        .unwrap();
-    }
-    let mut sc = Scenario::default();
-    sc.sensor.source = padnav_config::SourceKind::File;
-    for (name, text, slot) in [
-        ("imu.csv", imu, &mut sc.sensor.imu_csv),
-        ("optical.csv", opt, &mut sc.sensor.optical_csv),
-        ("truth.csv", truth, &mut sc.sensor.truth_csv),
-    ] {
-        let p = dir.join(name);
-        std::fs::write(&p, text).unwrap();
-        *slot = Some(p.display().to_string());
-    }
-    sc.sensor.liftoff_s = Some(10.0);
-    sc
-}
-
 #[test]
 fn the_file_source_streams_allocation_free_and_holds_no_rows() {
     use padnav_sensor::file::FileSource;
@@ -96,7 +58,7 @@ fn the_file_source_streams_allocation_free_and_holds_no_rows() {
     // memory does not grow with the recording (60 s and 600 s of samples)
     let mut opened = Vec::new();
     for n in [6_000u64, 60_000] {
-        let sc = recording(&dir, n);
+        let sc = recording(&dir, n, 10.0);
         let before = allocs();
         let f = FileSource::open(&sc).unwrap();
         opened.push(allocs() - before);
@@ -109,7 +71,7 @@ fn the_file_source_streams_allocation_free_and_holds_no_rows() {
         "allocations opening 6,000 and 60,000 rows"
     );
     // the 100 Hz step: after the first samples (the line buffers' first growth), nothing
-    let mut f = FileSource::open(&recording(&dir, 6_000)).unwrap();
+    let mut f = FileSource::open(&recording(&dir, 6_000, 10.0)).unwrap();
     for _ in 0..10 {
         f.next_sample().unwrap().unwrap();
     }

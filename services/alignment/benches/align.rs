@@ -21,6 +21,32 @@ fn scenario(filter: FilterKind) -> Scenario {
     s
 }
 
+/// The filter's name in the bench names.
+fn filter_name(filter: FilterKind) -> &'static str {
+    match filter {
+        FilterKind::Pi => "pi",
+        FilterKind::PiScheduled => "pi_scheduled",
+        FilterKind::Kf => "kf",
+    }
+}
+
+/// The aligner of `filter` as the service starts it (the scenario's test perturbation of
+/// the coarse result), its optical azimuth 0.
+fn aligner(filter: FilterKind) -> (AlignParams, Aligner) {
+    let sc = scenario(filter);
+    let p = AlignParams::from_flight(&sc.flight_software());
+    let mut a = Aligner::new(&p);
+    a.set_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
+    a.set_optical_yaw(0.0);
+    (p, a)
+}
+
+/// The alignment service of `sc` as the simulated chain starts it.
+fn service(sc: &Scenario) -> AlignmentService {
+    AlignmentService::new(&sc.flight_software())
+        .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad())
+}
+
 /// One increment in B: (Δθ rad, Δv m/s).
 type Increment = (Vector3<f64>, Vector3<f64>);
 
@@ -59,21 +85,13 @@ fn bench_steps(c: &mut Criterion) {
     let warm = 20_000; // 170 s into fine alignment: steady state
     let mut group = c.benchmark_group("align");
     for filter in [FilterKind::Pi, FilterKind::PiScheduled, FilterKind::Kf] {
-        let p = AlignParams::from_flight(&scenario(filter).flight_software());
-        let mut a = Aligner::new(&p);
-        a.set_coarse_perturbation_for_test(scenario(filter).coarse_perturbation_rad());
-        a.set_optical_yaw(0.0);
+        let (_, mut a) = aligner(filter);
         for (dth, dv) in &inc[..warm] {
             a.step(dth, dv, 1);
         }
         let steady = &inc[warm..];
         let mut i = 0usize;
-        let name = match filter {
-            FilterKind::Pi => "pi_step",
-            FilterKind::PiScheduled => "pi_scheduled_step",
-            FilterKind::Kf => "kf_step",
-        };
-        group.bench_function(name, |b| {
+        group.bench_function(format!("{}_step", filter_name(filter)), |b| {
             b.iter(|| {
                 let (dth, dv) = &steady[i];
                 i += 1;
@@ -87,12 +105,7 @@ fn bench_steps(c: &mut Criterion) {
     // the scheduled PI inside its schedule: from fine start through the scheduled gains,
     // a fresh copy of the aligner at fine start for every pass (the copy is not timed)
     {
-        let p = AlignParams::from_flight(&scenario(FilterKind::PiScheduled).flight_software());
-        let mut a = Aligner::new(&p);
-        a.set_coarse_perturbation_for_test(
-            scenario(FilterKind::PiScheduled).coarse_perturbation_rad(),
-        );
-        a.set_optical_yaw(0.0);
+        let (p, mut a) = aligner(FilterKind::PiScheduled);
         let coarse = p.coarse_samples as usize;
         for (dth, dv) in &inc[..coarse] {
             a.step(dth, dv, 1);
@@ -118,8 +131,7 @@ fn bench_steps(c: &mut Criterion) {
     }
     // the service path: decode + S→B + PI step + state message (euler, CRC seal)
     {
-        let mut svc = AlignmentService::new(&sc.flight_software())
-            .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
+        let mut svc = service(&sc);
         for s in &raw[..warm] {
             svc.on_imu(s);
         }
@@ -159,16 +171,11 @@ fn bench_pad_phase(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(10));
     for filter in [FilterKind::Pi, FilterKind::PiScheduled, FilterKind::Kf] {
         let sc = scenario(filter);
-        let name = match filter {
-            FilterKind::Pi => "pad_phase_430s_with_sim_pi",
-            FilterKind::PiScheduled => "pad_phase_430s_with_sim_pi_scheduled",
-            FilterKind::Kf => "pad_phase_430s_with_sim_kf",
-        };
+        let name = format!("pad_phase_430s_with_sim_{}", filter_name(filter));
         group.bench_function(name, |b| {
             b.iter(|| {
                 let mut sim = SensorSim::new(&sc).expect("scenario");
-                let mut svc = AlignmentService::new(&sc.flight_software())
-                    .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad());
+                let mut svc = service(&sc);
                 let n = sc.pad_samples();
                 while let Some(o) = sim.next_sample() {
                     if o.imu.header.seq > n {

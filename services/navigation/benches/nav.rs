@@ -15,6 +15,9 @@ use padnav_nav::{NavInit, NavParams, NavigationService, Navigator};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
+#[path = "../../../shared/messages/benches/common/payloads.rs"]
+mod payloads;
+
 fn navigator() -> Navigator {
     let p = NavParams::from_flight(&Scenario::default().flight_software());
     let init = NavInit::from_geodetic(
@@ -39,33 +42,36 @@ fn increments(k: u64) -> (Vector3<f64>, Vector3<f64>) {
     )
 }
 
+/// Bench `name`: one navigator stepping through `inc` (from its start again at its end),
+/// `after` each step.
+fn bench_steps<R>(
+    c: &mut Criterion,
+    name: &str,
+    inc: &[(Vector3<f64>, Vector3<f64>)],
+    mut after: impl FnMut(&Navigator) -> R,
+) {
+    c.bench_function(name, |b| {
+        let mut nav = navigator();
+        let mut k = 0usize;
+        b.iter(|| {
+            let (th, dv) = &inc[k % inc.len()];
+            k += 1;
+            nav.step(black_box(th), black_box(dv), 1);
+            after(&nav)
+        })
+    });
+}
+
 fn bench(c: &mut Criterion) {
     let inc: Vec<_> = (0..54_000u64).map(increments).collect();
 
-    c.bench_function("nav step + geodetic solution", |b| {
-        let mut nav = navigator();
-        let mut k = 0usize;
-        b.iter(|| {
-            let (th, dv) = &inc[k % inc.len()];
-            k += 1;
-            nav.step(black_box(th), black_box(dv), 1);
-            // sink the 272-byte solution by reference: `black_box(value)` would add a memcpy
-            // of it (~50 instructions) to every iteration
-            let sol = nav.solution();
-            black_box(&sol);
-        })
+    bench_steps(c, "nav step + geodetic solution", &inc, |nav| {
+        // sink the 272-byte solution by reference: `black_box(value)` would add a memcpy
+        // of it (~50 instructions) to every iteration
+        let sol = nav.solution();
+        black_box(&sol);
     });
-
-    c.bench_function("nav step only", |b| {
-        let mut nav = navigator();
-        let mut k = 0usize;
-        b.iter(|| {
-            let (th, dv) = &inc[k % inc.len()];
-            k += 1;
-            nav.step(black_box(th), black_box(dv), 1);
-            black_box(nav.r_e_m())
-        })
-    });
+    bench_steps(c, "nav step only", &inc, |nav| black_box(nav.r_e_m()));
 
     c.bench_function("ecef_to_geodetic", |b| {
         let r = Vector3::new(-3_200_123.4, 4_170_456.7, 3_587_890.1);
@@ -103,15 +109,7 @@ fn bench(c: &mut Criterion) {
     ] {
         c.bench_function(name, |b| {
             let sample = |seq: u64| {
-                let k = seq as i64;
-                let mut s = ImuSample {
-                    gyro_counts: [3 * k, -k, 17 * k],
-                    accel_counts: [-147 * k, 2 * k, -k],
-                    gyro_quantum_rad: 9.696e-6,
-                    accel_quantum_mps: 0.0017,
-                    ..Default::default()
-                };
-                s.header.seq = seq;
+                let mut s = payloads::imu(seq);
                 s.seal();
                 s
             };

@@ -3,50 +3,19 @@
 //! (`Recorder::write`: length, topic, receive time, payload, CRC-32) into a `Vec`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use padnav_messages::{ImuSample, Message, NavState};
+use padnav_messages::Message;
 use padnav_telemetry::ccsds::{encode, MAX_PACKET_LEN};
 use padnav_telemetry::record::Recorder;
 use padnav_telemetry::timecode::MissionClock;
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
+#[path = "../../../shared/messages/benches/common/payloads.rs"]
+mod payloads;
+
 /// The mission clock of a run starting 2026-12-19T00:00:00Z, 100 Hz.
 static CLOCK: std::sync::LazyLock<MissionClock> =
     std::sync::LazyLock::new(|| MissionClock::new(1_797_638_400_000_000_000, 37, 10_000_000));
-
-fn imu(seq: u64) -> ImuSample {
-    let k = seq as i64;
-    let mut s = ImuSample {
-        gyro_counts: [3 * k, -k, 17 * k],
-        accel_counts: [-147 * k, 2 * k, -k],
-        gyro_quantum_rad: 9.696e-6,
-        accel_quantum_mps: 0.0017,
-        ..Default::default()
-    };
-    s.header.seq = seq;
-    s.header.sample_seq = seq;
-    s.seal();
-    s
-}
-
-fn nav(seq: u64) -> NavState {
-    let x = seq as f64;
-    let mut m = NavState {
-        r_e_m: [-3_200_123.4 + x, 4_170_456.7, 3_587_890.1 - x],
-        v_e_mps: [120.5, -310.25, 880.0],
-        c_b_e: [[0.1, -0.2, 0.97], [0.3, 0.94, 0.1], [-0.95, 0.28, 0.12]],
-        lat_rad: 0.59,
-        lon_rad: 2.22,
-        h_m: 85_000.0 + x,
-        v_ned_mps: [-800.0, 140.0, -420.0],
-        rpy_rad: [0.01, 0.6, 2.9],
-        samples_integrated: seq,
-        ..Default::default()
-    };
-    m.header.seq = seq;
-    m.seal();
-    m
-}
 
 /// Records per timed batch: the buffer is allocated and touched before timing, so the
 /// bench sees the write path, not page faults or `Vec` growth.
@@ -82,28 +51,32 @@ fn bench_recorder<M: Message>(
     });
 }
 
-fn bench(c: &mut Criterion) {
-    let mut g = c.benchmark_group("telemetry");
-    let (s, m) = (imu(4_321), nav(4_321));
+/// Bench encoding `m` into one space packet, its time code included, as `name`.
+fn bench_encode<M: Message>(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    m: &M,
+) {
     let mut buf = [0u8; MAX_PACKET_LEN];
-
-    g.bench_function("ccsds encode ImuSample", |b| {
+    g.bench_function(name, |b| {
         let mut seq = 0u16;
         b.iter(|| {
             seq = seq.wrapping_add(1);
             // the time code is part of every packet's cost
-            let t = CLOCK.cuc_of(ImuSample::TOPIC, bytemuck::bytes_of(black_box(&s)));
-            black_box(encode(black_box(&s), seq, t, &mut buf).expect("fits"))
+            let t = CLOCK.cuc_of(M::TOPIC, bytemuck::bytes_of(black_box(m)));
+            black_box(encode(black_box(m), seq, t, &mut buf).expect("fits"))
         })
     });
-    g.bench_function("ccsds encode NavState", |b| {
-        let mut seq = 0u16;
-        b.iter(|| {
-            seq = seq.wrapping_add(1);
-            let t = CLOCK.cuc_of(NavState::TOPIC, bytemuck::bytes_of(black_box(&m)));
-            black_box(encode(black_box(&m), seq, t, &mut buf).expect("fits"))
-        })
-    });
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("telemetry");
+    let mut s = payloads::imu(4_321);
+    s.seal();
+    let mut m = payloads::nav(4_321);
+    m.seal();
+    bench_encode(&mut g, "ccsds encode ImuSample", &s);
+    bench_encode(&mut g, "ccsds encode NavState", &m);
     bench_recorder(&mut g, "recorder write ImuSample", s);
     bench_recorder(&mut g, "recorder write NavState", m);
     g.finish();

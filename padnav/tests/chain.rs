@@ -11,16 +11,10 @@ use padnav_messages::{NavState, Topic};
 use padnav_runtime::Mode;
 
 mod common;
-use common::{short_mission, Scratch};
-
-/// The state of a NavState without the transport's stamps (t_pub_ns, t_in_ns, crc).
-fn state_bytes(n: &NavState) -> Vec<u8> {
-    let mut m = *n;
-    m.header.t_pub_ns = 0;
-    m.header.t_in_ns = 0;
-    m.header.crc = 0;
-    bytemuck::bytes_of(&m).to_vec()
-}
+use common::{
+    all_output, assert_success, mission, padnav, run_dir, run_summary, scenario_file,
+    short_mission, spawn_realtime, ten_second_mission, unstamped, Scratch,
+};
 
 #[test]
 fn processes_threads_and_plain_loop_are_byte_identical() {
@@ -52,15 +46,15 @@ fn processes_threads_and_plain_loop_are_byte_identical() {
         "multi-process run lost navigation states"
     );
     for i in 0..n {
-        let p = state_bytes(&plain.nav[i]);
+        let p = unstamped(&plain.nav[i]);
         assert_eq!(
             p,
-            state_bytes(&threads.nav[i]),
+            unstamped(&threads.nav[i]),
             "crossbeam run differs at nav state {i}"
         );
         assert_eq!(
             p,
-            state_bytes(&procs.nav[i]),
+            unstamped(&procs.nav[i]),
             "iceoryx2 run differs at nav state {i}"
         );
     }
@@ -121,16 +115,13 @@ fn handoff_integrity_and_no_sample_skipped() {
     // initial attitude = handoff bit for bit: one step of the same navigation from that
     // attitude reproduces the recorded first state exactly (the plain loop did just that)
     let plain = run_mission(&sc, HandoffSource::Alignment, false).expect("plain loop");
-    assert_eq!(state_bytes(&plain.nav[0]), state_bytes(&o.nav[0]));
+    assert_eq!(unstamped(&plain.nav[0]), unstamped(&o.nav[0]));
 }
 
 #[test]
 fn realtime_run_completes_in_order() {
     let scratch = Scratch::new("chain");
-    let mut sc = Scenario::default();
-    sc.run.coarse_duration_s = 5.0;
-    sc.run.pad_duration_s = 10.0;
-    sc.run.flight_duration_s = 10.0;
+    let sc = mission(5.0, 10.0, 10.0);
     let run = run_processes(&sc, Mode::Realtime, scratch.path(), false).expect("real-time run");
     let o = decode(&run.recording().expect("the run's recording"));
     let imu = o.accounting.get(Topic::ImuSamples).expect("imu recorded");
@@ -205,10 +196,9 @@ fn realtime_run_completes_in_order() {
 #[test]
 fn a_sigkilled_tree_leaves_nothing_that_blocks_the_next_run() {
     let scratch = Scratch::new("chain");
-    let exe = env!("CARGO_BIN_EXE_padnav");
     let dir = scratch.join("killed");
     // real time: still going when it is killed (fast mode would have finished)
-    let mut child = std::process::Command::new(exe)
+    let mut child = padnav()
         .args(["run", "--realtime", "--out"])
         .arg(&dir)
         .stdout(std::process::Stdio::null())
@@ -257,7 +247,7 @@ fn children_named(parent: u32, role: &str) -> Vec<u32> {
 /// `padnav run` of the default mission in real time: certainly still going when a test acts
 /// on it (fast mode finishes the whole mission in well under a second).
 fn spawn_run(dir: &std::path::Path) -> std::process::Child {
-    std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
+    padnav()
         .args(["run", "--realtime", "--out"])
         .arg(dir)
         .stdout(std::process::Stdio::null())
@@ -277,15 +267,23 @@ fn wait_for_child(parent: u32, role: &str) -> u32 {
     }
 }
 
-#[test]
-fn a_dead_service_is_reported_by_name_and_fails_the_run() {
-    let scratch = Scratch::new("chain");
-    let run = spawn_run(&scratch.join("dead-child"));
-    let nav = wait_for_child(run.id(), "navigation");
-    // let it attach, then kill it hard
-    std::thread::sleep(std::time::Duration::from_millis(300));
-    unsafe { libc::kill(nav as i32, libc::SIGKILL) };
-    let out = run.wait_with_output().unwrap();
+/// SIGKILL the service `role` of the run `run` once it has run for `after`; the run's
+/// output at its end.
+fn kill_service_after(
+    run: std::process::Child,
+    role: &str,
+    after: std::time::Duration,
+) -> std::process::Output {
+    let pid = wait_for_child(run.id(), role);
+    std::thread::sleep(after);
+    unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+    run.wait_with_output().unwrap()
+}
+
+/// A real-time run in `dir` whose navigation is SIGKILLed `after` it started: the run
+/// fails, and its stderr names the dead service and its signal.
+fn assert_killed_navigation_is_named(dir: &std::path::Path, after: std::time::Duration) {
+    let out = kill_service_after(spawn_run(dir), "navigation", after);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "the run must fail");
     assert!(
@@ -294,21 +292,21 @@ fn a_dead_service_is_reported_by_name_and_fails_the_run() {
     );
 }
 
+#[test]
+fn a_dead_service_is_reported_by_name_and_fails_the_run() {
+    let scratch = Scratch::new("chain");
+    // let it attach, then kill it hard
+    let attached = std::time::Duration::from_millis(300);
+    assert_killed_navigation_is_named(&scratch.join("dead-child"), attached);
+}
+
 /// Killed at once, before it could attach: the handshake times out, and the error still
 /// names the service and its signal.
 #[test]
 fn a_service_dead_before_it_attached_is_named() {
     let scratch = Scratch::new("chain");
-    let run = spawn_run(&scratch.join("dead-before-attach"));
-    let nav = wait_for_child(run.id(), "navigation");
-    unsafe { libc::kill(nav as i32, libc::SIGKILL) };
-    let out = run.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "the run must fail");
-    assert!(
-        err.contains("navigation") && err.contains("signal 9"),
-        "stderr does not name the dead service and its signal: {err}"
-    );
+    let at_once = std::time::Duration::ZERO;
+    assert_killed_navigation_is_named(&scratch.join("dead-before-attach"), at_once);
 }
 
 #[test]
@@ -422,23 +420,6 @@ fn udp_downlink_matches_the_recording_with_continuous_counts() {
     assert!(xtce.contains("SpaceSystem") && xtce.contains("imu_samples_gyro_counts_0"));
 }
 
-/// A 10 s mission (3 s coarse, 2 s fine, 5 s of flight) without downlink, for real-time runs.
-fn ten_second_mission() -> Scenario {
-    let mut sc = Scenario::default();
-    sc.run.coarse_duration_s = 3.0;
-    sc.run.pad_duration_s = 5.0;
-    sc.run.flight_duration_s = 5.0;
-    sc.telemetry.downlink = false;
-    sc
-}
-
-/// Write a scenario where a `padnav run` child process can read it.
-fn scenario_file(scratch: &Scratch, sc: &Scenario, name: &str) -> std::path::PathBuf {
-    let p = scratch.join(format!("{name}.toml"));
-    std::fs::write(&p, toml::to_string(sc).unwrap()).unwrap();
-    p
-}
-
 /// The navigation's own account of its last state (`navigation.json` in run folder `d`)
 /// equals the plain loop's last state bit for bit.
 fn assert_final_state_is_the_plain_loops(d: &std::path::Path, sc: &Scenario) {
@@ -458,40 +439,6 @@ fn assert_final_state_is_the_plain_loops(d: &std::path::Path, sc: &Scenario) {
     }
 }
 
-/// Start `padnav run --realtime` on `sc` (written to `<name>.toml`) with `extra` options,
-/// output to `dir`, stdout and stderr captured.
-fn spawn_realtime(
-    scratch: &Scratch,
-    sc: &Scenario,
-    name: &str,
-    extra: &[&str],
-    dir: &std::path::Path,
-) -> std::process::Child {
-    std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
-        .args(["run", "--realtime"])
-        .args(extra)
-        .arg("--scenario")
-        .arg(scenario_file(scratch, sc, name))
-        .arg("--out")
-        .arg(dir)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("start padnav run")
-}
-
-/// The one run folder `padnav run --out dir` made.
-fn run_dir(dir: &std::path::Path) -> std::path::PathBuf {
-    let mut runs: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.is_dir())
-        .collect();
-    assert_eq!(runs.len(), 1, "one run folder in {}", dir.display());
-    runs.pop().unwrap()
-}
-
 /// Telemetry SIGKILLed mid-run (real time): the flight software goes on to the end with
 /// exactly the fault-free result (the navigation's own final state equals the plain loop's
 /// bit for bit), flightctl reports the loss, and the recording reads up to its last
@@ -500,14 +447,9 @@ fn run_dir(dir: &std::path::Path) -> std::path::PathBuf {
 fn killing_telemetry_mid_run_leaves_the_chain_unaffected() {
     let scratch = Scratch::new("chain");
     let sc = ten_second_mission();
-    let dir = scratch.join(format!("kill-telemetry-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let run = spawn_realtime(&scratch, &sc, "kill-telemetry", &[], &dir);
-    let tlm = wait_for_child(run.id(), "telemetry");
+    let (run, dir) = spawn_realtime(&scratch, &sc, "kill-telemetry", &[]);
     // services start within ~1 s; the 10 s mission then runs; kill 4 s in
-    std::thread::sleep(std::time::Duration::from_millis(4000));
-    unsafe { libc::kill(tlm as i32, libc::SIGKILL) };
-    let out = run.wait_with_output().unwrap();
+    let out = kill_service_after(run, "telemetry", std::time::Duration::from_millis(4000));
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     // the flight goes on without its recorder: DEGRADED (exit 4), not FAILED
@@ -565,21 +507,16 @@ fn padnav_run_writes_a_report_that_matches_its_summary() {
     let sc = ten_second_mission();
     let dir = scratch.join(format!("report-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
+    let out = padnav()
         .args(["run", "--realtime", "--scenario"])
         .arg(scenario_file(&scratch, &sc, "report"))
         .arg("--out")
         .arg(&dir)
         .output()
         .expect("padnav run");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out, "padnav run");
     let d = run_dir(&dir);
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    let summary = run_summary(&d);
     let html = std::fs::read_to_string(d.join("report.html")).unwrap();
     for id in padnav::report::FIGURE_IDS {
         let at = html
@@ -648,13 +585,9 @@ fn a_crashed_navigation_is_restarted_and_catches_up_exactly() {
     let scratch = Scratch::new("chain");
     let mut sc = ten_second_mission();
     sc.run.restart_crashed = true;
-    let dir = scratch.join("crash-navigation");
-    let run = spawn_realtime(&scratch, &sc, "crash-navigation", &[], &dir);
-    let nav_pid = wait_for_child(run.id(), "navigation");
+    let (run, dir) = spawn_realtime(&scratch, &sc, "crash-navigation", &[]);
     // services start within ~1 s, liftoff 5 s later: kill 7.5 s in, in flight
-    std::thread::sleep(std::time::Duration::from_millis(7500));
-    unsafe { libc::kill(nav_pid as i32, libc::SIGKILL) };
-    let out = run.wait_with_output().unwrap();
+    let out = kill_service_after(run, "navigation", std::time::Duration::from_millis(7500));
     let stderr = String::from_utf8_lossy(&out.stderr);
     // a crash the plan did not ask for, recovered: the run goes on, DEGRADED (exit 4)
     assert_eq!(out.status.code(), Some(4), "the run goes on: {stderr}");
@@ -665,8 +598,7 @@ fn a_crashed_navigation_is_restarted_and_catches_up_exactly() {
     let d = run_dir(&dir);
     assert_final_state_is_the_plain_loops(&d, &sc);
     // the summary counts the restart
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    let summary = run_summary(&d);
     let restarted = summary["detections"]
         .as_array()
         .unwrap()
@@ -682,28 +614,21 @@ fn a_crashed_navigation_is_restarted_and_catches_up_exactly() {
 fn an_operator_switches_a_fault_off_while_the_run_goes_on() {
     let scratch = Scratch::new("chain");
     let sc = ten_second_mission();
-    let dir = scratch.join("switch");
-    let exe = env!("CARGO_BIN_EXE_padnav");
-    let run = spawn_realtime(
+    let (run, dir) = spawn_realtime(
         &scratch,
         &sc,
         "switch",
         &["--fault", "imu/samples:drop:p=0.2"],
-        &dir,
     );
     wait_for_child(run.id(), "sensor");
     std::thread::sleep(std::time::Duration::from_millis(3000));
     let d = run_dir(&dir);
-    let sw = std::process::Command::new(exe)
+    let sw = padnav()
         .args(["faults", "switch", "--fault", "0", "--off", "--run"])
         .arg(&d)
         .output()
         .unwrap();
-    assert!(
-        sw.status.success(),
-        "switch: {}",
-        String::from_utf8_lossy(&sw.stderr)
-    );
+    assert_success(&sw, "padnav faults switch");
     let out = run.wait_with_output().unwrap();
     // the drops before the switch make the run DEGRADED (exit 4), not FAILED
     assert_eq!(
@@ -779,11 +704,7 @@ fn a_child_of_another_build_is_refused_by_name() {
         .arg(scratch.join("foreign"))
         .output()
         .expect("start padnav run");
-    let all = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let all = all_output(&out);
     assert_eq!(
         out.status.code(),
         Some(5),

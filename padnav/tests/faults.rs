@@ -10,14 +10,16 @@
 //! both consumers and a run with it on the alignment only — the same handoff, bit for bit.
 
 mod common;
-use common::{short_mission, Scratch};
+use common::{short_mission, unstamped, Scratch};
 use nalgebra::{Matrix3, Vector3};
 use padnav::chain::processes::run_processes;
 use padnav::chain::{decode, ChainRun, Decoded};
 use padnav::faults::{gather, prepare, recording_detections, RunDetections};
 use padnav_config::Scenario;
 use padnav_messages::status::{self, EventKind};
-use padnav_messages::{AlignHandoff, AlignState, ImuSample, Message, NavState, Topic};
+use padnav_messages::{
+    AlignHandoff, AlignState, ImuSample, Message, NavState, SequenceEvent, Topic,
+};
 use padnav_runtime::Mode;
 
 struct Run {
@@ -79,6 +81,32 @@ fn nav_diff(a: &Run, b: &Run) -> (f64, f64) {
         (Vector3::from(x.r_e_m) - Vector3::from(y.r_e_m)).norm(),
         (Vector3::from(x.v_e_mps) - Vector3::from(y.v_e_mps)).norm(),
     )
+}
+
+/// The alignment's states in the run's recording, in order.
+fn align_states(r: &Run) -> Vec<AlignState> {
+    r.run
+        .recording()
+        .expect("the run's recording")
+        .records
+        .iter()
+        .filter_map(|x| x.decode::<AlignState>())
+        .collect()
+}
+
+/// The first sequence event of `kind` the run recorded.
+fn first_event(r: &Run, kind: EventKind) -> Option<&SequenceEvent> {
+    r.out.events.iter().find(|e| e.kind == kind as u32)
+}
+
+/// The run's first fault was injected more than 100 times, and each consumer of the IMU
+/// samples counted every injection as an event of `kind`; `what` says what was counted.
+fn assert_every_injection_counted(r: &Run, kind: EventKind, what: &str) {
+    let n = injected(r, 0);
+    assert!(n > 100);
+    for who in ["alignment", "navigation", "telemetry"] {
+        assert_eq!(r.det.get(who, kind, Topic::ImuSamples), n, "{who}: {what}");
+    }
 }
 
 fn injected(r: &Run, index: usize) -> u64 {
@@ -319,51 +347,24 @@ fn nan_inf_and_spikes_are_rejected_counted_and_bridged() {
 fn duplicates_are_ignored_byte_for_byte_and_reordering_is_counted() {
     let free = run_with(&[]);
     let dup = run_with(&["imu/samples:duplicate:p=0.01"]);
-    let n = injected(&dup, 0);
-    assert!(n > 100);
-    for who in ["alignment", "navigation", "telemetry"] {
-        assert_eq!(
-            dup.det.get(who, EventKind::Duplicate, Topic::ImuSamples),
-            n,
-            "{who}: duplicates counted vs injected"
-        );
-    }
+    assert_every_injection_counted(&dup, EventKind::Duplicate, "duplicates counted vs injected");
     // byte-identical results (without the transport's stamps)
-    let strip_nav = |m: &NavState| {
-        let mut m = *m;
-        m.header.t_pub_ns = 0;
-        m.header.t_in_ns = 0;
-        m.header.crc = 0;
-        bytemuck::bytes_of(&m).to_vec()
-    };
     assert_eq!(free.out.nav.len(), dup.out.nav.len());
     for (a, b) in free.out.nav.iter().zip(&dup.out.nav) {
         assert_eq!(
-            strip_nav(a),
-            strip_nav(b),
+            unstamped(a),
+            unstamped(b),
             "nav state {}",
             a.header.sample_seq
         );
     }
-    let strip_h = |m: &AlignHandoff| {
-        let mut m = *m;
-        m.header.t_pub_ns = 0;
-        m.header.t_in_ns = 0;
-        m.header.crc = 0;
-        bytemuck::bytes_of(&m).to_vec()
-    };
-    assert_eq!(strip_h(&handoff(&free)), strip_h(&handoff(&dup)));
+    assert_eq!(unstamped(&handoff(&free)), unstamped(&handoff(&dup)));
 
     let both = run_with(&["imu/samples:reorder:p=0.01,depth=1"]);
     let align_only = run_with(&["imu/samples>alignment:reorder:p=0.01,depth=1"]);
-    let n = injected(&both, 0);
-    assert!(n > 100);
+    let what = "late samples counted vs reordered";
+    assert_every_injection_counted(&both, EventKind::OutOfOrder, what);
     for who in ["alignment", "navigation", "telemetry"] {
-        assert_eq!(
-            both.det.get(who, EventKind::OutOfOrder, Topic::ImuSamples),
-            n,
-            "{who}: late samples counted vs reordered"
-        );
         // a late sample fills the gap it left: nothing is lost
         assert_eq!(
             both.det.samples(who, EventKind::Gap, Topic::ImuSamples),
@@ -552,14 +553,7 @@ fn a_killed_alignment_resumes_from_its_last_state() {
     // (re-computed from its checkpoint, before the kill) is in the fine phase, flagged
     // RESUMED, and agrees with the one the killed process had published for that sample
     let kill = sample_at(50.0);
-    let states: Vec<AlignState> = r
-        .run
-        .recording()
-        .expect("the run's recording")
-        .records
-        .iter()
-        .filter_map(|x| x.decode::<AlignState>())
-        .collect();
+    let states = align_states(&r);
     let first_after = states
         .iter()
         .find(|a| a.header.status & status::RESUMED != 0)
@@ -620,12 +614,7 @@ fn a_navigation_down_longer_than_the_history_flags_itself_degraded_with_the_gap(
     let first_seen = restart - padnav_bus::limits::IMU_CATCHUP_HISTORY as u64;
     let gap = first_seen - checkpoint - 1;
     assert_eq!(untopical(&r, "navigation", EventKind::Degraded).0, 1);
-    let ev = r
-        .out
-        .events
-        .iter()
-        .find(|e| e.kind == EventKind::Degraded as u32)
-        .expect("a degraded event");
+    let ev = first_event(&r, EventKind::Degraded).expect("a degraded event");
     assert_eq!(ev.value, gap as f64, "the degraded event's gap length");
     assert_eq!(ev.header.sample_seq, first_seen);
     // and the gap itself, counted on the IMU stream
@@ -718,25 +707,15 @@ fn a_stuck_gyro_axis_is_detected_within_a_second_and_flagged() {
     // the north gyro (y_S: the largest Earth-rate component) stuck at 0 at T−40 s
     let r = run_with(&["imu:stuck:axis=y,sensor=gyro,gyro_degps=0,start_s=60,end_s=63"]);
     let start = sample_at(60.0);
-    let ev = r
-        .out
-        .events
-        .iter()
-        .find(|e| e.kind == EventKind::StuckAxis as u32)
-        .expect("a stuck-axis detection event");
+    let ev = first_event(&r, EventKind::StuckAxis).expect("a stuck-axis detection event");
     assert!(
         ev.header.sample_seq >= start && ev.header.sample_seq - start <= 100,
         "detected at sample {}",
         ev.header.sample_seq
     );
     assert_eq!(ev.value, 1.0, "the event names the y axis of S");
-    let flagged = r
-        .run
-        .recording()
-        .expect("the run's recording")
-        .records
+    let flagged = align_states(&r)
         .iter()
-        .filter_map(|x| x.decode::<AlignState>())
         .filter(|a| a.header.status & status::IMU_FAULT != 0)
         .count();
     assert!(flagged > 0, "no alignment state carried IMU_FAULT");

@@ -6,43 +6,21 @@
 use padnav::chain::decode;
 use padnav::chain::processes::run_processes;
 use padnav_config::{Scenario, SourceKind};
-use padnav_messages::{AlignHandoff, NavState};
 use padnav_runtime::Mode;
-use std::process::Command;
 
 mod common;
-use common::Scratch;
-
-/// A message without the transport's stamps (t_pub_ns, t_in_ns, crc).
-fn strip_nav(n: &NavState) -> Vec<u8> {
-    let mut m = *n;
-    m.header.t_pub_ns = 0;
-    m.header.t_in_ns = 0;
-    m.header.crc = 0;
-    bytemuck::bytes_of(&m).to_vec()
-}
-fn strip_handoff(h: &AlignHandoff) -> Vec<u8> {
-    let mut m = *h;
-    m.header.t_pub_ns = 0;
-    m.header.t_in_ns = 0;
-    m.header.crc = 0;
-    bytemuck::bytes_of(&m).to_vec()
-}
+use common::{assert_success, padnav, run_dir, run_fast, run_summary, unstamped, Scratch};
 
 /// `padnav fly --imu-csv <dir>/imu.csv` on the built-in default mission; the replay
 /// scenario it wrote beside it.
 fn fly_files(scratch: &Scratch) -> std::path::PathBuf {
     let imu = scratch.join("imu.csv");
-    let out = Command::new(env!("CARGO_BIN_EXE_padnav"))
+    let out = padnav()
         .args(["fly", "--imu-csv"])
         .arg(&imu)
         .output()
         .expect("padnav fly runs");
-    assert!(
-        out.status.success(),
-        "padnav fly: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out, "padnav fly");
     for f in [
         "imu.csv",
         "imu-optical.csv",
@@ -78,14 +56,14 @@ fn file_chain_reproduces_the_simulated_chain(file_mode: Mode) {
     assert_eq!(b.nav.len(), n, "file chain: every flight sample");
     for i in 0..n {
         assert_eq!(
-            strip_nav(&a.nav[i]),
-            strip_nav(&b.nav[i]),
+            unstamped(&a.nav[i]),
+            unstamped(&b.nav[i]),
             "nav state {i} differs"
         );
     }
     assert_eq!(
-        strip_handoff(a.handoff.as_ref().expect("handoff (sim)")),
-        strip_handoff(b.handoff.as_ref().expect("handoff (file)")),
+        unstamped(a.handoff.as_ref().expect("handoff (sim)")),
+        unstamped(b.handoff.as_ref().expect("handoff (file)")),
         "the handoff differs"
     );
 }
@@ -117,13 +95,7 @@ fn without_truth_every_product_is_produced_and_no_truth_error_is_printed() {
         .collect();
     let scen = scratch.join("no-truth.toml");
     std::fs::write(&scen, no_truth).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_padnav"))
-        .args(["run", "--fast", "--scenario"])
-        .arg(&scen)
-        .arg("--out")
-        .arg(scratch.join("runs"))
-        .output()
-        .expect("padnav run");
+    let out = run_fast(&scen, &scratch.join("runs"));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         out.status.success(),
@@ -171,15 +143,8 @@ fn without_truth_every_product_is_produced_and_no_truth_error_is_printed() {
         assert!(stdout.contains(want), "`{want}` missing:\n{stdout}");
     }
     assert!(!stdout.contains("INS − truth") && !stdout.contains("true alignment error"));
-    let runs = scratch.join("runs");
-    let dir = std::fs::read_dir(&runs)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .find(|p| p.is_dir())
-        .expect("run folder");
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let dir = run_dir(&scratch.join("runs"));
+    let summary = run_summary(&dir);
     let ft = &summary["flight_test"];
     // the file's 970 fixes (0..=969 s), the 539 in flight compared
     assert_eq!(ft["gps"]["fixes"], 970, "{ft}");
@@ -282,13 +247,7 @@ fn a_gap_is_counted_and_degrades_the_verdict_and_a_bad_row_is_refused() {
             ),
         )
         .unwrap();
-        let out = Command::new(env!("CARGO_BIN_EXE_padnav"))
-            .args(["run", "--fast", "--scenario"])
-            .arg(&s)
-            .arg("--out")
-            .arg(scratch.join("runs"))
-            .output()
-            .expect("padnav run");
+        let out = run_fast(&s, &scratch.join("runs"));
         (
             out.status.code(),
             String::from_utf8_lossy(&out.stdout).into_owned(),

@@ -4,7 +4,7 @@
 //! reproducing `fly`.
 
 mod common;
-use common::Scratch;
+use common::{padnav, Scratch};
 use nalgebra::{Matrix3, Vector3};
 use padnav::chain::plain::{nav_row_msg, run_mission, HandoffSource};
 use padnav::compare::nav_error;
@@ -383,6 +383,34 @@ fn replay_of_the_simulated_imu_reproduces_fly() {
     println!("worst relative difference replay vs fly: {worst:e}");
 }
 
+/// `padnav replay` of `imu` from the initial state `init_text` (written to `<name>.toml` in
+/// `dir`) into `<name>-nav.csv`: its exit code, its stderr, and whether it wrote the file.
+fn replay(
+    dir: &std::path::Path,
+    name: &str,
+    init_text: &str,
+    imu: &std::path::Path,
+) -> (Option<i32>, String, bool) {
+    let init = dir.join(format!("{name}.toml"));
+    std::fs::write(&init, init_text).unwrap();
+    let out_csv = dir.join(format!("{name}-nav.csv"));
+    let out = padnav()
+        .arg("replay")
+        .arg("--imu")
+        .arg(imu)
+        .arg("--initial")
+        .arg(&init)
+        .arg("--out")
+        .arg(&out_csv)
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+        out_csv.exists(),
+    )
+}
+
 #[test]
 fn malformed_replay_file_names_the_line() {
     let scratch = Scratch::new("bad-replay");
@@ -396,18 +424,9 @@ fn malformed_replay_file_names_the_line() {
         ),
     )
     .unwrap();
-    let init = dir.join("init.toml");
-    std::fs::write(&init, "lat_deg = 34.43\nlon_deg = 127.53\nh_m = 0.0\nv_ned_mps = [0.0, 0.0, 0.0]\nrpy_deg = [0.0, 0.0, 0.0]\n").unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
-        .arg("replay")
-        .arg("--imu")
-        .arg(&imu)
-        .arg("--initial")
-        .arg(&init)
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    let init = "lat_deg = 34.43\nlon_deg = 127.53\nh_m = 0.0\nv_ned_mps = [0.0, 0.0, 0.0]\nrpy_deg = [0.0, 0.0, 0.0]\n";
+    let (code, err, _) = replay(dir, "init", init, &imu);
+    assert_ne!(code, Some(0));
     assert!(
         err.contains("bad.csv:3:") && err.contains("column 4"),
         "{err}"
@@ -421,7 +440,6 @@ fn malformed_replay_file_names_the_line() {
 /// naming its key or line, on one stderr line.
 #[test]
 fn replay_refuses_bad_initial_states_and_implausible_increments() {
-    use std::path::Path;
     let scratch = Scratch::new("bad-replay-values");
     let dir = scratch.path();
     let still = |bad_row: Option<usize>| {
@@ -439,72 +457,32 @@ fn replay_refuses_bad_initial_states_and_implausible_increments() {
     let state = |lat: &str, h: &str, extra: &str| {
         format!("lat_deg = {lat}\nlon_deg = 127.53\nh_m = {h}\nv_ned_mps = [0.0, 0.0, 0.0]\nrpy_deg = [0.0, 0.0, 0.0]\nt_s = 0.0\n{extra}")
     };
-    let replay = |name: &str, init_text: &str, imu: &Path| {
-        let init = dir.join(format!("{name}.toml"));
-        std::fs::write(&init, init_text).unwrap();
-        let out_csv = dir.join(format!("{name}-nav.csv"));
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
-            .arg("replay")
-            .arg("--imu")
-            .arg(imu)
-            .arg("--initial")
-            .arg(&init)
-            .arg("--out")
-            .arg(&out_csv)
-            .output()
-            .unwrap();
-        (
-            out.status.code(),
-            String::from_utf8_lossy(&out.stderr).into_owned(),
-            out_csv.exists(),
-        )
-    };
-    let (code, err, wrote) = replay("good", &state("34.43", "0.0", ""), &good_imu);
+    let (code, err, wrote) = replay(dir, "good", &state("34.43", "0.0", ""), &good_imu);
     assert_eq!(code, Some(0), "{err}");
     assert!(wrote);
-    for (name, text, imu, want) in [
-        (
-            "nan-lat",
-            state("nan", "0.0", ""),
-            &good_imu,
-            "lat_deg = NaN".to_string(),
-        ),
-        (
-            "lat-1000",
-            state("1000.0", "0.0", ""),
-            &good_imu,
-            "lat_deg = 1000".to_string(),
-        ),
-        (
-            "twice-identity",
-            state(
-                "34.43",
-                "0.0",
-                "c_b_n = [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.0]]\n",
-            ),
-            &good_imu,
-            "c_b_n".to_string(),
-        ),
-        (
-            "deep",
-            state("34.43", "-1e7", ""),
-            &good_imu,
-            "h_m = -10000000".to_string(),
-        ),
-        (
-            "spike",
-            state("34.43", "0.0", ""),
-            &spike_imu,
-            // the header is line 1, row k is line k + 1
-            format!("{}:21:", spike_imu.display()),
-        ),
-    ] {
-        let (code, err, wrote) = replay(name, &text, imu);
+    let assert_refused = |name: &str, text: &str, imu: &std::path::Path, want: &str| {
+        let (code, err, wrote) = replay(dir, name, text, imu);
         assert_eq!(code, Some(2), "{name}: {err}");
-        assert!(err.contains(&want), "{name}: {err}");
+        assert!(err.contains(want), "{name}: {err}");
         assert_eq!(err.lines().count(), 1, "{name}: one error line: {err}");
         assert!(!wrote, "{name}: refused, yet a navigation file was written");
+    };
+    let twice_identity = "c_b_n = [[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.0]]\n";
+    for (name, text, want) in [
+        ("nan-lat", state("nan", "0.0", ""), "lat_deg = NaN"),
+        ("lat-1000", state("1000.0", "0.0", ""), "lat_deg = 1000"),
+        (
+            "twice-identity",
+            state("34.43", "0.0", twice_identity),
+            "c_b_n",
+        ),
+        ("deep", state("34.43", "-1e7", ""), "h_m = -10000000"),
+    ] {
+        assert_refused(name, &text, &good_imu, want);
     }
+    // the header is line 1, row k is line k + 1
+    let want = format!("{}:21:", spike_imu.display());
+    assert_refused("spike", &state("34.43", "0.0", ""), &spike_imu, &want);
 }
 
 /// The velocity frames of the navigation and truth CSVs (INTERFACES.md, `NAV_HEADER`):

@@ -5,12 +5,10 @@
 
 use padnav::chain::{decode, Outcome};
 use padnav_config::Scenario;
-use padnav_messages::NavState;
 use padnav_runtime::Mode;
-use std::process::Command;
 
 mod common;
-use common::Scratch;
+use common::{run_dir, run_fast, run_summary, unstamped, Scratch};
 
 fn default_mission() -> Scenario {
     Scenario::from_toml(padnav::scenario::DEFAULT_MISSION, "default").expect("default mission")
@@ -93,26 +91,11 @@ fn ins_minus_gps_agrees_with_ins_minus_truth_within_the_gps_accuracy() {
     }
 }
 
-/// A message without the transport's stamps.
-fn strip(n: &NavState) -> Vec<u8> {
-    let mut m = *n;
-    m.header.t_pub_ns = 0;
-    m.header.t_in_ns = 0;
-    m.header.crc = 0;
-    bytemuck::bytes_of(&m).to_vec()
-}
-
 fn run(scratch: &Scratch, name: &str, text: &str) -> (String, std::path::PathBuf) {
     let p = scratch.join(format!("{name}.toml"));
     std::fs::write(&p, text).unwrap();
     let out_dir = scratch.join(format!("runs-{name}"));
-    let out = Command::new(env!("CARGO_BIN_EXE_padnav"))
-        .args(["run", "--fast", "--scenario"])
-        .arg(&p)
-        .arg("--out")
-        .arg(&out_dir)
-        .output()
-        .expect("padnav run");
+    let out = run_fast(&p, &out_dir);
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
     // faults detected make a DEGRADED run (exit 4); the products exist either way
     assert!(
@@ -120,13 +103,7 @@ fn run(scratch: &Scratch, name: &str, text: &str) -> (String, std::path::PathBuf
         "{stdout}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let dir = std::fs::read_dir(&out_dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .find(|p| p.is_dir())
-        .expect("run folder");
-    (stdout, dir)
+    (stdout, run_dir(&out_dir))
 }
 
 /// A GPS outage and GPS faults — messages dropped, corrupted (CRC), and a position jump
@@ -146,8 +123,7 @@ fn gps_outage_and_faults_are_counted_shown_and_change_nothing_in_the_navigation(
     );
     let (_, clean_dir) = run(&scratch, "clean", base);
     let (stdout, dir) = run(&scratch, "faulty", &faulty);
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary = run_summary(&dir);
     let injected: Vec<u64> = summary["faults"]
         .as_array()
         .unwrap()
@@ -203,6 +179,6 @@ fn gps_outage_and_faults_are_counted_shown_and_change_nothing_in_the_navigation(
     assert_eq!(a.nav.len(), 54_000);
     assert_eq!(a.nav.len(), b.nav.len());
     for (i, (x, y)) in a.nav.iter().zip(&b.nav).enumerate() {
-        assert_eq!(strip(x), strip(y), "nav state {i} differs");
+        assert_eq!(unstamped(x), unstamped(y), "nav state {i} differs");
     }
 }

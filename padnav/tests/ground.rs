@@ -11,13 +11,15 @@ use padnav_messages::schema::schema;
 use padnav_messages::status::{CommandKind, ServiceId, TelecommandResult};
 use padnav_messages::{ControlCommand, Message, TelecommandAck, Topic};
 use std::net::UdpSocket;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::Scratch;
+use common::{
+    assert_success, mission, padnav, run_dir, run_summary, scenario_file, spawn_realtime, Scratch,
+};
 
 /// APID of the run/identity packets (0x100 + topic id, the downlink's table).
 const IDENTITY_APID: u16 = 0x100 + Topic::RunIdentity as u16;
@@ -133,43 +135,6 @@ fn field_offset(t: Topic, name: &str) -> usize {
         .offset
 }
 
-fn scenario_file(scratch: &Scratch, sc: &Scenario, name: &str) -> PathBuf {
-    let p = scratch.join(format!("{name}.toml"));
-    std::fs::write(&p, toml::to_string(sc).unwrap()).unwrap();
-    p
-}
-
-fn spawn_run(
-    scratch: &Scratch,
-    sc: &Scenario,
-    name: &str,
-    extra: &[&str],
-    dir: &Path,
-) -> std::process::Child {
-    std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
-        .args(["run", "--realtime"])
-        .args(extra)
-        .arg("--scenario")
-        .arg(scenario_file(scratch, sc, name))
-        .arg("--out")
-        .arg(dir)
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .expect("start padnav run")
-}
-
-fn run_dir(dir: &Path) -> PathBuf {
-    let runs: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.is_dir())
-        .collect();
-    assert_eq!(runs.len(), 1, "one run folder in {}", dir.display());
-    runs[0].clone()
-}
-
 /// Run the independent witness on `datagrams` with the run's XTCE and time.
 fn witness(dir: &Path, run: &Path, datagrams: &[Vec<u8>], sc: &Scenario) -> serde_json::Value {
     let mut capture = Vec::new();
@@ -196,22 +161,14 @@ fn witness(dir: &Path, run: &Path, datagrams: &[Vec<u8>], sc: &Scenario) -> serd
         .arg(&p)
         .output()
         .expect("python3 runs");
-    assert!(
-        out.status.success(),
-        "the independent witness failed (exit {:?}):\n{}",
-        out.status.code(),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out, "the independent witness");
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
 /// A short real-time mission with the downlink to `port`, the uplink on any free port, the
 /// run's UTC fixed.
-fn mission(pad_s: f64, flight_s: f64, port: u16) -> Scenario {
-    let mut sc = Scenario::default();
-    sc.run.coarse_duration_s = 2.0;
-    sc.run.pad_duration_s = pad_s;
-    sc.run.flight_duration_s = flight_s;
+fn downlinked_mission(pad_s: f64, flight_s: f64, port: u16) -> Scenario {
+    let mut sc = mission(2.0, pad_s, flight_s);
     sc.telemetry.downlink_port = port;
     sc.uplink.port = Some(0);
     sc.time.utc_start = Some("2026-12-19T00:00:00Z".into());
@@ -228,15 +185,8 @@ fn mission(pad_s: f64, flight_s: f64, port: u16) -> Scenario {
 fn a_ground_station_commands_a_realtime_run_and_reads_its_time() {
     let scratch = Scratch::new("ground");
     let ground = Ground::new();
-    let sc = mission(8.0, 3.0, ground.port);
-    let dir = scratch.join("tc");
-    let run = spawn_run(
-        &scratch,
-        &sc,
-        "tc",
-        &["--fault", "imu/samples:drop:p=0.05"],
-        &dir,
-    );
+    let sc = downlinked_mission(8.0, 3.0, ground.port);
+    let (run, dir) = spawn_realtime(&scratch, &sc, "tc", &["--fault", "imu/samples:drop:p=0.05"]);
     let port = ground.uplink_port(Duration::from_secs(60));
     assert_ne!(port, 0, "the run announces its uplink");
     let t0 = Instant::now();
@@ -411,10 +361,12 @@ fn a_ground_station_commands_a_realtime_run_and_reads_its_time() {
 fn two_concurrent_runs_on_different_ports_do_not_mix() {
     let scratch = Scratch::new("ground-two");
     let (ga, gb) = (Ground::new(), Ground::new());
-    let (sa, sb) = (mission(3.0, 1.0, ga.port), mission(3.0, 1.0, gb.port));
-    let (da, db) = (scratch.join("a"), scratch.join("b"));
-    let ra = spawn_run(&scratch, &sa, "a", &[], &da);
-    let rb = spawn_run(&scratch, &sb, "b", &[], &db);
+    let (sa, sb) = (
+        downlinked_mission(3.0, 1.0, ga.port),
+        downlinked_mission(3.0, 1.0, gb.port),
+    );
+    let (ra, da) = spawn_realtime(&scratch, &sa, "a", &[]);
+    let (rb, db) = spawn_realtime(&scratch, &sb, "b", &[]);
     let (pa, pb) = (
         ga.uplink_port(Duration::from_secs(60)),
         gb.uplink_port(Duration::from_secs(60)),
@@ -428,16 +380,8 @@ fn two_concurrent_runs_on_different_ports_do_not_mix() {
         ra.wait_with_output().unwrap(),
         rb.wait_with_output().unwrap(),
     );
-    assert!(
-        oa.status.success(),
-        "{}",
-        String::from_utf8_lossy(&oa.stderr)
-    );
-    assert!(
-        ob.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ob.stderr)
-    );
+    assert_success(&oa, "run a");
+    assert_success(&ob, "run b");
     let (xa, xb) = (ga.finish(), gb.finish());
     let id_at = 12 + field_offset(Topic::RunIdentity, "run_id_fnv64");
     let mut ids = Vec::new();
@@ -484,27 +428,19 @@ fn two_concurrent_runs_on_different_ports_do_not_mix() {
 #[test]
 fn orbit_messages_follow_the_odm_and_carry_the_summary_state() {
     let scratch = Scratch::new("ground-odm");
-    let mut sc = Scenario::default();
-    sc.run.coarse_duration_s = 2.0;
-    sc.run.pad_duration_s = 5.0;
-    sc.run.flight_duration_s = 20.0;
+    let mut sc = mission(2.0, 5.0, 20.0);
     sc.time.utc_start = Some("2026-12-19T00:00:00Z".into());
     let dir = scratch.join("odm");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_padnav"))
+    let out = padnav()
         .args(["run", "--scenario"])
         .arg(scenario_file(&scratch, &sc, "odm"))
         .arg("--out")
         .arg(&dir)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_success(&out, "padnav run");
     let d = run_dir(&dir);
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    let summary = run_summary(&d);
     let sep = &summary["navigation"]["separation"];
     // the epoch of the last state: liftoff at 5 s, 20 s of flight
     assert_eq!(sep["epoch_utc"], "2026-12-19T00:00:25.000000000");
@@ -532,39 +468,26 @@ fn orbit_messages_follow_the_odm_and_carry_the_summary_state() {
             .collect();
         let keys: Vec<&str> = kv.iter().map(|(k, _)| k.as_str()).collect();
         let get = |k: &str| kv.iter().find(|(x, _)| x == k).map(|(_, v)| v.as_str());
-        // the standard's mandatory keywords, in its order
-        let required: &[&str] = if kind == "OPM" {
-            &[
+        // the standard's mandatory keywords, in its order: the version, the header and
+        // metadata both messages share, then the message's own
+        let (version, own): (&str, &[&str]) = if kind == "OPM" {
+            (
                 "CCSDS_OPM_VERS",
-                "CREATION_DATE",
-                "ORIGINATOR",
-                "OBJECT_NAME",
-                "OBJECT_ID",
-                "CENTER_NAME",
-                "REF_FRAME",
-                "TIME_SYSTEM",
-                "EPOCH",
-                "X",
-                "Y",
-                "Z",
-                "X_DOT",
-                "Y_DOT",
-                "Z_DOT",
-            ]
+                &["EPOCH", "X", "Y", "Z", "X_DOT", "Y_DOT", "Z_DOT"],
+            )
         } else {
-            &[
-                "CCSDS_OEM_VERS",
-                "CREATION_DATE",
-                "ORIGINATOR",
-                "OBJECT_NAME",
-                "OBJECT_ID",
-                "CENTER_NAME",
-                "REF_FRAME",
-                "TIME_SYSTEM",
-                "START_TIME",
-                "STOP_TIME",
-            ]
+            ("CCSDS_OEM_VERS", &["START_TIME", "STOP_TIME"])
         };
+        let shared = [
+            "CREATION_DATE",
+            "ORIGINATOR",
+            "OBJECT_NAME",
+            "OBJECT_ID",
+            "CENTER_NAME",
+            "REF_FRAME",
+            "TIME_SYSTEM",
+        ];
+        let required = std::iter::once(&version).chain(&shared).chain(own);
         let mut at = 0;
         for k in required {
             let i = keys[at..]
@@ -588,24 +511,22 @@ fn orbit_messages_follow_the_odm_and_carry_the_summary_state() {
         if kind == "OPM" {
             assert_eq!(get("EPOCH"), sep["epoch_utc"].as_str(), "{file}");
             let (r, v) = (&sep[format!("{who}_r_e_m")], &sep[format!("{who}_v_e_mps")]);
+            // a component in km (km/s) with its unit: the summary's m (m/s) / 1000
+            let component = |key: &str, unit: &str, summary: &serde_json::Value| {
+                let (x, u) = get(key).unwrap().split_once(' ').unwrap();
+                assert_eq!(u, unit, "{file}: {key} unit");
+                let want = summary.as_f64().unwrap() / 1e3;
+                assert!(
+                    (x.parse::<f64>().unwrap() - want).abs() < 1e-9,
+                    "{file}: {key} {x} vs {want}"
+                );
+            };
             for (i, (kp, kv_)) in [("X", "X_DOT"), ("Y", "Y_DOT"), ("Z", "Z_DOT")]
                 .iter()
                 .enumerate()
             {
-                let (p, u) = get(kp).unwrap().split_once(' ').unwrap();
-                assert_eq!(u, "[km]", "{file}: {kp} unit");
-                let want = r[i].as_f64().unwrap() / 1e3;
-                assert!(
-                    (p.parse::<f64>().unwrap() - want).abs() < 1e-9,
-                    "{file}: {kp} {p} vs {want}"
-                );
-                let (p, u) = get(kv_).unwrap().split_once(' ').unwrap();
-                assert_eq!(u, "[km/s]", "{file}: {kv_} unit");
-                let want = v[i].as_f64().unwrap() / 1e3;
-                assert!(
-                    (p.parse::<f64>().unwrap() - want).abs() < 1e-9,
-                    "{file}: {kv_}"
-                );
+                component(kp, "[km]", &r[i]);
+                component(kv_, "[km/s]", &v[i]);
             }
         } else {
             assert!(text.contains("\nMETA_START\n") && text.contains("\nMETA_STOP\n"));

@@ -4,10 +4,9 @@
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 mod common;
-use common::Scratch;
+use common::{all_output, padnav, quiet_mission, run_summary, scenario_file, Scratch};
 
 /// Exit statuses of `padnav run` (README "Verdicts and exit codes").
 const EXIT_NOMINAL: i32 = 0;
@@ -20,20 +19,33 @@ struct Outcome {
     summary: Value,
 }
 
+impl Outcome {
+    /// The run ended with `verdict`, exit status `code`.
+    fn assert_verdict(&self, verdict: &str, code: i32) {
+        assert_eq!(self.code, Some(code), "{}", self.text);
+        assert_eq!(self.summary["verdict"], verdict, "{}", self.text);
+    }
+}
+
+/// The reason of `summary.json` for the check `check`.
+fn reason<'a>(summary: &'a Value, check: &str) -> Option<&'a Value> {
+    summary["reasons"]
+        .as_array()
+        .expect("reasons")
+        .iter()
+        .find(|r| r["check"] == check)
+}
+
 fn padnav_run(scratch: &Scratch, tag: &str, args: &[&str]) -> Outcome {
     let out_dir = scratch.join(tag);
-    let out = Command::new(env!("CARGO_BIN_EXE_padnav"))
+    let out = padnav()
         .arg("run")
         .args(args)
         .arg("--out")
         .arg(&out_dir)
         .output()
         .expect("start padnav run");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let text = all_output(&out);
     let summary = run_folder(&out_dir)
         .map(|d| d.join("summary.json"))
         .and_then(|p| std::fs::read_to_string(p).ok())
@@ -45,6 +57,13 @@ fn padnav_run(scratch: &Scratch, tag: &str, args: &[&str]) -> Outcome {
         stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
         summary,
     }
+}
+
+/// [`padnav_run`] of the 10 s mission (3 s coarse, 2 s fine, 5 s of flight) with `args`.
+fn ten_second_run(scratch: &Scratch, tag: &str, args: &[&str]) -> Outcome {
+    let scen = ten_second_mission(scratch);
+    let scen = scen.to_str().expect("utf-8 path");
+    padnav_run(scratch, tag, &[&["--scenario", scen], args].concat())
 }
 
 fn run_folder(out: &Path) -> Option<PathBuf> {
@@ -142,15 +161,8 @@ fn a_lost_theodolite_degrades_the_run_and_the_alignment_flags_its_gyrocompass_az
         "optical",
         &["--fault", "optical/azimuth:drop:p=1"],
     );
-    assert_eq!(o.code, Some(4), "{}", o.text);
-    assert_eq!(o.summary["verdict"], "DEGRADED", "{}", o.text);
-    let optical = o.summary["reasons"]
-        .as_array()
-        .expect("reasons")
-        .iter()
-        .find(|r| r["check"] == "optical")
-        .cloned()
-        .expect("an optical check");
+    o.assert_verdict("DEGRADED", 4);
+    let optical = reason(&o.summary, "optical").expect("an optical check");
     assert_eq!(optical["ok"], false);
     let d = optical["detail"].as_str().unwrap_or("");
     assert!(
@@ -159,8 +171,6 @@ fn a_lost_theodolite_degrades_the_run_and_the_alignment_flags_its_gyrocompass_az
     );
 }
 
-/// A 10 s mission (3 s coarse, 2 s fine, 5 s of flight) written where the processes read
-/// it.
 /// The navigation's last state of the run under `dir` (its `navigation.json`).
 fn last_nav_state(dir: &std::path::Path) -> Value {
     let d = run_folder(dir).expect("run folder");
@@ -186,15 +196,10 @@ fn assert_same_separation(a: &std::path::Path, b: &std::path::Path) {
     );
 }
 
+/// A 10 s mission (3 s coarse, 2 s fine, 5 s of flight) written where the processes read
+/// it.
 fn ten_second_mission(scratch: &Scratch) -> PathBuf {
-    let mut sc = padnav_config::Scenario::default();
-    sc.run.coarse_duration_s = 3.0;
-    sc.run.pad_duration_s = 5.0;
-    sc.run.flight_duration_s = 5.0;
-    sc.telemetry.downlink = false;
-    let p = scratch.join("ten-seconds.toml");
-    std::fs::write(&p, toml::to_string(&sc).expect("scenario as TOML")).expect("write scenario");
-    p
+    scenario_file(scratch, &common::ten_second_mission(), "ten-seconds")
 }
 
 /// Issue 13, noise: a failing run — a navigation executable that exits at once
@@ -205,24 +210,13 @@ fn ten_second_mission(scratch: &Scratch) -> PathBuf {
 #[test]
 fn a_failure_is_said_once_without_colour_codes_when_stderr_is_a_pipe() {
     let scratch = Scratch::new("honest-once");
-    let scen = ten_second_mission(&scratch);
-    let o = padnav_run(
+    let o = ten_second_run(
         &scratch,
         "false",
-        &[
-            "--scenario",
-            scen.to_str().expect("utf-8 path"),
-            "--service-exe",
-            "navigation=/bin/false",
-        ],
+        &["--service-exe", "navigation=/bin/false"],
     );
-    assert_eq!(o.code, Some(5), "{}", o.text);
-    assert_eq!(o.summary["verdict"], "FAILED", "{}", o.text);
-    let reason = o.summary["reasons"]
-        .as_array()
-        .expect("reasons")
-        .iter()
-        .find(|r| r["check"] == "sequence")
+    o.assert_verdict("FAILED", 5);
+    let reason = reason(&o.summary, "sequence")
         .and_then(|r| r["detail"].as_str())
         .expect("the sequence check names the failure")
         .to_string();
@@ -272,7 +266,7 @@ fn a_reader_that_stops_early_does_not_break_the_run() {
     let scratch = Scratch::new("honest-head");
     let scen = ten_second_mission(&scratch);
     let out_dir = scratch.join("head");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_padnav"))
+    let mut child = padnav()
         .arg("run")
         .arg("--scenario")
         .arg(&scen)
@@ -289,11 +283,7 @@ fn a_reader_that_stops_early_does_not_break_the_run() {
     assert_eq!(out.status.code(), Some(EXIT_NOMINAL), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(!stderr.to_lowercase().contains("broken pipe"), "{stderr}");
-    let summary = run_folder(&out_dir)
-        .map(|d| d.join("summary.json"))
-        .expect("a run folder");
-    let s: Value = serde_json::from_str(&std::fs::read_to_string(&summary).expect("summary"))
-        .expect("summary.json");
+    let s = run_summary(&run_folder(&out_dir).expect("a run folder"));
     assert_eq!(s["verdict"], "NOMINAL");
 }
 
@@ -306,9 +296,7 @@ fn a_reader_that_stops_early_does_not_break_the_run() {
 #[test]
 fn a_lost_handoff_sample_costs_the_navigation_no_increment() {
     let scratch = Scratch::new("honest-handoff-sample");
-    let scen = ten_second_mission(&scratch);
-    let s = scen.to_str().expect("utf-8 path");
-    let free = padnav_run(&scratch, "free", &["--scenario", s]);
+    let free = ten_second_run(&scratch, "free", &[]);
     assert_eq!(free.code, Some(EXIT_NOMINAL), "{}", free.text);
     let h = num(&free.summary, &["alignment", "handoff_sample"]) as u64;
     // T = 10 ms (100 Hz); the window [h − ½, h + ½)·T holds sample h alone
@@ -317,7 +305,7 @@ fn a_lost_handoff_sample_costs_the_navigation_no_increment() {
         (h as f64 - 0.5) * 0.01,
         (h as f64 + 0.5) * 0.01
     );
-    let o = padnav_run(&scratch, "lost", &["--scenario", s, "--fault", &fault]);
+    let o = ten_second_run(&scratch, "lost", &["--fault", &fault]);
     assert_eq!(o.code, Some(EXIT_NOMINAL), "{fault}: {}", o.text);
     assert_eq!(o.summary["faults"][0]["injected"], 1, "{fault}: {}", o.text);
     assert_eq!(o.summary["faults"][0]["detected"], 1, "{fault}: {}", o.text);
@@ -349,12 +337,10 @@ fn a_lost_handoff_sample_costs_the_navigation_no_increment() {
 #[test]
 fn a_handoff_that_comes_after_the_last_sample_is_flown_from_the_history() {
     let scratch = Scratch::new("honest-late-handoff");
-    let scen = ten_second_mission(&scratch);
-    let s = scen.to_str().expect("utf-8 path");
-    let free = padnav_run(&scratch, "free", &["--scenario", s]);
+    let free = ten_second_run(&scratch, "free", &[]);
     assert_eq!(free.code, Some(EXIT_NOMINAL), "{}", free.text);
     let fault = "align/handoff>navigation:delay:samples=1";
-    let o = padnav_run(&scratch, "late", &["--scenario", s, "--fault", fault]);
+    let o = ten_second_run(&scratch, "late", &["--fault", fault]);
     assert_eq!(o.code, Some(EXIT_NOMINAL), "{fault}: {}", o.text);
     assert_eq!(o.summary["faults"][0]["injected"], 1, "{fault}: {}", o.text);
     let h = num(&free.summary, &["alignment", "handoff_sample"]) as u64;
@@ -383,15 +369,9 @@ fn a_handoff_that_comes_after_the_last_sample_is_flown_from_the_history() {
 #[test]
 fn a_slow_disk_degrades_the_recording_not_the_flight_software() {
     let scratch = Scratch::new("honest-slow-disk");
-    let mut sc = padnav_config::Scenario::default();
-    sc.run.coarse_duration_s = 20.0;
-    sc.run.pad_duration_s = 40.0;
-    sc.run.flight_duration_s = 20.0;
-    sc.telemetry.downlink = false;
-    let scen = scratch.join("sixty-seconds.toml");
-    std::fs::write(&scen, toml::to_string(&sc).expect("TOML")).expect("write scenario");
+    let scen = scenario_file(&scratch, &quiet_mission(20.0, 40.0, 20.0), "sixty-seconds");
     let out_dir = scratch.join("slow");
-    let out = Command::new(env!("CARGO_BIN_EXE_padnav"))
+    let out = padnav()
         .arg("run")
         .arg("--scenario")
         .arg(&scen)
@@ -400,31 +380,17 @@ fn a_slow_disk_degrades_the_recording_not_the_flight_software() {
         .env("PADNAV_TEST_RECORDER_DELAY_MS", "2000")
         .output()
         .expect("start padnav run");
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let d = run_folder(&out_dir).expect("run folder");
-    let s: Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).expect("summary"))
-            .expect("summary.json");
+    let text = all_output(&out);
+    let s = run_summary(&run_folder(&out_dir).expect("run folder"));
     assert_eq!(out.status.code(), Some(4), "{text}");
     assert_eq!(s["verdict"], "DEGRADED", "{text}");
     let dropped = s["telemetry"]["records_dropped"]
         .as_u64()
         .expect("records_dropped");
     assert!(dropped > 0, "{text}");
-    let reason = |check: &str| {
-        s["reasons"]
-            .as_array()
-            .expect("reasons")
-            .iter()
-            .find(|r| r["check"] == check)
-            .cloned()
-            .unwrap_or_else(|| panic!("no {check} check: {text}"))
-    };
-    let rec = reason("recording");
+    let check =
+        |check: &str| reason(&s, check).unwrap_or_else(|| panic!("no {check} check: {text}"));
+    let rec = check("recording");
     assert_eq!(rec["ok"], false, "{rec}");
     assert!(
         rec["detail"]
@@ -434,9 +400,9 @@ fn a_slow_disk_degrades_the_recording_not_the_flight_software() {
     );
     // the flight software was not held up: the chain ended as planned, the navigation
     // integrated every sample from the handoff to separation
-    for check in ["sequence", "services", "alignment", "navigation"] {
-        let r = reason(check);
-        assert_eq!(r["ok"], true, "{check}: {r}\n{text}");
+    for name in ["sequence", "services", "alignment", "navigation"] {
+        let r = check(name);
+        assert_eq!(r["ok"], true, "{name}: {r}\n{text}");
     }
     let nav = &s["service_counts"]["navigation"];
     assert_eq!(nav["missing_in_flight"], 0, "{nav}");
@@ -539,19 +505,12 @@ fn failed_reasons(summary: &Value) -> String {
 #[test]
 fn a_handoff_that_never_arrives_fails_the_run_naming_the_navigation() {
     let scratch = Scratch::new("honest");
-    let sc = ten_second_mission(&scratch);
-    let o = padnav_run(
+    let o = ten_second_run(
         &scratch,
         "handoff-lost",
-        &[
-            "--scenario",
-            sc.to_str().unwrap(),
-            "--fault",
-            "align/handoff:drop:p=1",
-        ],
+        &["--fault", "align/handoff:drop:p=1"],
     );
-    assert_eq!(o.summary["verdict"], "FAILED", "{}", o.text);
-    assert_eq!(o.code, Some(5), "{}", o.text);
+    o.assert_verdict("FAILED", 5);
     let why = failed_reasons(&o.summary);
     // said as "the navigation never started: no handoff" or "no navigation state was
     // recorded" (whichever evidence the recording holds), never as numbers
@@ -573,30 +532,22 @@ fn a_handoff_that_never_arrives_fails_the_run_naming_the_navigation() {
 #[test]
 fn a_killed_sensor_ends_the_run_at_once_and_its_restart_is_refused_before_the_start() {
     let scratch = Scratch::new("honest");
-    let sc = ten_second_mission(&scratch);
-    let sc = sc.to_str().unwrap();
     let t0 = std::time::Instant::now();
-    let o = padnav_run(
+    let o = ten_second_run(
         &scratch,
         "sensor-killed",
-        &["--scenario", sc, "--fault", "sensor:kill:at_s=4"],
+        &["--fault", "sensor:kill:at_s=4"],
     );
     let took_s = t0.elapsed().as_secs_f64();
-    assert_eq!(o.summary["verdict"], "FAILED", "{}", o.text);
-    assert_eq!(o.code, Some(5), "{}", o.text);
+    o.assert_verdict("FAILED", 5);
     let why = failed_reasons(&o.summary);
     assert!(why.contains("clock master"), "{why}");
     // the sequencer's deadlines are 30 s; a run that waited for one of them would show it
     assert!(took_s < 25.0, "the run took {took_s:.1} s to end");
-    let o = padnav_run(
+    let o = ten_second_run(
         &scratch,
         "sensor-restart",
-        &[
-            "--scenario",
-            sc,
-            "--fault",
-            "sensor:kill:at_s=4,restart=true",
-        ],
+        &["--fault", "sensor:kill:at_s=4,restart=true"],
     );
     assert_eq!(o.code, Some(2), "{}", o.text);
     assert!(

@@ -13,72 +13,68 @@ use padnav_config::Scenario;
 use padnav_runtime::realtime::sys;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::Scratch;
+use common::{padnav, quiet_mission, run_summary, scenario_file, Scratch};
 
 /// A 4 s mission (1 s coarse, 1 s fine, 2 s of flight): long enough to read every service's
 /// scheduling from the kernel while it runs, in both phases.
 fn short_mission() -> Scenario {
-    let mut sc = Scenario::default();
-    sc.run.coarse_duration_s = 1.0;
-    sc.run.pad_duration_s = 2.0;
-    sc.run.flight_duration_s = 2.0;
-    sc.telemetry.downlink = false;
-    sc
+    quiet_mission(1.0, 2.0, 2.0)
 }
 
-/// `padnav run --realtime` on `sc`, output under `out`; `pre` runs in the forked child
-/// before exec.
+/// `padnav run --realtime` on `sc`, output under the folder `<name>` of `scratch`
+/// (returned with it); `pre` runs in the forked child before exec.
 fn spawn_run(
     scratch: &Scratch,
     sc: &Scenario,
     name: &str,
-    out: &Path,
     pre: Option<fn() -> std::io::Result<()>>,
-) -> Child {
+) -> (Child, PathBuf) {
+    let out = scratch.join(name);
     use std::os::unix::process::CommandExt;
-    let scen = scratch.join(format!("{name}.toml"));
-    std::fs::write(&scen, toml::to_string(sc).unwrap()).unwrap();
-    let mut c = Command::new(env!("CARGO_BIN_EXE_padnav"));
+    let mut c = padnav();
     c.args(["run", "--realtime", "--scenario"])
-        .arg(&scen)
+        .arg(scenario_file(scratch, sc, name))
         .arg("--out")
-        .arg(out)
+        .arg(&out)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
     if let Some(f) = pre {
         // SAFETY: `f` makes only async-signal-safe system calls (prctl, setrlimit).
         unsafe { c.pre_exec(f) };
     }
-    c.spawn().expect("start padnav run")
+    (c.spawn().expect("start padnav run"), out)
 }
 
-/// The run folder `padnav run --out dir` made (waits for it).
-fn run_dir(dir: &Path) -> PathBuf {
+/// Ask `probe` every 10 ms until it gives its value; after 30 s, fail with what it said
+/// last.
+fn poll<T>(mut probe: impl FnMut() -> Result<T, String>) -> T {
     let t = Instant::now();
     loop {
-        if let Some(d) = std::fs::read_dir(dir)
-            .ok()
-            .and_then(|rd| rd.flatten().map(|e| e.path()).find(|p| p.is_dir()))
-        {
-            return d;
+        match probe() {
+            Ok(v) => return v,
+            Err(why) => assert!(t.elapsed() < Duration::from_secs(30), "{why}"),
         }
-        assert!(
-            t.elapsed() < Duration::from_secs(30),
-            "no run folder in {}",
-            dir.display()
-        );
         std::thread::sleep(Duration::from_millis(10));
     }
 }
 
+/// The run folder `padnav run --out dir` made (waits for it).
+fn run_dir(dir: &Path) -> PathBuf {
+    poll(|| {
+        std::fs::read_dir(dir)
+            .ok()
+            .and_then(|rd| rd.flatten().map(|e| e.path()).find(|p| p.is_dir()))
+            .ok_or_else(|| format!("no run folder in {}", dir.display()))
+    })
+}
+
 /// Wait until every service wrote its scheduling record; service → pid.
 fn wait_for_records(d: &Path) -> BTreeMap<String, u32> {
-    let t = Instant::now();
-    loop {
+    poll(|| {
         let recs: BTreeMap<String, u32> = padnav_config::realtime::SERVICES
             .iter()
             .filter_map(|s| {
@@ -87,15 +83,11 @@ fn wait_for_records(d: &Path) -> BTreeMap<String, u32> {
             })
             .collect();
         if recs.len() == 4 {
-            return recs;
+            Ok(recs)
+        } else {
+            Err(format!("records so far in {}: {recs:?}", d.display()))
         }
-        assert!(
-            t.elapsed() < Duration::from_secs(30),
-            "records so far in {}: {recs:?}",
-            d.display()
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    })
 }
 
 /// The policy (field 41) and real-time priority (field 40) of `/proc/<pid>/stat`: the
@@ -121,10 +113,6 @@ fn proc_status(pid: u32, field: &str) -> String {
         .unwrap_or_else(|| panic!("{field} not in /proc/{pid}/status"))
         .trim()
         .to_string()
-}
-
-fn summary(d: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap()
 }
 
 /// The test itself may take a real-time policy (else it cannot check the granted path).
@@ -154,8 +142,7 @@ fn each_service_runs_at_its_configured_policy_and_priority() {
     rt.priority.navigation = 32;
     rt.priority.telemetry = 0;
     rt.cpu.sensor = Some(0);
-    let out = scratch.join("granted");
-    let run = spawn_run(&scratch, &sc, "granted", &out, None);
+    let (run, out) = spawn_run(&scratch, &sc, "granted", None);
     let d = run_dir(&out);
     let pids = wait_for_records(&d);
     // service: (policy, priority)
@@ -204,7 +191,7 @@ fn each_service_runs_at_its_configured_policy_and_priority() {
         "{stdout}"
     );
     assert!(!stdout.contains("refused"), "{stdout}");
-    let r = &summary(&d)["realtime"];
+    let r = &run_summary(&d)["realtime"];
     assert_eq!(
         (r["all_granted"].as_bool(), r["realtime_services"].as_u64()),
         (Some(true), Some(3))
@@ -247,14 +234,7 @@ fn drop_realtime_privileges() -> std::io::Result<()> {
 fn refused_real_time_is_a_warning_and_the_run_goes_on_at_normal_priority() {
     let scratch = Scratch::new("rt");
     let sc = short_mission();
-    let out = scratch.join("refused");
-    let run = spawn_run(
-        &scratch,
-        &sc,
-        "refused",
-        &out,
-        Some(drop_realtime_privileges),
-    );
+    let (run, out) = spawn_run(&scratch, &sc, "refused", Some(drop_realtime_privileges));
     let d = run_dir(&out);
     let pids = wait_for_records(&d);
     for (s, pid) in &pids {
@@ -290,7 +270,7 @@ fn refused_real_time_is_a_warning_and_the_run_goes_on_at_normal_priority() {
     }
     // each service warned on its own stderr too, as it started
     assert_eq!(stderr.matches("real time: fifo").count(), 4, "{stderr}");
-    let j = summary(&d);
+    let j = run_summary(&d);
     let r = &j["realtime"];
     assert_eq!(
         (r["all_granted"].as_bool(), r["realtime_services"].as_u64()),
@@ -375,7 +355,7 @@ fn a_real_time_run_leaves_normal_tasks_their_cpu() {
     std::thread::sleep(Duration::from_millis(50));
     let spin = {
         use std::os::unix::process::CommandExt;
-        let mut c = Command::new(env!("CARGO_BIN_EXE_padnav"));
+        let mut c = padnav();
         c.args(["busy-load", "--give-up-s", &CONTROL_SPIN_S.to_string()]);
         let cpu = cpus[0] as usize;
         // SAFETY: sched_setaffinity and sched_setscheduler in the forked child before exec,
@@ -405,13 +385,12 @@ fn a_real_time_run_leaves_normal_tasks_their_cpu() {
     // the real-time run
     let scratch = Scratch::new("rt");
     let sc = short_mission();
-    let out = scratch.join("starve");
     let wd = Watchdog::start();
-    let run = spawn_run(&scratch, &sc, "starve", &out, None);
+    let (run, out) = spawn_run(&scratch, &sc, "starve", None);
     let o = run.wait_with_output().unwrap();
     let worst = wd.finish();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let r = &summary(&run_dir(&out))["realtime"];
+    let r = &run_summary(&run_dir(&out))["realtime"];
     assert_eq!(
         r["realtime_services"].as_u64(),
         Some(4),

@@ -5,7 +5,7 @@
 //! to show.
 
 mod common;
-use common::pages::{assert_table_numbers, assert_tick_labels, attr, blocks};
+use common::pages::{assert_table_numbers, assert_tick_labels, attr, blocks, unescape};
 use common::short_mission;
 use padnav::chain::threads::run_threads;
 use padnav::chain::Outcome;
@@ -102,12 +102,11 @@ fn polylines(svg: &str) -> Vec<usize> {
         .collect()
 }
 
-fn unescape(s: &str) -> String {
-    s.replace("&lt;", "<")
-        .replace("&gt;", ">")
-        .replace("&quot;", "\"")
-        .replace("&#39;", "'")
-        .replace("&amp;", "&")
+/// The page's one paragraph `<p id="{id}" …>…</p>` (what a table says in its place).
+fn paragraph<'a>(html: &'a str, id: &str) -> &'a str {
+    let p = blocks(html, &format!("<p id=\"{id}\""), "</p>");
+    assert_eq!(p.len(), 1, "one {id} paragraph: {p:?}");
+    p[0]
 }
 
 /// Scalar leaves (dotted path, value), arrays skipped — walked here, not by the module.
@@ -271,10 +270,10 @@ fn missing_summary_keys_leave_the_figures_in_place_saying_no_data() {
     for id in ["fig-vz", "fig-nav-error", "tbl-accounting"] {
         assert!(data_points(&html, id).unwrap_or(0) > 0, "{id} has data");
     }
-    let orbit = blocks(&html, "<p id=\"tbl-orbit\"", "</p>");
+    let orbit = paragraph(&html, "tbl-orbit");
     assert!(
-        orbit.len() == 1 && orbit[0].contains("sub-orbital") && orbit[0].contains("T+100"),
-        "{orbit:?}"
+        orbit.contains("sub-orbital") && orbit.contains("T+100"),
+        "{orbit}"
     );
     assert_eq!(data_points(&html, "tbl-faults"), Some(0));
     assert!(
@@ -468,10 +467,10 @@ fn the_page_keeps_series_apart_and_numbers_in_their_units() {
         !html.contains("jitter statistics"),
         "no headings-only jitter table"
     );
-    let orbit = blocks(&html, "<p id=\"tbl-orbit\"", "</p>");
+    let orbit = paragraph(&html, "tbl-orbit");
     assert!(
-        orbit.len() == 1 && orbit[0].contains("sub-orbital"),
-        "a sub-orbital state is stated: {orbit:?}"
+        orbit.contains("sub-orbital"),
+        "a sub-orbital state is stated: {orbit}"
     );
     assert!(
         !html.contains("Orbit elements at separation (two-body"),
@@ -482,11 +481,8 @@ fn the_page_keeps_series_apart_and_numbers_in_their_units() {
         !flight.contains("-6370.6"),
         "no perigee of a conic that does not fly"
     );
-    let faults = blocks(&html, "<p id=\"tbl-faults\"", "</p>");
-    assert!(
-        faults.len() == 1 && faults[0].contains("Faults: none injected."),
-        "{faults:?}"
-    );
+    let faults = paragraph(&html, "tbl-faults");
+    assert!(faults.contains("Faults: none injected."), "{faults}");
     assert_table_numbers(&html, "report (fast)");
     assert_self_contained(&html);
 }

@@ -2,6 +2,13 @@
 
 use padnav_config::Scenario;
 
+/// The error the scenario `toml_text` (file `x.toml`) is refused with.
+fn refusal(toml_text: &str) -> String {
+    Scenario::from_toml(toml_text, "x.toml")
+        .unwrap_err()
+        .to_string()
+}
+
 #[test]
 fn defaults_order_the_services_and_lock_memory() {
     let s = Scenario::from_toml("", "x").unwrap();
@@ -46,28 +53,25 @@ fn dotted_keys_parse_and_round_trip() {
 
 #[test]
 fn bad_values_name_the_key_and_the_range() {
-    let e = |t: &str| Scenario::from_toml(t, "x.toml").unwrap_err().to_string();
-    let m = e("[run.realtime]\npriority.sensor = 100\n");
+    let m = refusal("[run.realtime]\npriority.sensor = 100\n");
     assert!(
         m.contains("run.realtime.priority.sensor") && m.contains("[0, 99]"),
         "{m}"
     );
-    let m = e("[run.realtime]\ncpu.telemetry = -1\n");
+    let m = refusal("[run.realtime]\ncpu.telemetry = -1\n");
     assert!(
         m.contains("run.realtime.cpu.telemetry") && m.contains("[0, 1023]"),
         "{m}"
     );
-    let m = e("[run.realtime]\npriority.nav = 3\n");
+    let m = refusal("[run.realtime]\npriority.nav = 3\n");
     assert!(m.contains("nav"), "{m}");
-    let m = e("[run.realtime]\npolicy = \"deadline\"\n");
+    let m = refusal("[run.realtime]\npolicy = \"deadline\"\n");
     assert!(m.contains("deadline"), "{m}");
 }
 
 #[test]
 fn poll_at_real_time_priority_is_refused() {
-    let m = Scenario::from_toml("[run]\nwait = \"poll\"\n", "x.toml")
-        .unwrap_err()
-        .to_string();
+    let m = refusal("[run]\nwait = \"poll\"\n");
     assert!(m.contains("run.wait") && m.contains("other"), "{m}");
     // normal scheduling, or every priority 0: the spin is at normal priority
     for ok in [

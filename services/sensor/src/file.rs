@@ -393,13 +393,7 @@ fn sample(
     accel: &[Counter; 3],
 ) -> ImuSample {
     ImuSample {
-        header: Header {
-            seq: k,
-            sample_seq: k,
-            t_sample_ns: k as i64 * dt_ns,
-            status: status::VALID,
-            ..Default::default()
-        },
+        header: Header::valid(k, k, k as i64 * dt_ns),
         gyro_quantum_rad: q.0,
         accel_quantum_mps: q.1,
         gyro_counts: gyro.map(|c| c.counts),
@@ -634,13 +628,7 @@ impl FileSource {
             }
             self.pending_optical = None;
             let mut m = OpticalAzimuth {
-                header: Header {
-                    seq: self.optical_seq,
-                    sample_seq: k,
-                    t_sample_ns: imu.header.t_sample_ns,
-                    status: status::VALID,
-                    ..Default::default()
-                },
+                header: Header::valid(self.optical_seq, k, imu.header.t_sample_ns),
                 yaw_rad,
                 sigma_rad,
             };
@@ -710,13 +698,7 @@ fn truth_of(v: &[f64], k: u64, t_sample_ns: i64, f_b: &Vector3<f64>) -> Truth {
     let rpy = [v[7] * DEG, v[8] * DEG, v[9] * DEG];
     let c_b_e = c_ne * dcm_from_euler321(rpy[0], rpy[1], rpy[2]);
     let mut m = Truth {
-        header: Header {
-            seq: k,
-            sample_seq: k,
-            t_sample_ns,
-            status: status::VALID,
-            ..Default::default()
-        },
+        header: Header::valid(k, k, t_sample_ns),
         r_e_m: geodetic_to_ecef(&g).into(),
         v_e_mps: (c_ne * v_ned).into(),
         c_b_e: crate::rows(&c_b_e),
@@ -766,12 +748,7 @@ fn gps_of(v: &[f64], dt_s: f64, file: &str, line: usize) -> Result<(u64, GpsFix)
         ));
     }
     let mut m = GpsFix {
-        header: Header {
-            sample_seq: k_at,
-            t_sample_ns: (k_at as f64 * dt_s * 1e9).round() as i64,
-            status: status::VALID,
-            ..Default::default()
-        },
+        header: Header::valid(0, k_at, (k_at as f64 * dt_s * 1e9).round() as i64),
         t_fix_ns,
         quality: quality as u32,
         satellites: sats as u32,

@@ -16,7 +16,7 @@ use nalgebra::Vector3;
 use padnav_config::gps::MAX_PENDING_FIXES;
 use padnav_frames::earth::{c_n_e, ecef_to_geodetic};
 use padnav_messages::status::GpsFixQuality;
-use padnav_messages::{status, GpsFix, Header, Message};
+use padnav_messages::{GpsFix, Header, Message};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -101,12 +101,7 @@ impl GpsSim {
         let t_ns = k as i64 * self.dt_ns;
         let t_s = t_ns as f64 * 1e-9;
         let mut m = GpsFix {
-            header: Header {
-                sample_seq: k,
-                t_sample_ns: t_ns,
-                status: status::VALID,
-                ..Default::default()
-            },
+            header: Header::valid(0, k, t_ns),
             t_fix_ns: t_ns,
             ..Default::default()
         };

@@ -309,13 +309,7 @@ impl SensorSim {
     }
 
     fn header(&self, seq: u64, sample_seq: u64) -> Header {
-        Header {
-            seq,
-            sample_seq,
-            t_sample_ns: sample_seq as i64 * self.dt_ns,
-            status: status::VALID,
-            ..Default::default()
-        }
+        Header::valid(seq, sample_seq, sample_seq as i64 * self.dt_ns)
     }
 }
 
@@ -326,13 +320,7 @@ pub fn truth_message(t: &TruthState, k: u64, t_sample_ns: i64) -> Truth {
     let v_ned = c_e_n * t.v_e_mps;
     let (r, p, y) = euler321_from_dcm(&(c_e_n * t.c_b_e));
     let mut m = Truth {
-        header: Header {
-            seq: k,
-            sample_seq: k,
-            t_sample_ns,
-            status: status::VALID,
-            ..Default::default()
-        },
+        header: Header::valid(k, k, t_sample_ns),
         r_e_m: t.r_e_m.into(),
         v_e_mps: t.v_e_mps.into(),
         c_b_e: rows(&t.c_b_e),

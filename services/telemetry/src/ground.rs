@@ -315,13 +315,9 @@ impl<B: Bus> GroundLink<B> {
     }
 
     fn header_at(&self, phase: Phase) -> padnav_messages::Header {
-        padnav_messages::Header {
-            sample_seq: phase.last_sample,
-            t_sample_ns: (phase.last_sample.saturating_mul(self.period_ns)).min(i64::MAX as u64)
-                as i64,
-            status: padnav_messages::status::VALID,
-            ..Default::default()
-        }
+        let t_sample_ns =
+            (phase.last_sample.saturating_mul(self.period_ns)).min(i64::MAX as u64) as i64;
+        padnav_messages::Header::valid(0, phase.last_sample, t_sample_ns)
     }
 
     /// Publish the identity and the time correlation now.

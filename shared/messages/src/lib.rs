@@ -43,6 +43,23 @@ pub struct Header {
     pub status: u32,
 }
 
+impl Header {
+    /// A valid message's header (status [`status::VALID`]): sequence number `seq` on its
+    /// topic, derived from IMU sample `sample_seq` at mission time `t_sample_ns`; not yet
+    /// stamped or sealed.
+    pub const fn valid(seq: u64, sample_seq: u64, t_sample_ns: i64) -> Header {
+        Header {
+            seq,
+            sample_seq,
+            t_sample_ns,
+            t_pub_ns: 0,
+            t_in_ns: 0,
+            crc: 0,
+            status: status::VALID,
+        }
+    }
+}
+
 /// A payload type that travels on a topic.
 pub trait Message: Pod + ZeroCopySend + core::fmt::Debug + Send + 'static {
     /// The topic this payload is published on.

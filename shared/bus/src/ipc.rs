@@ -69,8 +69,9 @@ use iceoryx2::service::static_config::messaging_pattern::MessagingPattern as Sta
 
 use crate::run::READY_SUFFIX;
 use crate::{
-    capped, check_reached, limits, stamp, Bus, BusError, Delivery, Message, PubConfig, Publish,
-    Receive, Received, RunId, ServiceQos, SubConfig, WakeHandle, WakeSource,
+    backpressure, capped, check_reached, limits, stamp, wait_for_attached, wait_for_publishers,
+    Bus, BusError, Delivery, Message, PubConfig, Publish, Receive, Received, RunId, ServiceQos,
+    SubConfig, WakeHandle, WakeSource,
 };
 
 /// The iceoryx2 service flavour used: single-threaded ports, inter-process.
@@ -232,6 +233,25 @@ impl IpcBus {
         ServiceName::new(name).map_err(|e| BusError::iox(name, "service name", e))
     }
 
+    /// The services of topic `M::TOPIC` a port of either side opens: the data, the wake-up
+    /// (publishers notify subscribers) and the ready handshake (subscribers notify
+    /// publishers).
+    fn open_topic<M: Message>(&self) -> Result<TopicServices<M>, BusError> {
+        let name = self.run.service_name(M::TOPIC);
+        let q = self.qos;
+        let service = self.open_pubsub::<M>(&name)?;
+        let wake = self.open_event(&name, q.max_publishers, q.max_subscribers)?;
+        let ready_name = format!("{name}{READY_SUFFIX}");
+        let ready = self.open_event(&ready_name, q.max_subscribers, q.max_publishers)?;
+        Ok(TopicServices {
+            name,
+            service,
+            wake,
+            ready_name,
+            ready,
+        })
+    }
+
     fn open_pubsub<M: Message>(
         &self,
         name: &str,
@@ -272,6 +292,15 @@ impl IpcBus {
                 .open_or_create()
         })
     }
+}
+
+/// The services of one topic, named (see [`IpcBus::open_topic`]).
+struct TopicServices<M: Message> {
+    name: String,
+    service: ps_factory::PortFactory<Svc, [M], ()>,
+    wake: ev_factory::PortFactory<Svc>,
+    ready_name: String,
+    ready: ev_factory::PortFactory<Svc>,
 }
 
 /// Open-or-create, retrying while the service is being torn down by its last user or
@@ -341,25 +370,15 @@ impl Bus for IpcBus {
 
     fn publisher<M: Message>(&self, cfg: &PubConfig) -> Result<IpcPub<M>, BusError> {
         cfg.validate(&self.qos)?;
-        let name = self.run.service_name(M::TOPIC);
         let q = self.qos;
-        let service = self.open_pubsub::<M>(&name)?;
-        let wake = self.open_event(&name, q.max_publishers, q.max_subscribers)?;
-        let ready_name = format!("{name}{READY_SUFFIX}");
-        let ready = self.open_event(&ready_name, q.max_subscribers, q.max_publishers)?;
+        let t = self.open_topic::<M>()?;
         // the ready listener exists before the publisher port: a subscriber that sees the
         // port can always reach the listener
-        let ready_listener = ready
-            .listener_builder()
-            .create()
-            .map_err(|e| BusError::iox(&ready_name, "listener creation", e))?;
-        let notifier = wake
-            .notifier_builder()
-            .default_event_id(EventId::new(WAKE_EVENT))
-            .create()
-            .map_err(|e| BusError::iox(&name, "notifier creation", e))?;
+        let ready_listener = new_listener(&t.ready, &t.ready_name)?;
+        let notifier = new_notifier(&t.wake, &t.name, WAKE_EVENT)?;
         let chunk_len = q.chunk_len(M::TOPIC);
-        let builder = service
+        let builder = t
+            .service
             .publisher_builder()
             .initial_max_slice_len(chunk_len)
             .max_loaned_samples(2);
@@ -385,9 +404,9 @@ impl Bus for IpcBus {
         };
         let publisher = builder
             .create()
-            .map_err(|e| BusError::iox(&name, "publisher creation", e))?;
+            .map_err(|e| BusError::iox(&t.name, "publisher creation", e))?;
         Ok(IpcPub {
-            name,
+            name: t.name,
             cfg: *cfg,
             seq: cfg.first_seq,
             chunk_len,
@@ -401,86 +420,79 @@ impl Bus for IpcBus {
             publisher,
             notifier,
             ready_listener,
-            service,
-            _wake: wake,
-            _ready: ready,
+            service: t.service,
+            _wake: t.wake,
+            _ready: t.ready,
         })
     }
 
     fn subscriber<M: Message>(&self, cfg: &SubConfig) -> Result<IpcSub<M>, BusError> {
         cfg.validate(&self.qos, M::TOPIC)?;
-        let name = self.run.service_name(M::TOPIC);
         let q = self.qos;
-        let service = self.open_pubsub::<M>(&name)?;
-        let wake = self.open_event(&name, q.max_publishers, q.max_subscribers)?;
-        let ready_name = format!("{name}{READY_SUFFIX}");
-        let ready = self.open_event(&ready_name, q.max_subscribers, q.max_publishers)?;
+        let t = self.open_topic::<M>()?;
         // the wake listener exists before the subscriber port: no notification is missed
         let listener = if cfg.listen {
-            Some(new_listener(&wake, &name)?)
+            Some(new_listener(&t.wake, &t.name)?)
         } else {
             None
         };
-        let subscriber = service
+        let subscriber = t
+            .service
             .subscriber_builder()
             .buffer_size(q.chunks_for(M::TOPIC, cfg.buffer_size))
             .history_request(cfg.history)
             .create()
-            .map_err(|e| BusError::iox(&name, "subscriber creation", e))?;
+            .map_err(|e| BusError::iox(&t.name, "subscriber creation", e))?;
         let attach = |s: &Subscriber<Svc, [M], ()>| {
             s.update_connections()
-                .map_err(|e| BusError::iox(&name, "update_connections", e))
+                .map_err(|e| BusError::iox(&t.name, "update_connections", e))
         };
         attach(&subscriber)?;
         let mut ready_notifier = None;
         if cfg.expected_publishers > 0 {
-            let start = Instant::now();
-            let timeout = capped(cfg.attach_timeout);
-            loop {
-                let found = service.dynamic_config().number_of_publishers();
-                if found >= cfg.expected_publishers {
-                    break;
-                }
-                if start.elapsed() >= timeout {
-                    return Err(BusError::PublisherTimeout {
-                        topic: M::TOPIC,
-                        found,
-                        expected: cfg.expected_publishers,
-                        timeout,
-                    });
-                }
-                std::thread::sleep(limits::HANDSHAKE_POLL);
-            }
+            wait_for_publishers::<M>(cfg.expected_publishers, cfg.attach_timeout, || {
+                t.service.dynamic_config().number_of_publishers()
+            })?;
             attach(&subscriber)?;
-            let n = ready
-                .notifier_builder()
-                .default_event_id(EventId::new(READY_EVENT))
-                .create()
-                .map_err(|e| BusError::iox(&ready_name, "notifier creation", e))?;
+            let n = new_notifier(&t.ready, &t.ready_name, READY_EVENT)?;
             n.notify()
-                .map_err(|e| BusError::iox(&ready_name, "ready notify", e))?;
+                .map_err(|e| BusError::iox(&t.ready_name, "ready notify", e))?;
             ready_notifier = Some(n);
         }
         Ok(IpcSub {
-            name,
+            name: t.name,
             subscriber,
             current: None,
             next: 0,
             listener,
-            service,
+            service: t.service,
             _ready_notifier: ready_notifier,
-            wake,
-            _ready: ready,
+            wake: t.wake,
+            _ready: t.ready,
         })
     }
 }
 
-/// A wake-up listener on a topic's event service.
+/// A notifier of event `id` on the event service `name`.
+fn new_notifier(
+    event: &ev_factory::PortFactory<Svc>,
+    name: &str,
+    id: usize,
+) -> Result<Notifier<Svc>, BusError> {
+    event
+        .notifier_builder()
+        .default_event_id(EventId::new(id))
+        .create()
+        .map_err(|e| BusError::iox(name, "notifier creation", e))
+}
+
+/// A listener on the event service `name` (a topic's wake-up, a publisher's ready handshake).
 fn new_listener(
-    wake: &ev_factory::PortFactory<Svc>,
+    event: &ev_factory::PortFactory<Svc>,
     name: &str,
 ) -> Result<Listener<Svc>, BusError> {
-    wake.listener_builder()
+    event
+        .listener_builder()
         .create()
         .map_err(|e| BusError::iox(name, "listener creation", e))
 }
@@ -511,14 +523,7 @@ pub struct IpcPub<M: Message> {
     _ready: ev_factory::PortFactory<Svc>,
 }
 
-impl<M: Message> core::fmt::Debug for IpcPub<M> {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.debug_struct("IpcPub")
-            .field("service", &self.name)
-            .field("seq", &self.seq)
-            .finish()
-    }
-}
+port_debug!(IpcPub, "seq": |p| p.seq);
 
 impl<M: Message> IpcPub<M> {
     fn notify_now(&mut self) -> Result<(), BusError> {
@@ -582,20 +587,7 @@ impl<M: Message> IpcPub<M> {
         }
         let reached = match sent {
             Ok(n) => n,
-            Err(SendError::UnableToDeliver) => {
-                let deadline = match self.cfg.delivery {
-                    Delivery::Lossless { deadline } => deadline,
-                    Delivery::DropWhenFull => Duration::ZERO,
-                };
-                let e = BusError::Backpressure {
-                    topic: M::TOPIC,
-                    seq,
-                    deadline,
-                };
-                // returned: the caller prints it, once
-                tracing::debug!(target: "padnav_bus", "{e}");
-                return Err(e);
-            }
+            Err(SendError::UnableToDeliver) => return Err(backpressure::<M>(&self.cfg, seq)),
             Err(e) => return Err(BusError::iox(&self.name, "send", e)),
         };
         self.last_reached = reached;
@@ -636,26 +628,15 @@ impl<M: Message> Publish<M> for IpcPub<M> {
     }
 
     fn wait_for_subscribers(&mut self, n: usize, timeout: Duration) -> Result<usize, BusError> {
-        let timeout = capped(timeout);
-        let start = Instant::now();
-        loop {
-            self.publisher
+        let attached = |p: &mut Self| {
+            p.publisher
                 .update_connections()
-                .map_err(|e| BusError::iox(&self.name, "update_connections", e))?;
-            if self.ready_count >= n {
-                return Ok(self.ready_count);
-            }
-            let left = timeout.saturating_sub(start.elapsed());
-            if left.is_zero() {
-                return Err(BusError::HandshakeTimeout {
-                    topic: M::TOPIC,
-                    attached: self.ready_count,
-                    expected: n,
-                    timeout,
-                });
-            }
-            let count = &mut self.ready_count;
-            self.ready_listener
+                .map_err(|e| BusError::iox(&p.name, "update_connections", e))?;
+            Ok(p.ready_count)
+        };
+        let wait = |p: &mut Self, left| {
+            let count = &mut p.ready_count;
+            p.ready_listener
                 .timed_wait(
                     |e| {
                         if e.id == EventId::new(READY_EVENT) {
@@ -664,8 +645,10 @@ impl<M: Message> Publish<M> for IpcPub<M> {
                     },
                     left,
                 )
-                .map_err(|e| BusError::iox(&self.name, "ready wait", e))?;
-        }
+                .map(|_| ())
+                .map_err(|e| BusError::iox(&p.name, "ready wait", e))
+        };
+        wait_for_attached::<M, _>(self, n, timeout, attached, wait)
     }
 
     fn subscriber_count(&self) -> usize {
@@ -703,14 +686,7 @@ pub struct IpcSub<M: Message> {
     _ready: ev_factory::PortFactory<Svc>,
 }
 
-impl<M: Message> core::fmt::Debug for IpcSub<M> {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.debug_struct("IpcSub")
-            .field("service", &self.name)
-            .field("listening", &self.listener.is_some())
-            .finish()
-    }
-}
+port_debug!(IpcSub, "listening": |s| s.listener.is_some());
 
 impl<M: Message> WakeSource for IpcSub<M> {
     fn wake_handle(&self) -> WakeHandle<'_> {

@@ -33,6 +33,22 @@
 //! publisher blocked on a full buffer has always notified its consumer at least once since
 //! the consumer last found it empty.
 
+/// `Debug` of a port type of a transport (`IpcPub`, …): its type name, its service name and
+/// one more of its fields, `$key: |port| value`.
+macro_rules! port_debug {
+    ($port:ident, $key:literal: |$p:ident| $value:expr) => {
+        impl<M: Message> core::fmt::Debug for $port<M> {
+            fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                let $p = self;
+                f.debug_struct(stringify!($port))
+                    .field("service", &$p.name)
+                    .field($key, &$value)
+                    .finish()
+            }
+        }
+    };
+}
+
 pub mod clock;
 pub mod config;
 mod error;
@@ -513,6 +529,79 @@ pub(crate) fn check_reached<M: Message>(
         return Err(e);
     }
     Ok(reached)
+}
+
+/// The error of a send that could not deliver sample `seq` before the publisher's deadline
+/// (zero for a topic that drops when full), logged where it arises.
+pub(crate) fn backpressure<M: Message>(cfg: &PubConfig, seq: u64) -> BusError {
+    let deadline = match cfg.delivery {
+        Delivery::Lossless { deadline } => deadline,
+        Delivery::DropWhenFull => Duration::ZERO,
+    };
+    let e = BusError::Backpressure {
+        topic: M::TOPIC,
+        seq,
+        deadline,
+    };
+    // returned: the caller prints it, once
+    tracing::debug!(target: "padnav_bus", "{e}");
+    e
+}
+
+/// A new subscriber's wait for the `expected` publishers of `M::TOPIC`: `found()` counts
+/// them, polled every [`limits::HANDSHAKE_POLL`] for at most `timeout` (capped).
+pub(crate) fn wait_for_publishers<M: Message>(
+    expected: usize,
+    timeout: Duration,
+    found: impl Fn() -> usize,
+) -> Result<(), BusError> {
+    let timeout = capped(timeout);
+    let start = std::time::Instant::now();
+    loop {
+        let found = found();
+        if found >= expected {
+            return Ok(());
+        }
+        if start.elapsed() >= timeout {
+            return Err(BusError::PublisherTimeout {
+                topic: M::TOPIC,
+                found,
+                expected,
+                timeout,
+            });
+        }
+        std::thread::sleep(limits::HANDSHAKE_POLL);
+    }
+}
+
+/// A publisher's wait for `n` subscribers of `M::TOPIC` ([`Publish::wait_for_subscribers`])
+/// for at most `timeout` (capped): `attached(port)` counts them now, `wait(port, left)`
+/// waits for more, at most the `left` time.
+pub(crate) fn wait_for_attached<M: Message, P>(
+    port: &mut P,
+    n: usize,
+    timeout: Duration,
+    attached: impl Fn(&mut P) -> Result<usize, BusError>,
+    wait: impl Fn(&mut P, Duration) -> Result<(), BusError>,
+) -> Result<usize, BusError> {
+    let timeout = capped(timeout);
+    let start = std::time::Instant::now();
+    loop {
+        let attached = attached(port)?;
+        if attached >= n {
+            return Ok(attached);
+        }
+        let left = timeout.saturating_sub(start.elapsed());
+        if left.is_zero() {
+            return Err(BusError::HandshakeTimeout {
+                topic: M::TOPIC,
+                attached,
+                expected: n,
+                timeout,
+            });
+        }
+        wait(port, left)?;
+    }
 }
 
 /// Cap a user timeout at [`limits::MAX_WAIT`].

@@ -13,15 +13,15 @@ use core::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use core::time::Duration;
 use std::collections::{HashMap, VecDeque};
 use std::sync::{Arc, Mutex, RwLock};
-use std::time::Instant;
 
 use crossbeam::channel::{
     bounded, Receiver, RecvTimeoutError, SendTimeoutError, Sender, TrySendError,
 };
 
 use crate::{
-    capped, check_reached, limits, stamp, Bus, BusError, Delivery, Message, PubConfig, Publish,
-    Receive, Received, RunId, ServiceQos, SubConfig, Topic, WakeHandle, WakeSource,
+    backpressure, capped, check_reached, limits, stamp, wait_for_attached, wait_for_publishers,
+    Bus, BusError, Delivery, Message, PubConfig, Publish, Receive, Received, RunId, ServiceQos,
+    SubConfig, Topic, WakeHandle, WakeSource,
 };
 
 /// An in-process bus; clone it into every thread of the run.
@@ -179,23 +179,9 @@ impl Bus for LocalBus {
     fn subscriber<M: Message>(&self, cfg: &SubConfig) -> Result<LocalSub<M>, BusError> {
         cfg.validate(&self.inner.qos, M::TOPIC)?;
         let hub = self.hub::<M>()?;
-        let timeout = capped(cfg.attach_timeout);
-        let start = Instant::now();
-        loop {
-            let found = hub.publishers.load(Ordering::Acquire);
-            if found >= cfg.expected_publishers {
-                break;
-            }
-            if start.elapsed() >= timeout {
-                return Err(BusError::PublisherTimeout {
-                    topic: M::TOPIC,
-                    found,
-                    expected: cfg.expected_publishers,
-                    timeout,
-                });
-            }
-            std::thread::sleep(limits::HANDSHAKE_POLL);
-        }
+        wait_for_publishers::<M>(cfg.expected_publishers, cfg.attach_timeout, || {
+            hub.publishers.load(Ordering::Acquire)
+        })?;
         let (data_tx, data_rx) = bounded(cfg.buffer_size);
         let (bell_tx, bell_rx) = if cfg.listen {
             let (tx, rx) = bounded(1);
@@ -256,14 +242,7 @@ pub struct LocalPub<M: Message> {
     hub: Arc<Hub<M>>,
 }
 
-impl<M: Message> core::fmt::Debug for LocalPub<M> {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.debug_struct("LocalPub")
-            .field("service", &self.name)
-            .field("seq", &self.seq)
-            .finish()
-    }
-}
+port_debug!(LocalPub, "seq": |p| p.seq);
 
 impl<M: Message> LocalPub<M> {
     fn refresh(&mut self) {
@@ -353,18 +332,7 @@ impl<M: Message> Publish<M> for LocalPub<M> {
             self.notify_now();
         }
         if stuck {
-            let deadline = match self.cfg.delivery {
-                Delivery::Lossless { deadline } => deadline,
-                Delivery::DropWhenFull => Duration::ZERO,
-            };
-            let e = BusError::Backpressure {
-                topic: M::TOPIC,
-                seq,
-                deadline,
-            };
-            // returned: the caller prints it, once
-            tracing::debug!(target: "padnav_bus", "{e}");
-            return Err(e);
+            return Err(backpressure::<M>(&self.cfg, seq));
         }
         check_reached::<M>(&self.cfg, seq, reached, &mut self.short_deliveries)
     }
@@ -378,23 +346,16 @@ impl<M: Message> Publish<M> for LocalPub<M> {
     }
 
     fn wait_for_subscribers(&mut self, n: usize, timeout: Duration) -> Result<usize, BusError> {
-        let timeout = capped(timeout);
-        let start = Instant::now();
-        loop {
-            let attached = self.hub.subscriber_count();
-            if attached >= n {
-                return Ok(attached);
-            }
-            if start.elapsed() >= timeout {
-                return Err(BusError::HandshakeTimeout {
-                    topic: M::TOPIC,
-                    attached,
-                    expected: n,
-                    timeout,
-                });
-            }
-            std::thread::sleep(limits::HANDSHAKE_POLL);
-        }
+        wait_for_attached::<M, _>(
+            self,
+            n,
+            timeout,
+            |p| Ok(p.hub.subscriber_count()),
+            |_, _| {
+                std::thread::sleep(limits::HANDSHAKE_POLL);
+                Ok(())
+            },
+        )
     }
 
     fn subscriber_count(&self) -> usize {
@@ -423,14 +384,7 @@ pub struct LocalSub<M: Message> {
     hub: Arc<Hub<M>>,
 }
 
-impl<M: Message> core::fmt::Debug for LocalSub<M> {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.debug_struct("LocalSub")
-            .field("service", &self.name)
-            .field("listening", &self.bell.is_some())
-            .finish()
-    }
-}
+port_debug!(LocalSub, "listening": |s| s.bell.is_some());
 
 impl<M: Message> WakeSource for LocalSub<M> {
     fn wake_handle(&self) -> WakeHandle<'_> {

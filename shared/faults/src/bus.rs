@@ -114,6 +114,93 @@ pub struct FaultReport {
     pub withheld: Withheld,
 }
 
+/// What every stage ([`BusInjector`]'s, [`crate::ImuFaults`]') keeps of its fault: which it
+/// is, its window, whether it is switched on, what it did.
+#[derive(Debug, Clone)]
+pub(crate) struct Tally {
+    /// Position of the fault in the scenario's fault list.
+    pub index: usize,
+    /// Kind name (`drop`, …).
+    pub kind: &'static str,
+    /// Mission-time window `[start_s, end_s)`.
+    pub start_s: f64,
+    pub end_s: f64,
+    pub enabled: bool,
+    pub counters: FaultCounters,
+}
+
+impl Tally {
+    /// Fault `index`, checked, switched on, nothing done yet.
+    pub fn new(index: usize, fault: &Fault) -> Self {
+        Tally {
+            index,
+            kind: fault.kind.name(),
+            start_s: fault.start_s,
+            end_s: fault.end_s,
+            enabled: true,
+            counters: FaultCounters::default(),
+        }
+    }
+
+    /// Whether the fault acts at mission time `t_s`: switched on and inside its window.
+    pub fn active_at(&self, t_s: f64) -> bool {
+        self.enabled && t_s >= self.start_s && t_s < self.end_s
+    }
+
+    /// Its report, with the target as written and what it withheld.
+    pub fn report(&self, target: String, withheld: Withheld) -> FaultReport {
+        FaultReport {
+            index: self.index,
+            kind: self.kind,
+            target,
+            enabled: self.enabled,
+            counters: self.counters,
+            withheld,
+        }
+    }
+}
+
+/// One fault's stage as its injector switches, counts and reports it.
+pub(crate) trait FaultStage {
+    fn tally(&self) -> &Tally;
+    /// Switch it on or off.
+    fn set_enabled(&mut self, on: bool);
+    /// Its counters, named.
+    fn report(&self) -> FaultReport;
+}
+
+/// Switch fault `index` on or off in every stage of it; `false` if none is.
+pub(crate) fn set_enabled_in<S: FaultStage>(stages: &mut [S], index: usize, on: bool) -> bool {
+    let mut found = false;
+    for s in stages.iter_mut().filter(|s| s.tally().index == index) {
+        s.set_enabled(on);
+        found = true;
+    }
+    found
+}
+
+/// Counters of fault `index`, if one of `stages` is it.
+pub(crate) fn counters_in<S: FaultStage>(stages: &[S], index: usize) -> Option<FaultCounters> {
+    stages
+        .iter()
+        .map(S::tally)
+        .find(|t| t.index == index)
+        .map(|t| t.counters)
+}
+
+/// Every stage's fault index and kind, in stage order (an injector's `Debug`).
+pub(crate) fn kinds_of<S: FaultStage>(stages: &[S]) -> Vec<(usize, &'static str)> {
+    stages
+        .iter()
+        .map(|s| (s.tally().index, s.tally().kind))
+        .collect()
+}
+
+/// Every stage's report, in stage order.
+pub(crate) fn reports_of<S: FaultStage>(stages: &[S]) -> Vec<FaultReport> {
+    stages.iter().map(S::report).collect()
+}
+
 /// Which side of a topic an injector serves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Side<'a> {
@@ -142,6 +229,29 @@ pub fn mission_time_s<M: Message>(msg: &M) -> f64 {
 /// Whether `u < p` for a uniform draw in [0, 1): true always for p = 1, never for p = 0.
 fn fire(rng: &mut ChaCha8Rng, p: f64) -> bool {
     rng.random::<f64>() < p
+}
+
+/// A content fault's turn (`corrupt`, `nan`, `spike`): when it may start and fires with
+/// probability `p`, a copy of `msg` changed by `change` (with the same RNG, after the firing
+/// draw) leaves instead of it, one event and one message injected; otherwise `msg` leaves.
+fn emit_changed<M: Copy>(
+    may_start: bool,
+    p: f64,
+    rng: &mut ChaCha8Rng,
+    counters: &mut FaultCounters,
+    msg: &M,
+    emit: &mut dyn FnMut(&M),
+    change: impl FnOnce(&mut M, &mut ChaCha8Rng),
+) {
+    if may_start && fire(rng, p) {
+        let mut m = *msg;
+        change(&mut m, rng);
+        counters.events += 1;
+        counters.injected += 1;
+        emit(&m);
+    } else {
+        emit(msg);
+    }
 }
 
 enum Op<M> {
@@ -191,15 +301,10 @@ enum Op<M> {
 }
 
 struct Stage<M> {
-    index: usize,
-    kind: &'static str,
+    tally: Tally,
     target: String,
     rank: usize,
-    start_s: f64,
-    end_s: f64,
     max_events: Option<u64>,
-    enabled: bool,
-    counters: FaultCounters,
     withheld: Withheld,
     rng: ChaCha8Rng,
     op: Op<M>,
@@ -207,15 +312,19 @@ struct Stage<M> {
 
 impl<M: Message> Stage<M> {
     fn apply(&mut self, msg: &M, t: f64, emit: &mut dyn FnMut(&M)) {
-        let active = self.enabled && t >= self.start_s && t < self.end_s;
-        let may_start = active && self.max_events.is_none_or(|m| self.counters.events < m);
+        let active = self.tally.active_at(t);
+        let may_start = active
+            && self
+                .max_events
+                .is_none_or(|m| self.tally.counters.events < m);
         let Stage {
             rng,
             op,
-            counters,
+            tally,
             withheld,
             ..
         } = self;
+        let counters = &mut tally.counters;
         match op {
             Op::Drop { p, burst, left } => {
                 if *left > 0 {
@@ -298,15 +407,9 @@ impl<M: Message> Stage<M> {
                 }
             }
             Op::Corrupt { p, bits } => {
-                if may_start && fire(rng, *p) {
-                    let mut m = *msg;
-                    flip_bits(&mut m, *bits, rng);
-                    counters.events += 1;
-                    counters.injected += 1;
-                    emit(&m);
-                } else {
-                    emit(msg);
-                }
+                emit_changed(may_start, *p, rng, counters, msg, emit, |m, rng| {
+                    flip_bits(m, *bits, rng)
+                });
             }
             Op::Freeze {
                 p,
@@ -339,8 +442,7 @@ impl<M: Message> Stage<M> {
                 }
             }
             Op::Nan { p, inf, offsets } => {
-                if may_start && fire(rng, *p) {
-                    let mut m = *msg;
+                emit_changed(may_start, *p, rng, counters, msg, emit, |m, rng| {
                     let off = pick(rng, offsets.len()).and_then(|i| offsets.get(i).copied());
                     if let Some(off) = off {
                         let v = match (*inf, rng.random::<bool>()) {
@@ -348,19 +450,13 @@ impl<M: Message> Stage<M> {
                             (true, true) => f64::INFINITY,
                             (true, false) => f64::NEG_INFINITY,
                         };
-                        write_f64(&mut m, off, v);
+                        write_f64(m, off, v);
                     }
                     m.seal();
-                    counters.events += 1;
-                    counters.injected += 1;
-                    emit(&m);
-                } else {
-                    emit(msg);
-                }
+                });
             }
             Op::Spike { p, size, fields } => {
-                if may_start && fire(rng, *p) {
-                    let mut m = *msg;
+                emit_changed(may_start, *p, rng, counters, msg, emit, |m, rng| {
                     let delta = match *size {
                         SpikeSize::Magnitude(a) => {
                             if rng.random::<bool>() {
@@ -376,15 +472,10 @@ impl<M: Message> Stage<M> {
                     };
                     let f = pick(rng, fields.len()).and_then(|i| fields.get(i).copied());
                     if let Some((off, ty)) = f {
-                        add_to_field(&mut m, off, ty, delta);
+                        add_to_field(m, off, ty, delta);
                     }
                     m.seal();
-                    counters.events += 1;
-                    counters.injected += 1;
-                    emit(&m);
-                } else {
-                    emit(msg);
-                }
+                });
             }
         }
     }
@@ -437,11 +528,17 @@ impl<M: Message> Stage<M> {
             _ => 1,
         }
     }
+}
+
+impl<M: Message> FaultStage for Stage<M> {
+    fn tally(&self) -> &Tally {
+        &self.tally
+    }
 
     /// Disable: an event in progress ends (a burst, a freeze); held messages stay until the
     /// next message or a flush.
     fn set_enabled(&mut self, on: bool) {
-        self.enabled = on;
+        self.tally.enabled = on;
         if !on {
             match &mut self.op {
                 Op::Drop { left, .. } => *left = 0,
@@ -449,6 +546,10 @@ impl<M: Message> Stage<M> {
                 _ => {}
             }
         }
+    }
+
+    fn report(&self) -> FaultReport {
+        self.tally.report(self.target.clone(), self.withheld)
     }
 }
 
@@ -530,18 +631,13 @@ fn stage<M: Message>(
     };
     let kind = fault.kind.name();
     Ok(Stage {
-        index,
-        kind,
+        tally: Tally::new(index, fault),
         target: spec.target.clone(),
         rank: STAGE_ORDER
             .iter()
             .position(|k| *k == kind)
             .unwrap_or(STAGE_ORDER.len()),
-        start_s: fault.start_s,
-        end_s: fault.end_s,
         max_events: fault.max_events,
-        enabled: true,
-        counters: FaultCounters::default(),
         withheld: Withheld::default(),
         rng: fault_rng(seed, index),
         op,
@@ -595,10 +691,9 @@ pub struct BusInjector<M: Message> {
 
 impl<M: Message> core::fmt::Debug for BusInjector<M> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        let kinds: Vec<(usize, &str)> = self.stages.iter().map(|s| (s.index, s.kind)).collect();
         f.debug_struct("BusInjector")
             .field("topic", &M::TOPIC.name())
-            .field("stages", &kinds)
+            .field("stages", &kinds_of(&self.stages))
             .finish()
     }
 }
@@ -706,46 +801,28 @@ impl<M: Message> BusInjector<M> {
     /// Disabling ends an event in progress (a drop burst, a freeze); held messages leave
     /// with the next message.
     pub fn set_enabled(&mut self, index: usize, on: bool) -> bool {
-        let mut found = false;
-        for s in self.stages.iter_mut().filter(|s| s.index == index) {
-            s.set_enabled(on);
-            found = true;
-        }
-        found
+        set_enabled_in(&mut self.stages, index, on)
     }
 
     /// Counters of fault `index`, if it is here.
     pub fn counters(&self, index: usize) -> Option<FaultCounters> {
-        self.stages
-            .iter()
-            .find(|s| s.index == index)
-            .map(|s| s.counters)
+        counters_in(&self.stages, index)
     }
 
     /// Counters summed over the faults of one kind (`"drop"`, …).
     pub fn counters_of_kind(&self, kind: &str) -> FaultCounters {
-        self.stages
-            .iter()
-            .filter(|s| s.kind == kind)
-            .fold(FaultCounters::default(), |a, s| FaultCounters {
-                events: a.events + s.counters.events,
-                injected: a.injected + s.counters.injected,
-            })
+        self.stages.iter().filter(|s| s.tally.kind == kind).fold(
+            FaultCounters::default(),
+            |a, s| FaultCounters {
+                events: a.events + s.tally.counters.events,
+                injected: a.injected + s.tally.counters.injected,
+            },
+        )
     }
 
     /// Every fault's counters, in stage order.
     pub fn report(&self) -> Vec<FaultReport> {
-        self.stages
-            .iter()
-            .map(|s| FaultReport {
-                index: s.index,
-                kind: s.kind,
-                target: s.target.clone(),
-                enabled: s.enabled,
-                counters: s.counters,
-                withheld: s.withheld,
-            })
-            .collect()
+        reports_of(&self.stages)
     }
 
     /// Most messages one `apply` can emit (a buffer of this size never grows).
@@ -800,6 +877,13 @@ mod tests {
 
     fn publisher(texts: &[&str]) -> BusInjector<ImuSample> {
         BusInjector::for_publisher(&specs(texts), SEED).unwrap()
+    }
+
+    /// The error of a publisher's injector of `M` built from `texts`.
+    fn publisher_error<M: Message>(texts: &[&str]) -> String {
+        BusInjector::<M>::for_publisher(&specs(texts), SEED)
+            .unwrap_err()
+            .to_string()
     }
 
     #[test]
@@ -1172,12 +1256,7 @@ mod tests {
 
     #[test]
     fn bad_field_names_are_errors_naming_the_entry() {
-        let e = BusInjector::<ImuSample>::for_publisher(
-            &specs(&["imu/samples:nan:field=gyro_counts"]),
-            SEED,
-        )
-        .unwrap_err()
-        .to_string();
+        let e = publisher_error::<ImuSample>(&["imu/samples:nan:field=gyro_counts"]);
         assert!(
             e.contains("faults[0].params.field")
                 && e.contains("gyro_counts[0]")
@@ -1185,32 +1264,17 @@ mod tests {
                 && e.contains("gyro_quantum_rad, accel_quantum_mps"),
             "{e}"
         );
-        let e = BusInjector::<NavState>::for_publisher(
-            &specs(&[
-                "imu/samples:drop",
-                "nav/state:spike:field=speed,magnitude=1",
-            ]),
-            SEED,
-        )
-        .unwrap_err()
-        .to_string();
+        let e = publisher_error::<NavState>(&[
+            "imu/samples:drop",
+            "nav/state:spike:field=speed,magnitude=1",
+        ]);
         assert!(
             e.contains("faults[1]") && e.contains("`speed` is not a field of `nav/state`"),
             "{e}"
         );
-        let e = BusInjector::<padnav_messages::Heartbeat>::for_publisher(
-            &specs(&["health/heartbeat:nan"]),
-            SEED,
-        )
-        .unwrap_err()
-        .to_string();
+        let e = publisher_error::<padnav_messages::Heartbeat>(&["health/heartbeat:nan"]);
         assert!(e.contains("`health/heartbeat` has no f64 fields"), "{e}");
-        let e = BusInjector::<ImuSample>::for_publisher(
-            &specs(&["imu/samples:spike:magnitude=0.3"]),
-            SEED,
-        )
-        .unwrap_err()
-        .to_string();
+        let e = publisher_error::<ImuSample>(&["imu/samples:spike:magnitude=0.3"]);
         assert!(
             e.contains("params.magnitude") && e.contains("below one count"),
             "{e}"

@@ -22,21 +22,36 @@ use padnav_messages::status;
 use padnav_plan::faults::{BiasStep, ImuAxis, ImuSensor, StuckAt};
 use padnav_plan::{ConfigError, Fault, FaultKind, FaultSpec, FaultTarget};
 
-use crate::bus::FaultCounters;
+use crate::bus::{
+    counters_in, kinds_of, reports_of, set_enabled_in, FaultCounters, FaultStage, Tally,
+};
 use crate::FaultReport;
 
+/// What a `scale_step` or a `bias_step` does to each increment of the axes it selects.
+#[derive(Debug, Clone, Copy)]
+enum Step {
+    /// Relative scale error added (ppm · 1e-6).
+    Scale(f64),
+    /// Bias added, rad/s (gyro) or m/s² (accel), over the sample's interval.
+    Bias(f64),
+}
+
+impl Step {
+    /// Increment `x` over `dt_s`, stepped.
+    fn apply(self, x: f64, dt_s: f64) -> f64 {
+        match self {
+            Step::Scale(factor) => x * (1.0 + factor),
+            Step::Bias(bias_si) => x + bias_si * dt_s,
+        }
+    }
+}
+
 enum ImuOp {
-    Scale {
+    /// `scale_step`, `bias_step`.
+    Step {
         axes: [bool; 3],
         sensor: ImuSensor,
-        /// Relative scale error added (ppm · 1e-6).
-        factor: f64,
-    },
-    Bias {
-        axes: [bool; 3],
-        sensor: ImuSensor,
-        /// rad/s (gyro) or m/s² (accel).
-        bias_si: f64,
+        step: Step,
     },
     Stuck {
         axes: [bool; 3],
@@ -55,19 +70,23 @@ enum ImuOp {
 }
 
 struct ImuStage {
-    index: usize,
-    kind: &'static str,
+    tally: Tally,
     rank: u8,
-    start_s: f64,
-    end_s: f64,
-    enabled: bool,
     was_active: bool,
-    counters: FaultCounters,
     op: ImuOp,
 }
 
 fn mask(axis: ImuAxis) -> [bool; 3] {
     [axis.includes(0), axis.includes(1), axis.includes(2)]
+}
+
+/// Each component `i` of `v` that the mask `axes` selects becomes `f(i, v[i])`.
+fn on_axes(axes: &[bool; 3], v: &mut [f64; 3], f: impl Fn(usize, f64) -> f64) {
+    for i in 0..3 {
+        if axes[i] {
+            v[i] = f(i, v[i]);
+        }
+    }
 }
 
 /// The `imu` faults of a scenario.
@@ -77,8 +96,9 @@ pub struct ImuFaults {
 
 impl core::fmt::Debug for ImuFaults {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        let kinds: Vec<(usize, &str)> = self.stages.iter().map(|s| (s.index, s.kind)).collect();
-        f.debug_struct("ImuFaults").field("stages", &kinds).finish()
+        f.debug_struct("ImuFaults")
+            .field("stages", &kinds_of(&self.stages))
+            .finish()
     }
 }
 
@@ -118,40 +138,17 @@ impl ImuFaults {
         }
         let mut bits = 0;
         for s in &mut self.stages {
-            let active = s.enabled && t_s >= s.start_s && t_s < s.end_s;
+            let active = s.tally.active_at(t_s);
             let onset = active && !s.was_active;
             s.was_active = active;
             if onset {
-                s.counters.events += 1;
+                s.tally.counters.events += 1;
             }
             let touched = match &mut s.op {
-                ImuOp::Scale {
-                    axes,
-                    sensor,
-                    factor,
-                } => {
+                ImuOp::Step { axes, sensor, step } => {
                     if active {
                         let v = pick(*sensor, dtheta_s_rad, dv_s_mps);
-                        for i in 0..3 {
-                            if axes[i] {
-                                v[i] *= 1.0 + *factor;
-                            }
-                        }
-                    }
-                    active
-                }
-                ImuOp::Bias {
-                    axes,
-                    sensor,
-                    bias_si,
-                } => {
-                    if active {
-                        let v = pick(*sensor, dtheta_s_rad, dv_s_mps);
-                        for i in 0..3 {
-                            if axes[i] {
-                                v[i] += *bias_si * dt_s;
-                            }
-                        }
+                        on_axes(axes, v, |_, x| step.apply(x, dt_s));
                     }
                     active
                 }
@@ -170,11 +167,7 @@ impl ImuFaults {
                         };
                     }
                     if active {
-                        for i in 0..3 {
-                            if axes[i] {
-                                v[i] = held[i] * dt_s;
-                            }
-                        }
+                        on_axes(axes, v, |i, _| held[i] * dt_s);
                     } else {
                         for i in 0..3 {
                             last[i] = v[i] / dt_s;
@@ -202,7 +195,7 @@ impl ImuFaults {
                 }
             };
             if touched {
-                s.counters.injected += 1;
+                s.tally.counters.injected += 1;
             }
         }
         bits
@@ -210,36 +203,33 @@ impl ImuFaults {
 
     /// Enable or disable fault `index`; `false` if it is not an `imu` fault here.
     pub fn set_enabled(&mut self, index: usize, on: bool) -> bool {
-        let mut found = false;
-        for s in self.stages.iter_mut().filter(|s| s.index == index) {
-            s.enabled = on;
-            found = true;
-        }
-        found
+        set_enabled_in(&mut self.stages, index, on)
     }
 
     /// Counters of fault `index`: `events` = windows entered, `injected` = samples changed
     /// (for `saturation`: samples clipped on at least one axis).
     pub fn counters(&self, index: usize) -> Option<FaultCounters> {
-        self.stages
-            .iter()
-            .find(|s| s.index == index)
-            .map(|s| s.counters)
+        counters_in(&self.stages, index)
     }
 
     /// Every fault's counters, in stage order.
     pub fn report(&self) -> Vec<FaultReport> {
-        self.stages
-            .iter()
-            .map(|s| FaultReport {
-                index: s.index,
-                kind: s.kind,
-                target: "imu".to_string(),
-                enabled: s.enabled,
-                counters: s.counters,
-                withheld: crate::bus::Withheld::default(),
-            })
-            .collect()
+        reports_of(&self.stages)
+    }
+}
+
+impl FaultStage for ImuStage {
+    fn tally(&self) -> &Tally {
+        &self.tally
+    }
+
+    fn set_enabled(&mut self, on: bool) {
+        self.tally.enabled = on;
+    }
+
+    fn report(&self) -> FaultReport {
+        self.tally
+            .report("imu".to_string(), crate::bus::Withheld::default())
     }
 }
 
@@ -269,10 +259,10 @@ fn stage(index: usize, f: &Fault) -> Option<ImuStage> {
     let (rank, op) = match &f.kind {
         FaultKind::ScaleStep { axis, sensor, ppm } => (
             0,
-            ImuOp::Scale {
+            ImuOp::Step {
                 axes: mask(*axis),
                 sensor: *sensor,
-                factor: ppm * 1e-6,
+                step: Step::Scale(ppm * 1e-6),
             },
         ),
         FaultKind::BiasStep { axis, step } => {
@@ -282,10 +272,10 @@ fn stage(index: usize, f: &Fault) -> Option<ImuStage> {
             };
             (
                 1,
-                ImuOp::Bias {
+                ImuOp::Step {
                     axes: mask(*axis),
                     sensor,
-                    bias_si,
+                    step: Step::Bias(bias_si),
                 },
             )
         }
@@ -316,14 +306,9 @@ fn stage(index: usize, f: &Fault) -> Option<ImuStage> {
         _ => return None,
     };
     Some(ImuStage {
-        index,
-        kind: f.kind.name(),
+        tally: Tally::new(index, f),
         rank,
-        start_s: f.start_s,
-        end_s: f.end_s,
-        enabled: true,
         was_active: false,
-        counters: FaultCounters::default(),
         op,
     })
 }

@@ -230,13 +230,22 @@ fn unreachable_none<T>(kind: &str) -> Result<T, Problem> {
     Err(invalid("params", format!("{kind}: no size given")))
 }
 
-fn read_drop(r: &mut Read) -> Result<FaultKind, Problem> {
+/// A fault of probability `p` with one whole parameter `key` in `1..=max`, default 1 (of
+/// `unit`), and a `count`: `drop`'s burst, `reorder`'s depth, `corrupt`'s bits.
+fn read_p_and_n(
+    r: &mut Read,
+    (key, max, unit): (&'static str, i64, &str),
+    kind: impl FnOnce(f64, u32) -> FaultKind,
+) -> Result<FaultKind, Problem> {
     let p = r.pr.p()?;
-    let burst =
-        r.pr.int("burst", 1, MAX_DROP_BURST, "(messages lost per event)")?
-            .unwrap_or(1) as u32;
+    let n = r.pr.int(key, 1, max, unit)?.unwrap_or(1) as u32;
     r.count()?;
-    Ok(FaultKind::Drop { p, burst })
+    Ok(kind(p, n))
+}
+
+fn read_drop(r: &mut Read) -> Result<FaultKind, Problem> {
+    let burst = ("burst", MAX_DROP_BURST, "(messages lost per event)");
+    read_p_and_n(r, burst, |p, burst| FaultKind::Drop { p, burst })
 }
 
 fn read_delay(r: &mut Read) -> Result<FaultKind, Problem> {
@@ -263,26 +272,17 @@ fn read_duplicate(r: &mut Read) -> Result<FaultKind, Problem> {
 }
 
 fn read_reorder(r: &mut Read) -> Result<FaultKind, Problem> {
-    let p = r.pr.p()?;
-    let depth =
-        r.pr.int("depth", 1, MAX_REORDER_DEPTH, "(later messages sent first)")?
-            .unwrap_or(1) as u32;
-    r.count()?;
-    Ok(FaultKind::Reorder { p, depth })
+    let depth = ("depth", MAX_REORDER_DEPTH, "(later messages sent first)");
+    read_p_and_n(r, depth, |p, depth| FaultKind::Reorder { p, depth })
 }
 
 fn read_corrupt(r: &mut Read) -> Result<FaultKind, Problem> {
-    let p = r.pr.p()?;
-    let bits =
-        r.pr.int(
-            "bits",
-            1,
-            MAX_CORRUPT_BITS,
-            "(distinct bits flipped per message)",
-        )?
-        .unwrap_or(1) as u32;
-    r.count()?;
-    Ok(FaultKind::Corrupt { p, bits })
+    let bits = (
+        "bits",
+        MAX_CORRUPT_BITS,
+        "(distinct bits flipped per message)",
+    );
+    read_p_and_n(r, bits, |p, bits| FaultKind::Corrupt { p, bits })
 }
 
 fn read_freeze(r: &mut Read) -> Result<FaultKind, Problem> {

@@ -29,6 +29,24 @@ impl core::fmt::Display for FaultParam {
 }
 
 impl FaultParam {
+    /// The value as a number, an integer included.
+    fn number(&self) -> Option<f64> {
+        match self {
+            FaultParam::Float(x) => Some(*x),
+            FaultParam::Int(i) => Some(*i as f64),
+            _ => None,
+        }
+    }
+
+    /// The value as a whole number, a float with no fraction included (below 9e15, exact).
+    fn whole(&self) -> Option<i64> {
+        match self {
+            FaultParam::Int(i) => Some(*i),
+            FaultParam::Float(x) if x.fract() == 0.0 && x.abs() < 9e15 => Some(*x as i64),
+            _ => None,
+        }
+    }
+
     /// Read CLI text: `true`/`false`, an integer, a number, else text.
     pub(super) fn from_cli(text: &str) -> FaultParam {
         match text {
@@ -58,6 +76,15 @@ pub(super) enum Problem {
         key: String,
         message: String,
     },
+}
+
+/// Value `v` of `key` outside what is `allowed`.
+fn out_of_range(key: &str, v: impl core::fmt::Display, allowed: String) -> Problem {
+    Problem::Range {
+        key: key.to_string(),
+        value: v.to_string(),
+        allowed,
+    }
 }
 
 pub(super) fn invalid(key: &str, message: impl Into<String>) -> Problem {
@@ -137,6 +164,23 @@ impl<'a> Params<'a> {
         self.map.get(key)
     }
 
+    /// The value of `key` as `read` takes it; a value `read` does not take is an error
+    /// saying what it `must_be`.
+    fn typed<T>(
+        &mut self,
+        key: &'static str,
+        must_be: core::fmt::Arguments<'_>,
+        read: impl Fn(&'a FaultParam) -> Option<T>,
+    ) -> Result<Option<T>, Problem> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(v) => match read(v) {
+                Some(t) => Ok(Some(t)),
+                None => Err(invalid(key, format!("must be {must_be}, got `{v}`"))),
+            },
+        }
+    }
+
     /// A number in `[lo, hi]` (`(lo, hi]` when `lo_open`).
     pub(super) fn num(
         &mut self,
@@ -146,27 +190,18 @@ impl<'a> Params<'a> {
         lo_open: bool,
         unit: &str,
     ) -> Result<Option<f64>, Problem> {
-        let v = match self.get(key) {
-            None => return Ok(None),
-            Some(FaultParam::Float(x)) => *x,
-            Some(FaultParam::Int(i)) => *i as f64,
-            Some(other) => {
-                return Err(invalid(
+        let got = self.typed(key, format_args!("a number ({unit})"), FaultParam::number)?;
+        let inside = |v: f64| v.is_finite() && v <= hi && if lo_open { v > lo } else { v >= lo };
+        match got {
+            Some(v) if !inside(v) => {
+                let open = if lo_open { "(" } else { "[" };
+                Err(out_of_range(
                     key,
-                    format!("must be a number ({unit}), got `{other}`"),
-                ));
+                    v,
+                    format!("must be in {open}{lo}, {hi}] {unit}"),
+                ))
             }
-        };
-        let ok = v.is_finite() && v <= hi && if lo_open { v > lo } else { v >= lo };
-        if ok {
-            Ok(Some(v))
-        } else {
-            let open = if lo_open { "(" } else { "[" };
-            Err(Problem::Range {
-                key: key.to_string(),
-                value: v.to_string(),
-                allowed: format!("must be in {open}{lo}, {hi}] {unit}"),
-            })
+            ok => Ok(ok),
         }
     }
 
@@ -178,45 +213,33 @@ impl<'a> Params<'a> {
         hi: i64,
         unit: &str,
     ) -> Result<Option<i64>, Problem> {
-        let v = match self.get(key) {
-            None => return Ok(None),
-            Some(FaultParam::Int(i)) => *i,
-            Some(FaultParam::Float(x)) if x.fract() == 0.0 && x.abs() < 9e15 => *x as i64,
-            Some(other) => {
-                return Err(invalid(
-                    key,
-                    format!("must be a whole number ({unit}), got `{other}`"),
-                ));
-            }
-        };
-        if (lo..=hi).contains(&v) {
-            Ok(Some(v))
-        } else {
-            Err(Problem::Range {
-                key: key.to_string(),
-                value: v.to_string(),
-                allowed: format!("must be in [{lo}, {hi}] {unit}"),
-            })
+        let got = self.typed(
+            key,
+            format_args!("a whole number ({unit})"),
+            FaultParam::whole,
+        )?;
+        match got {
+            Some(v) if !(lo..=hi).contains(&v) => Err(out_of_range(
+                key,
+                v,
+                format!("must be in [{lo}, {hi}] {unit}"),
+            )),
+            ok => Ok(ok),
         }
     }
 
     pub(super) fn boolean(&mut self, key: &'static str) -> Result<Option<bool>, Problem> {
-        match self.get(key) {
-            None => Ok(None),
-            Some(FaultParam::Bool(b)) => Ok(Some(*b)),
-            Some(other) => Err(invalid(
-                key,
-                format!("must be true or false, got `{other}`"),
-            )),
-        }
+        self.typed(key, format_args!("true or false"), |v| match v {
+            FaultParam::Bool(b) => Some(*b),
+            _ => None,
+        })
     }
 
     pub(super) fn text(&mut self, key: &'static str) -> Result<Option<&'a str>, Problem> {
-        match self.get(key) {
-            None => Ok(None),
-            Some(FaultParam::Text(s)) if !s.is_empty() => Ok(Some(s.as_str())),
-            Some(other) => Err(invalid(key, format!("must be a name, got `{other}`"))),
-        }
+        self.typed(key, format_args!("a name"), |v| match v {
+            FaultParam::Text(s) if !s.is_empty() => Some(s.as_str()),
+            _ => None,
+        })
     }
 
     /// `p`, default 1.

@@ -22,7 +22,7 @@ use padnav_runtime::detect::{
 };
 use padnav_runtime::restart::{Checkpoints, Resume};
 use padnav_runtime::{
-    data_pub, event, event_pub, handshake_timeout, hb, limits, sub, Mode, NodeCtx, NodeError,
+    data_pub, event_pub, handshake_timeout, hb, limits, sample_event, sub, Mode, NodeCtx, NodeError,
 };
 
 /// Liftoff source codes (`AlignHandoff::liftoff_source`).
@@ -270,12 +270,11 @@ pub fn run_with<B: Bus>(
                     handoff_pub.publish(&mut h)?;
                     handoff_pub.flush()?;
                     report.handoff = Some(h);
-                    let mut e = event(
+                    let mut e = sample_event(
                         EventKind::LiftoffCommanded,
                         ServiceId::Alignment,
                         k,
                         s.header.t_sample_ns,
-                        k as f64,
                     );
                     ev.publish(&mut e)?;
                 }
@@ -291,12 +290,11 @@ pub fn run_with<B: Bus>(
                     sample = at,
                     "liftoff confirmed by the accelerometers; {first}"
                 );
-                let mut e = event(
+                let mut e = sample_event(
                     EventKind::LiftoffDetected,
                     ServiceId::Alignment,
                     at,
                     s.header.t_sample_ns,
-                    at as f64,
                 );
                 ev.publish(&mut e)?;
             }

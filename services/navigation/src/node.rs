@@ -16,7 +16,7 @@ use padnav_plan::RunPlan;
 use padnav_runtime::detect::{faulty_pub, faulty_sub, Detections, FaultAccount, TopicWatch};
 use padnav_runtime::restart::{Checkpoints, Resume};
 use padnav_runtime::{
-    data_pub, event, event_pub, handshake_timeout, hb, limits, sub, Mode, NodeCtx, NodeError,
+    data_pub, event_pub, handshake_timeout, hb, limits, sample_event, sub, Mode, NodeCtx, NodeError,
 };
 
 /// What the navigation node did.
@@ -241,12 +241,11 @@ pub fn run_with<B: Bus>(
             }
             if let Some(at) = detector.push_intact(ok, dt) {
                 report.liftoff_detected_sample = Some(at);
-                let mut e = event(
+                let mut e = sample_event(
                     EventKind::LiftoffDetected,
                     ServiceId::Navigation,
                     at,
                     s.header.t_sample_ns,
-                    at as f64,
                 );
                 ev.publish(&mut e)?;
             }

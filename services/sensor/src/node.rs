@@ -13,7 +13,7 @@ use padnav_messages::status::{EventKind, ServiceId};
 use padnav_messages::{GpsFix, ImuSample, OpticalAzimuth, SequenceEvent, Topic, Truth};
 use padnav_runtime::detect::faulty_pub;
 use padnav_runtime::{
-    data_pub, event, event_pub, handshake_timeout, hb, pacing, Mode, NodeCtx, NodeError,
+    data_pub, event_pub, handshake_timeout, hb, pacing, sample_event, Mode, NodeCtx, NodeError,
 };
 
 /// Fast mode: wake consumers once per this many samples (padnav-bus FAST_NOTIFY_EVERY).
@@ -222,13 +222,7 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
             truth.flush()?;
             gps.flush()?;
             ctx.last_sample_seq = k.saturating_sub(1);
-            let mut e = event(
-                EventKind::Held,
-                ServiceId::Sensor,
-                k,
-                s.header.t_sample_ns,
-                k as f64,
-            );
+            let mut e = sample_event(EventKind::Held, ServiceId::Sensor, k, s.header.t_sample_ns);
             ev.publish(&mut e)?;
             ev.flush()?;
             tracing::info!(sample = k, "sensor: holding for flightctl");
@@ -301,12 +295,11 @@ pub fn run<B: Bus>(bus: &B, sc: &Scenario, mode: Mode) -> Result<SensorReport, N
     truth.flush()?;
     gps.flush()?;
     report.samples = last + 1;
-    let mut e = event(
+    let mut e = sample_event(
         EventKind::EndOfRun,
         ServiceId::Sensor,
         last,
         (last * dt_ns) as i64,
-        last as f64,
     );
     ev.publish(&mut e)?;
     ev.release_held()?;

@@ -431,6 +431,17 @@ pub fn event(
     e
 }
 
+/// A sequence event of IMU sample `sample_seq` whose value is that sample's number (a
+/// liftoff, a hold, the end of the run).
+pub fn sample_event(
+    kind: padnav_messages::status::EventKind,
+    source: ServiceId,
+    sample_seq: u64,
+    t_sample_ns: i64,
+) -> SequenceEvent {
+    event(kind, source, sample_seq, t_sample_ns, sample_seq as f64)
+}
+
 /// How long to wait in a handshake.
 pub fn handshake_timeout() -> Duration {
     limits::HANDSHAKE_TIMEOUT

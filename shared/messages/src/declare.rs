@@ -100,60 +100,70 @@ macro_rules! payload {
             const FIELDS: &'static [$crate::schema::Field] = &[$($schema)*];
         }
     };
-    // [[T; 3]; 3]
+    // [[T; 3]; 3], row-major
     (@munch $ty:ident, $tyname:literal, $topic:ident, [$($sdoc:tt)*]; [$($sfields:tt)*]; [$($schema:tt)*];
         $(#[doc = $d:literal])* $n:ident : [[$k:ident; 3]; 3], unit $u:literal
         $(, values $ev:ident)? $(, bits $bv:ident)? ; $($rest:tt)*) => {
-        payload!(@munch $ty, $tyname, $topic, [$($sdoc)*];
-            [$($sfields)* $(#[doc = $d])* pub $n: [[$k; 3]; 3],];
-            [$($schema)*
-                field!($ty, $n, "[0][0]", 0, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?)),
-                field!($ty, $n, "[0][1]", 1, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?)),
-                field!($ty, $n, "[0][2]", 2, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?)),
-                field!($ty, $n, "[1][0]", 3, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?)),
-                field!($ty, $n, "[1][1]", 4, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?)),
-                field!($ty, $n, "[1][2]", 5, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?)),
-                field!($ty, $n, "[2][0]", 6, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?)),
-                field!($ty, $n, "[2][1]", 7, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?)),
-                field!($ty, $n, "[2][2]", 8, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?)),
-            ];
+        payload!(@elements ["[0][0]" 0, "[0][1]" 1, "[0][2]" 2,
+                            "[1][0]" 3, "[1][1]" 4, "[1][2]" 5,
+                            "[2][0]" 6, "[2][1]" 7, "[2][2]" 8];
+            $ty, $tyname, $topic, [$($sdoc)*];
+            [$($sfields)* $(#[doc = $d])* pub $n: [[$k; 3]; 3],]; [$($schema)*];
+            ($n, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?));
             $($rest)*);
     };
-    // [T; 3]
+    // [T; 2] or [T; 3]
     (@munch $ty:ident, $tyname:literal, $topic:ident, [$($sdoc:tt)*]; [$($sfields:tt)*]; [$($schema:tt)*];
-        $(#[doc = $d:literal])* $n:ident : [$k:ident; 3], unit $u:literal
+        $(#[doc = $d:literal])* $n:ident : [$k:ident; $len:tt], unit $u:literal
         $(, values $ev:ident)? $(, bits $bv:ident)? ; $($rest:tt)*) => {
-        payload!(@munch $ty, $tyname, $topic, [$($sdoc)*];
-            [$($sfields)* $(#[doc = $d])* pub $n: [$k; 3],];
-            [$($schema)*
-                field!($ty, $n, "[0]", 0, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?)),
-                field!($ty, $n, "[1]", 1, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?)),
-                field!($ty, $n, "[2]", 2, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?)),
-            ];
+        payload!(@vector $len;
+            $ty, $tyname, $topic, [$($sdoc)*];
+            [$($sfields)* $(#[doc = $d])* pub $n: [$k; $len],]; [$($schema)*];
+            ($n, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?));
             $($rest)*);
     };
-    // [T; 2]
-    (@munch $ty:ident, $tyname:literal, $topic:ident, [$($sdoc:tt)*]; [$($sfields:tt)*]; [$($schema:tt)*];
-        $(#[doc = $d:literal])* $n:ident : [$k:ident; 2], unit $u:literal
-        $(, values $ev:ident)? $(, bits $bv:ident)? ; $($rest:tt)*) => {
-        payload!(@munch $ty, $tyname, $topic, [$($sdoc)*];
-            [$($sfields)* $(#[doc = $d])* pub $n: [$k; 2],];
-            [$($schema)*
-                field!($ty, $n, "[0]", 0, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?)),
-                field!($ty, $n, "[1]", 1, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?)),
-            ];
-            $($rest)*);
-    };
+    (@vector 2; $($field:tt)*) => { payload!(@elements ["[0]" 0, "[1]" 1]; $($field)*); };
+    (@vector 3; $($field:tt)*) => { payload!(@elements ["[0]" 0, "[1]" 1, "[2]" 2]; $($field)*); };
     // scalar
     (@munch $ty:ident, $tyname:literal, $topic:ident, [$($sdoc:tt)*]; [$($sfields:tt)*]; [$($schema:tt)*];
         $(#[doc = $d:literal])* $n:ident : $k:ident, unit $u:literal
         $(, values $ev:ident)? $(, bits $bv:ident)? ; $($rest:tt)*) => {
-        payload!(@munch $ty, $tyname, $topic, [$($sdoc)*];
-            [$($sfields)* $(#[doc = $d])* pub $n: $k,];
-            [$($schema)*
-                field!($ty, $n, "", 0, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?)),
-            ];
+        payload!(@elements ["" 0];
+            $ty, $tyname, $topic, [$($sdoc)*];
+            [$($sfields)* $(#[doc = $d])* pub $n: $k,]; [$($schema)*];
+            ($n, $k, $u, $crate::schema::doc(concat!($($d),*)), field_kind!($(values $ev)? $(bits $bv)?));
             $($rest)*);
+    };
+    // a field's schema entries, one per element (name suffix, index into the field), then the
+    // next field
+    (@elements [$($suffix:literal $i:literal),*];
+        $ty:ident, $tyname:literal, $topic:ident, [$($sdoc:tt)*]; [$($sfields:tt)*]; [$($schema:tt)*];
+        ($n:ident, $k:ident, $u:literal, $d:expr, $kind:expr);
+        $($rest:tt)*) => {
+        payload!(@munch $ty, $tyname, $topic, [$($sdoc)*]; [$($sfields)*];
+            [$($schema)* $(field!($ty, $n, $suffix, $i, $k, $u, $d, $kind),)*];
+            $($rest)*);
+    };
+}
+
+/// A table of named values, [`crate::schema::Enumeration`] (`values: EnumValue { value }`)
+/// or [`crate::schema::BitSet`] (`bits: Bit { bit }`): its name and doc lines, then per
+/// entry `(number, name, [doc lines])`; the descriptions are the docs, trimmed.
+macro_rules! named_table {
+    (
+        $table:ident { $list:ident: $entry:ident { $number:ident } },
+        $name:expr, [$($doc:literal),*],
+        [$(($v:expr, $vname:literal, [$($vdoc:literal),*])),*]
+    ) => {
+        $crate::schema::$table {
+            name: $name,
+            description: $crate::schema::doc(concat!($($doc),*)),
+            $list: &[$($crate::schema::$entry {
+                $number: $v,
+                name: $vname,
+                description: $crate::schema::doc(concat!($($vdoc),*)),
+            }),*],
+        }
     };
 }
 
@@ -187,18 +197,11 @@ macro_rules! topics {
         }
 
         /// The topics as named values (a detection's `topic` field; 0 = none).
-        pub const TOPIC_ENUMERATION: $crate::schema::Enumeration = $crate::schema::Enumeration {
-            name: "Topic",
-            description: "topic ids (0 = no topic)",
-            values: &[
-                $crate::schema::EnumValue { value: 0, name: "none", description: "no topic" },
-                $($crate::schema::EnumValue {
-                    value: $id,
-                    name: $name,
-                    description: $crate::schema::doc(concat!($($doc),*)),
-                }),*
-            ],
-        };
+        pub const TOPIC_ENUMERATION: $crate::schema::Enumeration = named_table!(
+            Enumeration { values: EnumValue { value } },
+            "Topic", ["topic ids (0 = no topic)"],
+            [(0, "none", ["no topic"]) $(, ($id, $name, [$($doc),*]))*]
+        );
 
         /// Every topic's declaration, in id order (index = id − 1).
         pub const TOPICS: [$crate::TopicSpec; Topic::ALL.len()] = [$(
@@ -244,15 +247,11 @@ macro_rules! enumeration {
             /// Every value, in declaration order.
             pub const ALL: [$e; [$($e::$v),*].len()] = [$($e::$v),*];
             /// The named values, for the XTCE and the decoders.
-            pub const ENUMERATION: $crate::schema::Enumeration = $crate::schema::Enumeration {
-                name: stringify!($e),
-                description: $crate::schema::doc(concat!($($doc),*)),
-                values: &[$($crate::schema::EnumValue {
-                    value: $n,
-                    name: $vname,
-                    description: $crate::schema::doc(concat!($($vdoc),*)),
-                }),*],
-            };
+            pub const ENUMERATION: $crate::schema::Enumeration = named_table!(
+                Enumeration { values: EnumValue { value } },
+                stringify!($e), [$($doc),*],
+                [$(($n, $vname, [$($vdoc),*])),*]
+            );
             /// The name users read (`sensor`, `gap`, …).
             pub const fn name(self) -> &'static str {
                 match self {
@@ -288,14 +287,10 @@ macro_rules! bit_set {
             pub const $b: u32 = 1 << $bit;
         )*
         $(#[doc = $doc])*
-        pub const $set: $crate::schema::BitSet = $crate::schema::BitSet {
-            name: stringify!($set),
-            description: $crate::schema::doc(concat!($($doc),*)),
-            bits: &[$($crate::schema::Bit {
-                bit: $bit,
-                name: $bname,
-                description: $crate::schema::doc(concat!($($bdoc),*)),
-            }),*],
-        };
+        pub const $set: $crate::schema::BitSet = named_table!(
+            BitSet { bits: Bit { bit } },
+            stringify!($set), [$($doc),*],
+            [$(($bit, $bname, [$($bdoc),*])),*]
+        );
     };
 }

@@ -75,6 +75,21 @@ pub struct NavCounters {
     pub handoffs_repeated: u64,
 }
 
+impl NavCounters {
+    /// Count a sample the decoder gave no step for: a duplicate, a late, a corrupt or a
+    /// non-finite one (the first sets the reference; an implausible one is counted by the
+    /// integration's own test).
+    fn count_refused(&mut self, intake: ImuIntake) {
+        match intake {
+            ImuIntake::Duplicate => self.duplicates += 1,
+            ImuIntake::OutOfOrder => self.out_of_order += 1,
+            ImuIntake::Corrupt => self.corrupt += 1,
+            ImuIntake::NonFinite => self.nonfinite += 1,
+            ImuIntake::First | ImuIntake::Implausible | ImuIntake::Step { .. } => {}
+        }
+    }
+}
+
 /// What `on_handoff` did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct HandoffReport {
@@ -454,30 +469,15 @@ impl NavigationService {
             }
         }
         let prev = self.decoder.last().copied();
-        let (dtheta_s_rad, dv_s_mps, intervals) = match self.decoder.push_intact(s, |_, _, _| true)
-        {
-            ImuIntake::Step {
-                dtheta_s_rad,
-                dv_s_mps,
-                intervals,
-            } => (dtheta_s_rad, dv_s_mps, intervals),
-            ImuIntake::Duplicate => {
-                self.counters.duplicates += 1;
-                return;
-            }
-            ImuIntake::OutOfOrder => {
-                self.counters.out_of_order += 1;
-                return;
-            }
-            ImuIntake::Corrupt => {
-                self.counters.corrupt += 1;
-                return;
-            }
-            ImuIntake::NonFinite => {
-                self.counters.nonfinite += 1;
-                return;
-            }
-            ImuIntake::First | ImuIntake::Implausible => return,
+        let intake = self.decoder.push_intact(s, |_, _, _| true);
+        let ImuIntake::Step {
+            dtheta_s_rad,
+            dv_s_mps,
+            intervals,
+        } = intake
+        else {
+            self.counters.count_refused(intake);
+            return;
         };
         let c_s_b = &self.params.c_s_b;
         let dtheta_b = c_s_b * Vector3::from(dtheta_s_rad);

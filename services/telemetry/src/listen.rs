@@ -43,6 +43,17 @@ fn setsockopt_int(fd: i32, level: i32, name: i32, v: i32) -> bool {
     }
 }
 
+/// The result of a system call that failed: nothing this time (`Ok(None)`) when the
+/// error is `benign`, the error otherwise.
+fn last_error_or_none<T>(benign: io::ErrorKind) -> io::Result<Option<T>> {
+    let e = io::Error::last_os_error();
+    if e.kind() == benign {
+        Ok(None)
+    } else {
+        Err(e)
+    }
+}
+
 fn getsockopt_int(fd: i32, level: i32, name: i32) -> Option<i32> {
     let mut v: i32 = 0;
     let mut len = core::mem::size_of::<i32>() as libc::socklen_t;
@@ -102,12 +113,7 @@ impl Listener {
         // SAFETY: one pollfd of a socket we own.
         let r = unsafe { libc::poll(&mut pfd, 1, ms) };
         if r < 0 {
-            let e = io::Error::last_os_error();
-            return if e.kind() == io::ErrorKind::Interrupted {
-                Ok(None)
-            } else {
-                Err(e)
-            };
+            return last_error_or_none(io::ErrorKind::Interrupted);
         }
         if r == 0 {
             return Ok(None);
@@ -128,12 +134,7 @@ impl Listener {
         // lengths given.
         let n = unsafe { libc::recvmsg(fd, &mut msg, libc::MSG_DONTWAIT) };
         if n < 0 {
-            let e = io::Error::last_os_error();
-            return if e.kind() == io::ErrorKind::WouldBlock {
-                Ok(None)
-            } else {
-                Err(e)
-            };
+            return last_error_or_none(io::ErrorKind::WouldBlock);
         }
         // SAFETY: walking the control messages the kernel wrote into `ctrl`, with libc's macros.
         unsafe {

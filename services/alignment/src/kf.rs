@@ -305,13 +305,19 @@ mod tests {
         }
     }
 
+    /// Make `kf`'s P dense and symmetric positive definite: P + M Mᵀ, M's entries from `m`;
+    /// returns it.
+    fn densify(kf: &mut Kf, m: impl FnMut(usize, usize) -> f64) -> Mat10 {
+        let m = Mat10::from_fn(m);
+        let p = kf.p_matrix() + m * m.transpose();
+        kf.p = std::array::from_fn(|i| std::array::from_fn(|j| p[(i, j)]));
+        p
+    }
+
     #[test]
     fn sparse_propagation_equals_dense_phi_p_phit() {
         let mut kf = Kf::new(&params());
-        // make P dense and symmetric positive definite
-        let m = Mat10::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 * 1e-7);
-        let p_old = kf.p_matrix() + m * m.transpose();
-        kf.p = std::array::from_fn(|i| std::array::from_fn(|j| p_old[(i, j)]));
+        let p_old = densify(&mut kf, |i, j| ((i * 7 + j * 3) % 11) as f64 * 1e-7);
         let c = dcm_from_euler321(0.3, -0.2, 1.1);
         let w = w_ie_n(0.6);
         let dt = 0.01;
@@ -331,9 +337,7 @@ mod tests {
     #[test]
     fn sequential_scalar_updates_equal_the_batch_update() {
         let mut kf = Kf::new(&params());
-        let m = Mat10::from_fn(|i, j| ((i * 5 + j * 2) % 7) as f64 * 1e-6);
-        let p = kf.p_matrix() + m * m.transpose();
-        kf.p = std::array::from_fn(|i| std::array::from_fn(|j| p[(i, j)]));
+        let p = densify(&mut kf, |i, j| ((i * 5 + j * 2) % 7) as f64 * 1e-6);
         let z = [1e-3, 2e-5, -3e-5, 1e-5];
         let mut x = Vec10::zeros();
         for (i, zi) in z.iter().enumerate() {

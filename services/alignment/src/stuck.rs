@@ -575,6 +575,11 @@ mod tests {
         StuckBudget::from_flight(&sc.flight_software())
     }
 
+    /// A monitor of 100-sample windows at the default budget's threshold.
+    fn default_monitor() -> StuckAxisMonitor {
+        StuckAxisMonitor::new(100, default_budget().threshold().total_rad)
+    }
+
     #[test]
     fn default_threshold_terms_follow_the_datasheet() {
         let b = default_budget();
@@ -774,9 +779,8 @@ mod tests {
 
     #[test]
     fn multi_interval_increments_count_their_intervals() {
-        let h = default_budget().threshold().total_rad;
         let rate = 12.0 * DEGPH;
-        let mut m = StuckAxisMonitor::new(100, h);
+        let mut m = default_monitor();
         let mut conv = Converter::new(0.5 * Q);
         let mut k = 0u64;
         // healthy, with a lost-sample increment of 7 intervals every 50
@@ -830,9 +834,8 @@ mod tests {
 
     #[test]
     fn the_flag_clears_after_a_full_healthy_window() {
-        let h = default_budget().threshold().total_rad;
         let rate = 12.0 * DEGPH;
-        let mut m = StuckAxisMonitor::new(100, h);
+        let mut m = default_monitor();
         let mut conv = Converter::new(0.2 * Q);
         let mut first = None;
         let mut cleared = None;

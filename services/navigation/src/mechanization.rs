@@ -322,6 +322,35 @@ mod tests {
     use super::*;
     use padnav_frames::rot::skew;
 
+    /// A start at latitude 0.6 rad, longitude 2.2 rad, height `h_m`, moving at `v_ned_mps`,
+    /// the body level and north-pointing (C_B^N = I), with these (gyro, accelerometer) biases.
+    fn level_start(
+        h_m: f64,
+        v_ned_mps: &Vector3<f64>,
+        (bias_gyro_b_radps, bias_accel_b_mps2): (&Vector3<f64>, &Vector3<f64>),
+    ) -> NavInit {
+        let c_b_n = Matrix3::identity();
+        NavInit::from_geodetic(
+            0.6,
+            2.2,
+            h_m,
+            v_ned_mps,
+            &c_b_n,
+            bias_gyro_b_radps,
+            bias_accel_b_mps2,
+        )
+    }
+
+    /// 100 Hz, sensor frame = body frame, coning/sculling on, a 10-sample history.
+    fn params_100hz() -> NavParams {
+        NavParams {
+            dt_s: 0.01,
+            c_s_b: Matrix3::identity(),
+            coning_sculling: true,
+            history_depth: 10,
+        }
+    }
+
     #[test]
     fn rot_z_neg_mul_is_exp_of_minus_earth_rate() {
         let a = 0.3;
@@ -354,21 +383,9 @@ mod tests {
     /// most ~4 ε, so ten steps stay below 10 · 4 ε ≈ 9e-15 above the corrected level (≤ 4e-16).
     #[test]
     fn attitude_stays_orthonormal_between_corrections() {
-        let p = NavParams {
-            dt_s: 0.01,
-            c_s_b: Matrix3::identity(),
-            coning_sculling: true,
-            history_depth: 10,
-        };
-        let init = NavInit::from_geodetic(
-            0.6,
-            2.2,
-            0.0,
-            &Vector3::zeros(),
-            &Matrix3::identity(),
-            &Vector3::zeros(),
-            &Vector3::zeros(),
-        );
+        let p = params_100hz();
+        let z = Vector3::zeros();
+        let init = level_start(0.0, &z, (&z, &z));
         let mut nav = Navigator::new(&init, &p);
         let mut worst: f64 = 0.0;
         for k in 0..54_000u32 {
@@ -389,20 +406,13 @@ mod tests {
 
     #[test]
     fn snapshot_restore_resumes_bit_for_bit() {
-        let p = NavParams {
-            dt_s: 0.01,
-            c_s_b: Matrix3::identity(),
-            coning_sculling: true,
-            history_depth: 10,
-        };
-        let init = NavInit::from_geodetic(
-            0.6,
-            2.2,
+        let p = params_100hz();
+        let bias_gyro_b_radps = Vector3::new(1e-6, 0.0, -1e-6);
+        let bias_accel_b_mps2 = Vector3::new(0.0, 1e-4, 0.0);
+        let init = level_start(
             100.0,
             &Vector3::new(10.0, -5.0, 1.0),
-            &Matrix3::identity(),
-            &Vector3::new(1e-6, 0.0, -1e-6),
-            &Vector3::new(0.0, 1e-4, 0.0),
+            (&bias_gyro_b_radps, &bias_accel_b_mps2),
         );
         let mut a = Navigator::new(&init, &p);
         let inc = |k: u32| {

@@ -205,13 +205,19 @@ mod tests {
         }
     }
 
-    #[test]
-    fn still_pad_senses_earth_rate_and_minus_gravity() {
+    /// The pad at [`site`] swaying as `kind` with the default sway's amplitude and
+    /// frequency, at 100 Hz; and that sway.
+    fn swaying(kind: SwayKind, gravity: GravityModel) -> (PadTruth, Sway) {
         let sway = Sway {
-            kind: SwayKind::None,
+            kind,
             ..Default::default()
         };
-        let mut p = PadTruth::new(site(), &sway, GravityModel::J2, 0.01);
+        (PadTruth::new(site(), &sway, gravity, 0.01), sway)
+    }
+
+    #[test]
+    fn still_pad_senses_earth_rate_and_minus_gravity() {
+        let (mut p, _) = swaying(SwayKind::None, GravityModel::J2);
         let s = p.step();
         let w = w_ie_n(site().lat_rad) * 0.01;
         assert!((s.dtheta_b_rad - w).norm() < 1e-18);
@@ -220,11 +226,7 @@ mod tests {
 
     #[test]
     fn translation_sway_increments_integrate_to_the_velocity_change() {
-        let sway = Sway {
-            kind: SwayKind::Translation,
-            ..Default::default()
-        };
-        let mut p = PadTruth::new(site(), &sway, GravityModel::Egm2008Zonal, 0.01);
+        let (mut p, sway) = swaying(SwayKind::Translation, GravityModel::Egm2008Zonal);
         let g = *p.gravity_n();
         let w_ie = w_ie_n(site().lat_rad);
         let mut sum_dv = Vector3::zeros();

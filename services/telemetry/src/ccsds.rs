@@ -389,6 +389,16 @@ pub(crate) mod tests {
         }
     }
 
+    /// The first random `M` of the stream seeded `seed` and its packet `seq_count` at time 0
+    /// (the buffer and the packet's length).
+    fn random_packet<M: Message>(seed: u64, seq_count: u16) -> (M, [u8; MAX_PACKET_LEN], usize) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let m: M = random_message(&mut rng);
+        let mut buf = [0u8; MAX_PACKET_LEN];
+        let n = encode(&m, seq_count, Cuc::default(), &mut buf).unwrap();
+        (m, buf, n)
+    }
+
     fn roundtrip<M: Message + PartialEq>(rng: &mut ChaCha8Rng) {
         let m: M = random_message(rng);
         let mut buf = [0u8; MAX_PACKET_LEN];
@@ -500,10 +510,7 @@ pub(crate) mod tests {
 
     #[test]
     fn any_single_bit_flip_is_rejected() {
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let m: NavState = random_message(&mut rng);
-        let mut buf = [0u8; MAX_PACKET_LEN];
-        let n = encode(&m, 3, Cuc::default(), &mut buf).unwrap();
+        let (_, buf, n) = random_packet::<NavState>(7, 3);
         let good = buf[..n].to_vec();
         assert!(decode(&good).is_ok());
         for bit in 0..n * 8 {
@@ -520,10 +527,7 @@ pub(crate) mod tests {
 
     #[test]
     fn malformed_datagrams_are_errors_not_panics() {
-        let mut rng = ChaCha8Rng::seed_from_u64(9);
-        let m: Heartbeat = random_message(&mut rng);
-        let mut buf = [0u8; MAX_PACKET_LEN];
-        let n = encode(&m, 0, Cuc::default(), &mut buf).unwrap();
+        let (m, mut buf, n) = random_packet::<Heartbeat>(9, 0);
         for cut in 0..n {
             assert!(decode(&buf[..cut]).is_err(), "cut {cut}");
         }

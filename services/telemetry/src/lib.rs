@@ -131,6 +131,11 @@ mod tests {
     use super::record::*;
     use padnav_messages::{ImuSample, Message, NavState};
 
+    /// Why reading `r` stopped early ("" when it did not).
+    fn truncation(r: &Recording) -> &str {
+        r.truncation.as_deref().unwrap_or("")
+    }
+
     #[test]
     fn roundtrip_and_truncated_tail() {
         let mut rec = Recorder::new(Vec::new()).unwrap();
@@ -150,11 +155,7 @@ mod tests {
         let unclosed = rec.into_inner();
         let r = read_recording(&unclosed[..]).unwrap();
         assert_eq!(r.records.len(), 11);
-        assert!(r
-            .truncation
-            .as_deref()
-            .unwrap_or("")
-            .contains("no end record"));
+        assert!(truncation(&r).contains("no end record"));
         let mut rec = Recorder::new(Vec::new()).unwrap();
         for x in read_recording(&unclosed[..]).unwrap().records {
             rec.write_raw(x.topic, x.flags, x.t_recv_ns, &x.payload)
@@ -173,11 +174,7 @@ mod tests {
         let cut = &unclosed[..unclosed.len() - 7];
         let r = read_recording(cut).unwrap();
         assert_eq!(r.records.len(), 10);
-        assert!(r
-            .truncation
-            .as_deref()
-            .unwrap_or("")
-            .contains("incomplete record"));
+        assert!(truncation(&r).contains("incomplete record"));
         assert!(r.trailing_bytes > 0);
     }
 }

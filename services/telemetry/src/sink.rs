@@ -253,11 +253,34 @@ mod tests {
         }
     }
 
+    /// A queued sink whose records wait at most `max_wait`, over a [`Slow`] disk taking
+    /// `per_write`; and what the disk got.
+    fn over_slow_disk(
+        per_write: Duration,
+        max_wait: Duration,
+    ) -> (QueuedSink, Arc<Mutex<Vec<u8>>>) {
+        let got = Arc::new(Mutex::new(Vec::new()));
+        let s = QueuedSink::new(Slow(Arc::clone(&got), per_write), max_wait).unwrap();
+        (s, got)
+    }
+
+    /// Finish `s`, which lost nothing: it took `records` records and dropped none, and the
+    /// disk got `want`, in order.
+    fn finish_lossless(s: QueuedSink, got: &Mutex<Vec<u8>>, records: u64, want: &[u8]) {
+        let r = s.finish().unwrap();
+        assert_eq!(
+            r,
+            SinkReport {
+                records,
+                dropped: 0
+            }
+        );
+        assert_eq!(*got.lock().unwrap(), want);
+    }
+
     #[test]
     fn a_disk_that_keeps_up_gets_every_record_in_order() {
-        let got = Arc::new(Mutex::new(Vec::new()));
-        let mut s =
-            QueuedSink::new(Slow(Arc::clone(&got), Duration::ZERO), Duration::ZERO).unwrap();
+        let (mut s, got) = over_slow_disk(Duration::ZERO, Duration::ZERO);
         let mut want = Vec::new();
         for k in 0..10_000u32 {
             let rec = [k.to_le_bytes(), k.to_be_bytes()].concat();
@@ -269,27 +292,14 @@ mod tests {
                 s.flush().unwrap();
             }
         }
-        let r = s.finish().unwrap();
-        assert_eq!(
-            r,
-            SinkReport {
-                records: 10_000,
-                dropped: 0
-            }
-        );
-        assert_eq!(*got.lock().unwrap(), want);
+        finish_lossless(s, &got, 10_000, &want);
     }
 
     #[test]
     fn a_sink_that_may_wait_loses_nothing_to_a_disk_that_is_merely_slow() {
-        let got = Arc::new(Mutex::new(Vec::new()));
         // 5 ms per block write, 2 MB of records (twice the 1 MiB of blocks): the writer
         // frees a block within 5 ms, well inside the 1 s a record may wait
-        let mut s = QueuedSink::new(
-            Slow(Arc::clone(&got), Duration::from_millis(5)),
-            FAST_MAX_WAIT,
-        )
-        .unwrap();
+        let (mut s, got) = over_slow_disk(Duration::from_millis(5), FAST_MAX_WAIT);
         let mut want = Vec::new();
         for k in 0..3_500u32 {
             let mut rec = [0u8; 600];
@@ -298,26 +308,13 @@ mod tests {
             s.write_all(&rec).unwrap();
             s.flush().unwrap();
         }
-        let r = s.finish().unwrap();
-        assert_eq!(
-            r,
-            SinkReport {
-                records: 3_500,
-                dropped: 0
-            }
-        );
-        assert_eq!(*got.lock().unwrap(), want);
+        finish_lossless(s, &got, 3_500, &want);
     }
 
     #[test]
     fn a_stalled_disk_drops_whole_records_counted_and_never_blocks() {
-        let got = Arc::new(Mutex::new(Vec::new()));
         // 50 ms per write: 100 000 records of 600 bytes (60 MB) cannot get through
-        let mut s = QueuedSink::new(
-            Slow(Arc::clone(&got), Duration::from_millis(50)),
-            Duration::ZERO,
-        )
-        .unwrap();
+        let (mut s, got) = over_slow_disk(Duration::from_millis(50), Duration::ZERO);
         let t0 = Instant::now();
         for k in 0..100_000u32 {
             let mut rec = [0u8; 600];

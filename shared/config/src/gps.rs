@@ -156,11 +156,7 @@ impl Gps {
 
 #[cfg(test)]
 mod tests {
-    use crate::Scenario;
-
-    fn err(toml: &str) -> String {
-        Scenario::from_toml(toml, "t").unwrap_err().to_string()
-    }
+    use crate::load_error;
 
     #[test]
     fn bad_values_name_their_key() {
@@ -181,7 +177,7 @@ mod tests {
             ("[gps]\noutages = [[5.0, 2.0]]\n", "gps.outages[0]"),
             ("[gps]\nrate = 1.0\n", "rate"),
         ] {
-            let e = err(text);
+            let e = load_error(text, "t");
             assert!(e.contains(key), "{text}: {e}");
         }
         // the default: √(10² + 20²) = 22.4 m per axis, 38.7 m 3-D RMS, inside the paper's

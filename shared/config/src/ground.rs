@@ -236,41 +236,34 @@ mod tests {
         }
     }
 
+    /// The message of a validation that fails.
+    fn rejected(r: Result<(), ConfigError>) -> String {
+        r.unwrap_err().to_string()
+    }
+
     #[test]
     fn keys_are_checked_with_their_names() {
         let t = Time {
             utc_start: Some("1960-01-01T00:00:00Z".into()),
             ..Time::default()
         };
-        let e = t.validate("t").unwrap_err().to_string();
+        let e = rejected(t.validate("t"));
         assert!(e.contains("time.utc_start") && e.contains("1972"), "{e}");
         let t = Time {
             utc_start: Some("19 Dec 2026".into()),
             ..Time::default()
         };
-        assert!(t
-            .validate("t")
-            .unwrap_err()
-            .to_string()
-            .contains("time.utc_start"));
+        assert!(rejected(t.validate("t")).contains("time.utc_start"));
         let t = Time {
             tai_minus_utc_s: 5,
             ..Time::default()
         };
-        assert!(t
-            .validate("t")
-            .unwrap_err()
-            .to_string()
-            .contains("time.tai_minus_utc_s"));
+        assert!(rejected(t.validate("t")).contains("time.tai_minus_utc_s"));
         let u = Uplink {
             addr: "localhost".into(),
             ..Uplink::default()
         };
-        assert!(u
-            .validate("t")
-            .unwrap_err()
-            .to_string()
-            .contains("uplink.addr"));
+        assert!(rejected(u.validate("t")).contains("uplink.addr"));
         assert!(Time::default().validate("t").is_ok() && Uplink::default().validate("t").is_ok());
         let mut t = Time::default();
         t.resolve_utc_start(1_798_761_600_000_000_000);

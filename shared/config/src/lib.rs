@@ -978,6 +978,13 @@ fn check_rotation(origin: &str, key: &str, m: &[[f64; 3]; 3]) -> Result<(), Conf
     Ok(())
 }
 
+/// The error, as text, of a scenario `toml` (named `origin`) that must not load (the
+/// modules' tests).
+#[cfg(test)]
+pub(crate) fn load_error(toml: &str, origin: &str) -> String {
+    Scenario::from_toml(toml, origin).unwrap_err().to_string()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1059,7 +1066,7 @@ mod world_tests {
     use super::*;
 
     fn err(toml: &str) -> String {
-        Scenario::from_toml(toml, "x.toml").unwrap_err().to_string()
+        load_error(toml, "x.toml")
     }
 
     #[test]

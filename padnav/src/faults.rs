@@ -115,7 +115,11 @@ impl Default for RecordingWatch {
 impl RecordingWatch {
     /// One recorded payload of `topic`.
     pub fn push(&mut self, topic: Topic, payload: &[u8]) {
-        let ok = padnav_messages::raw_crc_ok(payload);
+        self.push_checked(topic, payload, padnav_messages::raw_crc_ok(payload));
+    }
+
+    /// [`Self::push`] with the payload's CRC already checked (`ok`).
+    pub fn push_checked(&mut self, topic: Topic, payload: &[u8], ok: bool) {
         let src = if ok {
             padnav_telemetry::accounting::source_of(topic, payload)
         } else {

@@ -410,11 +410,13 @@ impl Builder {
     }
 
     fn push(&mut self, topic: Topic, payload: &[u8], rec: &padnav_telemetry::reader::RecordRef) {
-        self.watch.push(topic, payload);
+        // one CRC check of the message for every consumer of the record
+        let intact = padnav_messages::raw_crc_ok(payload);
+        self.watch.push_checked(topic, payload, intact);
         let o = &mut self.o;
         o.records += 1;
-        o.accounting.push_raw(topic, payload);
-        if !padnav_messages::raw_crc_ok(payload) {
+        o.accounting.push_checked(topic, payload, intact);
+        if !intact {
             return;
         }
         match topic {

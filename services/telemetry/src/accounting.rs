@@ -122,7 +122,13 @@ impl Accounting {
     /// is counted corrupt under its topic: its sequence number and publisher are not
     /// trusted.
     pub fn push_raw(&mut self, topic: Topic, payload: &[u8]) {
-        if !padnav_messages::raw_crc_ok(payload) {
+        self.push_checked(topic, payload, padnav_messages::raw_crc_ok(payload));
+    }
+
+    /// [`Self::push_raw`] with the payload's CRC already checked (`intact`), for a reader
+    /// that checks each record once for all its consumers.
+    pub fn push_checked(&mut self, topic: Topic, payload: &[u8], intact: bool) {
+        if !intact {
             self.account(topic, 0).corrupt += 1;
             return;
         }

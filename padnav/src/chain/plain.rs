@@ -16,7 +16,7 @@ use padnav_frames::units::{ARCSEC, DEGPH, UG};
 use padnav_messages::{status::AlignPhase, AlignHandoff, AlignState, NavState};
 use padnav_nav::NavigationService;
 use padnav_sensor::truth::TruthState;
-use padnav_sensor::{SensorSim, SimPhase};
+use padnav_sensor::{SensorSim, SimOutput, SimPhase};
 
 /// One alignment time-series row (INTERFACES.md columns), edge units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -148,6 +148,62 @@ impl World {
     }
 }
 
+/// One alignment service on the simulated pad, and the rows it makes against the truth.
+struct PadAlign {
+    align: AlignmentService,
+    rows: Vec<PadRow>,
+    keep_rows: bool,
+    last_state: AlignState,
+}
+
+impl PadAlign {
+    fn new(sc: &Scenario, w: &World, keep_rows: bool) -> PadAlign {
+        PadAlign {
+            align: AlignmentService::new(&sc.flight_software())
+                .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad()),
+            rows: Vec::with_capacity(if keep_rows { w.liftoff as usize + 1 } else { 0 }),
+            keep_rows,
+            last_state: AlignState::default(),
+        }
+    }
+
+    /// One pad sample (at or before liftoff): its optical measurement, then its IMU sample.
+    fn step(&mut self, out: &SimOutput, w: &World) {
+        if let Some(o) = out.optical.as_ref() {
+            self.align.on_optical(o);
+        }
+        let k = out.imu.header.seq;
+        if let Some(st) = self.align.on_imu(&out.imu) {
+            if self.keep_rows {
+                self.rows.push(pad_row(
+                    &st,
+                    &out.truth,
+                    &w.site_c_n_e,
+                    &w.c_s_b,
+                    k as f64 * w.dt_s,
+                ));
+            }
+            self.last_state = st;
+        }
+    }
+
+    fn outcome(
+        self,
+        handoff: AlignHandoff,
+        truth_at_liftoff: TruthState,
+        facts: PadTruthFacts,
+    ) -> PadOutcome {
+        PadOutcome {
+            rows: self.rows,
+            handoff,
+            last_state: self.last_state,
+            truth_at_liftoff,
+            facts,
+            align: self.align,
+        }
+    }
+}
+
 /// How the navigation gets its handoff.
 #[derive(Debug, Clone)]
 pub enum HandoffSource {
@@ -176,21 +232,12 @@ pub fn run_mission_recorded(
 ) -> Result<MissionOutcome> {
     let mut replay = record.then(ReplayRecord::default);
     let mut w = World::start(sc)?;
-    let (site_c_n_e, c_s_b, liftoff, dt_s) = (w.site_c_n_e, w.c_s_b, w.liftoff, w.dt_s);
+    let (liftoff, dt_s) = (w.liftoff, w.dt_s);
     let mut align = match &source {
-        HandoffSource::Alignment => Some(
-            AlignmentService::new(&sc.flight_software())
-                .with_coarse_perturbation_for_test(sc.coarse_perturbation_rad()),
-        ),
+        HandoffSource::Alignment => Some(PadAlign::new(sc, &w, keep_pad_rows)),
         HandoffSource::Given(_) => None,
     };
     let mut nav = NavigationService::new(&sc.flight_software());
-    let mut rows = Vec::with_capacity(if keep_pad_rows {
-        liftoff as usize + 1
-    } else {
-        0
-    });
-    let mut last_state = AlignState::default();
     let mut handoff: Option<AlignHandoff> = None;
     let mut truth_at_liftoff = None;
     let mut nav_out: Vec<NavState> = Vec::with_capacity(sc.flight_samples() as usize);
@@ -200,30 +247,18 @@ pub fn run_mission_recorded(
     let f = facts(&w.sim);
     while let Some(out) = w.sim.next_sample() {
         let k = out.imu.header.seq;
-        if let (Some(al), Some(o)) = (align.as_mut(), out.optical.as_ref()) {
-            al.on_optical(o);
-        }
         if let Some(al) = align.as_mut() {
             if k <= liftoff {
-                if let Some(st) = al.on_imu(&out.imu) {
-                    if keep_pad_rows {
-                        rows.push(pad_row(
-                            &st,
-                            &out.truth,
-                            &site_c_n_e,
-                            &c_s_b,
-                            k as f64 * dt_s,
-                        ));
-                    }
-                    last_state = st;
-                }
+                al.step(&out, &w);
+            } else if let Some(o) = out.optical.as_ref() {
+                al.align.on_optical(o);
             }
         }
         if k == liftoff {
             truth_at_liftoff = Some(out.truth);
             let h = match (&source, align.as_ref()) {
                 (HandoffSource::Given(h), _) => **h,
-                (HandoffSource::Alignment, Some(al)) => al.handoff(1),
+                (HandoffSource::Alignment, Some(al)) => al.align.handoff(1),
                 (HandoffSource::Alignment, None) => {
                     unreachable!("alignment exists for this source")
                 }
@@ -266,14 +301,7 @@ pub fn run_mission_recorded(
         })
         .unwrap_or_default();
     let pad = match align {
-        Some(al) => Some(PadOutcome {
-            rows,
-            handoff,
-            last_state,
-            truth_at_liftoff: truth_at_liftoff.context("no liftoff sample")?,
-            facts: f,
-            align: al,
-        }),
+        Some(al) => Some(al.outcome(handoff, truth_at_liftoff.context("no liftoff sample")?, f)),
         None => None,
     };
     Ok(MissionOutcome {
@@ -295,69 +323,36 @@ pub fn run_mission_recorded(
 /// order, each as [`run_mission`]'s pad phase with that filter would give it.
 pub fn run_pads(sc: &Scenario, filters: &[padnav_config::FilterKind]) -> Result<Vec<PadOutcome>> {
     let mut w = World::start(sc)?;
-    let (site_c_n_e, c_s_b, liftoff, dt_s) = (w.site_c_n_e, w.c_s_b, w.liftoff, w.dt_s);
-    struct Pad {
-        align: AlignmentService,
-        rows: Vec<PadRow>,
-        last_state: AlignState,
-        handoff: Option<AlignHandoff>,
-    }
-    let mut pads: Vec<Pad> = filters
+    let liftoff = w.liftoff;
+    let mut pads: Vec<PadAlign> = filters
         .iter()
         .map(|f| {
             let mut s = sc.clone();
             s.alignment.filter = *f;
-            Pad {
-                align: AlignmentService::new(&s.flight_software())
-                    .with_coarse_perturbation_for_test(s.coarse_perturbation_rad()),
-                rows: Vec::with_capacity(liftoff as usize + 1),
-                last_state: AlignState::default(),
-                handoff: None,
-            }
+            PadAlign::new(&s, &w, true)
         })
         .collect();
     let mut truth_at_liftoff = None;
     let f = facts(&w.sim);
     while let Some(out) = w.sim.next_sample() {
-        let k = out.imu.header.seq;
-        if k > liftoff {
+        if out.imu.header.seq > liftoff {
             break;
         }
         for p in &mut pads {
-            if let Some(o) = out.optical.as_ref() {
-                p.align.on_optical(o);
-            }
-            if let Some(st) = p.align.on_imu(&out.imu) {
-                p.rows.push(pad_row(
-                    &st,
-                    &out.truth,
-                    &site_c_n_e,
-                    &c_s_b,
-                    k as f64 * dt_s,
-                ));
-                p.last_state = st;
-            }
-            if k == liftoff {
-                p.handoff = Some(p.align.handoff(1));
-            }
+            p.step(&out, &w);
         }
-        if k == liftoff {
+        if out.imu.header.seq == liftoff {
             truth_at_liftoff = Some(out.truth);
         }
     }
     let truth_at_liftoff = truth_at_liftoff.context("the run ended before liftoff")?;
-    pads.into_iter()
+    Ok(pads
+        .into_iter()
         .map(|p| {
-            Ok(PadOutcome {
-                rows: p.rows,
-                handoff: p.handoff.context("the run ended before liftoff")?,
-                last_state: p.last_state,
-                truth_at_liftoff,
-                facts: f,
-                align: p.align,
-            })
+            let h = p.align.handoff(1);
+            p.outcome(h, truth_at_liftoff, f)
         })
-        .collect()
+        .collect())
 }
 
 /// Increments in S between two consecutive samples, exactly as the decoder computes them.

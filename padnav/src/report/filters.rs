@@ -87,15 +87,16 @@ fn fly_all(sc: &Scenario) -> Result<Vec<Flown>> {
 }
 
 /// The comparison flown while the run itself goes on: it needs only the scenario (its
-/// faults left out), and a fast-mode chain is bound by its hops, not by the cores (the
-/// default mission: 0.9 of a core in 0.4 s, measured), so the report does not wait for it
-/// after the run. Its threads run at nice [`AHEAD_NICE`]: the chain's processes go first.
+/// faults left out), so the report does not wait for it after the run. It is one thread
+/// (one simulated pad, three filters) at nice [`AHEAD_NICE`]: the chain's processes go
+/// first (a fast-mode run keeps both cores busy: 0.82 s of CPU in 0.45 s on the default
+/// mission, `perf record`, 2 cores).
 pub struct Ahead {
     sc: Scenario,
     handle: Option<std::thread::JoinHandle<Result<Vec<Flown>>>>,
 }
 
-/// The nice value of the comparison's threads when flown ahead (below normal, so a chain at
+/// The nice value of the comparison's thread when flown ahead (below normal, so a chain at
 /// normal priority is not slowed by it).
 const AHEAD_NICE: i32 = 10;
 
@@ -106,8 +107,8 @@ impl Ahead {
         let handle = std::thread::Builder::new()
             .name("filters-ahead".into())
             .spawn(move || {
-                // Linux: the nice value is the calling thread's (threads spawned from it
-                // inherit it); refused, the comparison runs at normal priority
+                // Linux: the nice value is the calling thread's; refused, the comparison
+                // runs at normal priority
                 // SAFETY: setpriority reads no memory of ours
                 let _ = unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, AHEAD_NICE) };
                 fly_all(&owned)
